@@ -1,0 +1,262 @@
+"""Typed, frozen configuration: one dataclass per ``params.yaml`` section.
+
+Fields carry no defaults: ``params.yaml`` is the only place a value lives. Loading
+rejects unknown keys, missing keys and values of the wrong type, naming the full key
+(``train_latent.learning_rate``). Range checks live in each class's ``__post_init__``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, TypeVar
+
+import yaml
+
+from bmi.errors import BmiError
+
+T = TypeVar("T")
+
+
+# --------------------------------------------------------------------------- loading
+def _convert(value: Any, tp: Any, key: str) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise BmiError(f"params key '{key}' must be a mapping, got {type(value).__name__}")
+        return _build(tp, value, key)
+    if origin is Literal:
+        if value not in args:
+            raise BmiError(f"params key '{key}' must be one of {list(args)}, got {value!r}")
+        return value
+    if origin is list:
+        if not isinstance(value, list):
+            raise BmiError(f"params key '{key}' must be a list, got {type(value).__name__}")
+        return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise BmiError(f"params key '{key}' must be a mapping, got {type(value).__name__}")
+        return types.MappingProxyType(
+            {str(k): _convert(v, args[1], f"{key}.{k}") for k, v in value.items()}
+        )
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise BmiError(f"params key '{key}' must be true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise BmiError(f"params key '{key}' must be an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise BmiError(f"params key '{key}' must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise BmiError(f"params key '{key}' must be finite, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise BmiError(f"params key '{key}' must be a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported config type {tp!r} for '{key}'")  # a bug, not user input
+
+
+def _build(cls: type[T], data: dict[str, Any], prefix: str) -> T:
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        raise BmiError(f"unknown params key '{_join(prefix, unknown[0])}'")
+    missing = [n for n in names if n not in data]
+    if missing:
+        raise BmiError(f"missing params key '{_join(prefix, missing[0])}'")
+    kwargs = {n: _convert(data[n], hints[n], _join(prefix, n)) for n in names}
+    try:
+        return cls(**kwargs)
+    except ValueError as exc:  # raised by __post_init__ range checks
+        raise BmiError(str(exc)) from None
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+def from_dict(cls: type[T], data: dict[str, Any], section: str) -> T:
+    """Build ``cls`` from a plain mapping; ``section`` prefixes key names in errors."""
+    return _build(cls, data, section)
+
+
+def read_params(path: str | Path) -> dict[str, Any]:
+    """Read a params file as a mapping; a missing or malformed file is a ``BmiError``."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise BmiError(f"{path}: params file not found") from None
+    except yaml.YAMLError as exc:
+        raise BmiError(f"{path}: not valid YAML ({exc})") from None
+    if not isinstance(data, dict):
+        raise BmiError(f"{path}: must hold a mapping of sections")
+    return data
+
+
+def load_section(cls: type[T], path: str | Path, section: str) -> T:
+    """Load one section of a params file into its config class."""
+    data = read_params(path)
+    if section not in data:
+        raise BmiError(f"{path}: missing params section '{section}'")
+    return from_dict(cls, data[section], section)
+
+
+def to_dict(config: Any) -> Any:
+    """The plain-data form of a config (for writing the resolved config beside outputs)."""
+    if dataclasses.is_dataclass(config):
+        return {f.name: to_dict(getattr(config, f.name)) for f in dataclasses.fields(config)}
+    if isinstance(config, tuple | list):
+        return [to_dict(v) for v in config]
+    if isinstance(config, types.MappingProxyType | dict):
+        return {k: to_dict(v) for k, v in config.items()}
+    return config
+
+
+def _require(ok: bool, message: str) -> None:
+    if not ok:
+        raise ValueError(message)
+
+
+# --------------------------------------------------------------------------- sections
+@dataclass(frozen=True)
+class SyntheticConfig:
+    """Small generated motions in the dataset's format (the ``smoke`` profile)."""
+
+    trajectories: int
+    steps: int
+    seed: int
+
+    def __post_init__(self) -> None:
+        _require(self.trajectories >= 1, "params key 'fetch.synthetic.trajectories' must be >= 1")
+        _require(self.steps >= 2, "params key 'fetch.synthetic.steps' must be >= 2")
+
+
+@dataclass(frozen=True)
+class FetchConfig:
+    """Section ``fetch``: where the 13 motion files come from."""
+
+    dataset: Literal["fld_mit_humanoid", "synthetic"]
+    upstream_ref: str
+    timeout_s: float
+    synthetic: SyntheticConfig
+
+    def __post_init__(self) -> None:
+        _require(self.timeout_s > 0, "params key 'fetch.timeout_s' must be > 0")
+
+
+@dataclass(frozen=True)
+class SourceConfig:
+    """A user motion file in the dataset's format, added to the prepared dataset."""
+
+    name: str
+    path: str
+
+
+@dataclass(frozen=True)
+class PrepareConfig:
+    """Section ``prepare``: conversion, checks and normalisation of the motions."""
+
+    motions: list[str]
+    extra_sources: list[SourceConfig]
+    dt: float
+    min_base_height: float
+    max_base_height: float
+    quat_norm_tol: float
+    std_eps: float
+
+    def __post_init__(self) -> None:
+        _require(len(self.motions) + len(self.extra_sources) >= 1,
+                 "params key 'prepare.motions' must name at least one motion")
+        names = [*self.motions, *(s.name for s in self.extra_sources)]
+        _require(len(set(names)) == len(names), "params key 'prepare.motions': duplicate names")
+        _require(self.dt > 0, "params key 'prepare.dt' must be > 0")
+        _require(self.min_base_height < self.max_base_height,
+                 "params key 'prepare.min_base_height' must be < 'prepare.max_base_height'")
+        _require(self.quat_norm_tol > 0, "params key 'prepare.quat_norm_tol' must be > 0")
+        _require(self.std_eps > 0, "params key 'prepare.std_eps' must be > 0")
+
+
+@dataclass(frozen=True)
+class LatentModelConfig:
+    """The periodic autoencoder's shape (paper appendix, architecture table)."""
+
+    window: int
+    latent_channels: int
+    encoder_channels: list[int]
+    decoder_channels: list[int]
+
+    def __post_init__(self) -> None:
+        _require(self.window >= 3 and self.window % 2 == 1,
+                 "params key 'train_latent.model.window' must be odd and >= 3")
+        _require(self.latent_channels >= 1,
+                 "params key 'train_latent.model.latent_channels' must be >= 1")
+        _require(len(self.encoder_channels) >= 1 and min(self.encoder_channels) >= 1,
+                 "params key 'train_latent.model.encoder_channels' must be positive sizes")
+        _require(len(self.decoder_channels) >= 1 and min(self.decoder_channels) >= 1,
+                 "params key 'train_latent.model.decoder_channels' must be positive sizes")
+
+
+@dataclass(frozen=True)
+class VariantConfig:
+    """One latent-model variant: ``fld`` (beta = 0) or ``scae`` (beta > 0)."""
+
+    beta: float
+
+    def __post_init__(self) -> None:
+        _require(self.beta >= 0, "params key 'train_latent.variants.*.beta' must be >= 0")
+
+
+@dataclass(frozen=True)
+class TrainLatentConfig:
+    """Section ``train_latent``: model, multi-step loss, optimiser and schedule."""
+
+    seed: int
+    device: str
+    model: LatentModelConfig
+    horizon: int
+    decay: float
+    learning_rate: float
+    weight_decay: float
+    iterations: int
+    epochs: int
+    minibatches: int
+    samples_per_iteration: int
+    eval_stride: int
+    variants: dict[str, VariantConfig]
+
+    def __post_init__(self) -> None:
+        _require(self.horizon >= 0, "params key 'train_latent.horizon' must be >= 0")
+        _require(0 < self.decay <= 1, "params key 'train_latent.decay' must be in (0, 1]")
+        _require(self.learning_rate > 0, "params key 'train_latent.learning_rate' must be > 0")
+        _require(self.weight_decay >= 0, "params key 'train_latent.weight_decay' must be >= 0")
+        _require(self.iterations >= 1, "params key 'train_latent.iterations' must be >= 1")
+        _require(self.epochs >= 1, "params key 'train_latent.epochs' must be >= 1")
+        _require(self.minibatches >= 1, "params key 'train_latent.minibatches' must be >= 1")
+        _require(self.samples_per_iteration >= 0,
+                 "params key 'train_latent.samples_per_iteration' must be >= 0 (0 = all)")
+        _require(self.eval_stride >= 1, "params key 'train_latent.eval_stride' must be >= 1")
+        _require(len(self.variants) >= 1, "params key 'train_latent.variants' must not be empty")
+
+
+@dataclass(frozen=True)
+class BuildBufferConfig:
+    """Section ``build_buffer``: encoding every window and the latent figures."""
+
+    stride: int
+    batch_size: int
+    phase_figure_motions: list[str]
+
+    def __post_init__(self) -> None:
+        _require(self.stride >= 1, "params key 'build_buffer.stride' must be >= 1")
+        _require(self.batch_size >= 1, "params key 'build_buffer.batch_size' must be >= 1")

@@ -1,0 +1,1 @@
+"""Motion data: the dataset's file format, checks, conversion, fetching, synthetic motions."""

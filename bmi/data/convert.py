@@ -1,0 +1,64 @@
+"""Conversion from the dataset's conventions to ours (see ``bmi.data.format``)."""
+
+from __future__ import annotations
+
+import torch
+
+from bmi.data import format as fmt
+from bmi.robot import DATASET_TO_MODEL, JOINT_NAMES, MODEL_TO_DATASET
+
+LATENT_NAMES: tuple[str, ...] = (*fmt.LATENT_NAMES, *(f"q_{n}" for n in JOINT_NAMES))
+"""Names of the 27 latent-state columns, in order."""
+
+FULL_NAMES: tuple[str, ...] = (
+    "p_x", "p_y", "p_z", "quat_w", "quat_x", "quat_y", "quat_z", *LATENT_NAMES,
+    *(f"qd_{n}" for n in JOINT_NAMES),
+)
+"""Names of the 52 full-state columns (our conventions), in order."""
+
+
+def raw_to_full(raw: torch.Tensor) -> torch.Tensor:
+    """Dataset frames to our full state.
+
+    Quaternion x, y, z, w becomes w, x, y, z; joints are reordered from Isaac Gym's
+    order to ``JOINT_NAMES``. Shape: ``(..., 52) -> (..., 52)``.
+    """
+    idx = torch.tensor(DATASET_TO_MODEL)
+    quat = raw[..., fmt.BASE_QUAT]
+    return torch.cat(
+        [
+            raw[..., fmt.BASE_POS],
+            quat[..., 3:4],
+            quat[..., 0:3],
+            raw[..., fmt.BASE_LIN_VEL],
+            raw[..., fmt.BASE_ANG_VEL],
+            raw[..., fmt.PROJECTED_GRAVITY],
+            raw[..., fmt.JOINT_POS][..., idx],
+            raw[..., fmt.JOINT_VEL][..., idx],
+        ],
+        dim=-1,
+    )
+
+
+def full_to_raw(full: torch.Tensor) -> torch.Tensor:
+    """Inverse of ``raw_to_full``. Shape: ``(..., 52) -> (..., 52)``."""
+    idx = torch.tensor(MODEL_TO_DATASET)
+    quat = full[..., fmt.BASE_QUAT]
+    return torch.cat(
+        [
+            full[..., fmt.BASE_POS],
+            quat[..., 1:4],
+            quat[..., 0:1],
+            full[..., fmt.BASE_LIN_VEL],
+            full[..., fmt.BASE_ANG_VEL],
+            full[..., fmt.PROJECTED_GRAVITY],
+            full[..., fmt.JOINT_POS][..., idx],
+            full[..., fmt.JOINT_VEL][..., idx],
+        ],
+        dim=-1,
+    )
+
+
+def full_to_latent(full: torch.Tensor) -> torch.Tensor:
+    """The 27-d latent state (v, w, g, q) of full states. Shape: ``(..., 52) -> (..., 27)``."""
+    return full[..., fmt.LATENT_FROM_FULL]

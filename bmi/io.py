@@ -1,0 +1,115 @@
+"""File helpers every stage uses: atomic writes, safe tensor loading, checksums.
+
+An output is written under a temporary name beside its final path and renamed when
+complete (``os.replace`` is atomic on one file system), so a killed stage never leaves
+a file that looks finished. Tensor files are untrusted input: they are loaded with
+``weights_only=True`` so that a pickle can never run code.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import pickle
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import torch
+import yaml
+
+from bmi.errors import BmiError
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` on success.
+
+    On an exception the temporary file is removed and ``path`` is left untouched.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, path)
+    finally:
+        tmp_path.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def atomic_dir(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary directory; on success it replaces ``path`` as a whole.
+
+    A stage that writes a directory output fills the temporary one, so an interrupted
+    run leaves either the previous complete directory or nothing at ``path``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    try:
+        yield tmp
+        old = path.with_name(f".{path.name}.old")
+        shutil.rmtree(old, ignore_errors=True)
+        if path.exists():
+            os.replace(path, old)
+        os.replace(tmp, path)
+        shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+
+
+def write_yaml(path: str | Path, data: Any) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(yaml.safe_dump(data, sort_keys=False))
+
+
+def save_tensors(path: str | Path, data: dict[str, Any]) -> None:
+    """``torch.save`` a dict of tensors and plain values, atomically."""
+    with atomic_path(path) as tmp:
+        torch.save(data, tmp)
+
+
+def load_tensors(path: str | Path, what: str = "file") -> Any:
+    """Load a ``torch.save`` file without running any pickled code.
+
+    Raises ``BmiError`` naming the file for a missing, empty, truncated, non-torch or
+    code-carrying file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise BmiError(f"{path}: {what} not found")
+    if path.stat().st_size == 0:
+        raise BmiError(f"{path}: {what} is empty")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "unpickling failed"
+        raise BmiError(
+            f"{path}: refused to load: the {what} holds objects other than tensors "
+            f"(a pickle that could run code is never loaded): {first}"
+        ) from None
+    except (RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise BmiError(f"{path}: not a readable torch file (truncated or corrupt?): {first}") \
+            from None
+
+
+def sha256(path: str | Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

@@ -1,0 +1,88 @@
+"""The latent buffer: (phase, f, a, b) of every dataset window, with motion labels.
+
+The tracking environment samples (f, a, b) from it at reset, and normalises them with
+its statistics. It records the SHA-256 of the latent-model checkpoint that produced it,
+so a buffer is never paired with another model by mistake.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from bmi.data.prepared import PreparedDataset
+from bmi.errors import BmiError
+from bmi.io import load_tensors, save_tensors
+from bmi.latent.model import LatentParams, PeriodicAutoencoder
+from bmi.latent.trainer import gather_groups, group_starts
+
+FORMAT = "bmi.latent_buffer/1"
+
+
+@dataclass(frozen=True)
+class LatentBuffer:
+    """Latent parameters of W windows. Param shapes: ``(W, c)``; labels: ``(W,)``."""
+
+    params: LatentParams
+    motion_id: torch.Tensor
+    trajectory: torch.Tensor
+    start_frame: torch.Tensor
+    motion_names: list[str]
+    model_sha256: str
+
+    def theta(self) -> torch.Tensor:
+        """(f, a, b) concatenated. Shape: ``(W, 3c)``."""
+        return torch.cat([self.params.frequency, self.params.amplitude, self.params.offset], 1)
+
+    def stats(self) -> dict[str, torch.Tensor]:
+        """min, max, mean, std of (f, a, b) over the buffer. Each shape: ``(3c,)``."""
+        theta = self.theta()
+        return {"min": theta.min(0).values, "max": theta.max(0).values,
+                "mean": theta.mean(0), "std": theta.std(0)}
+
+    def save(self, path: Path) -> None:
+        save_tensors(path, {
+            "format": FORMAT, **self.params._asdict(),
+            "motion_id": self.motion_id, "trajectory": self.trajectory,
+            "start_frame": self.start_frame, "motion_names": list(self.motion_names),
+            "model_sha256": self.model_sha256, "stats": self.stats(),
+        })
+
+    @staticmethod
+    def load(path: str | Path) -> LatentBuffer:
+        path = Path(path)
+        data = load_tensors(path, what="latent buffer")
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise BmiError(f"{path}: not a latent buffer (expected format {FORMAT})")
+        try:
+            params = LatentParams(*(data[k] for k in LatentParams._fields))
+            n = params.phase.shape[0]
+            if any(p.shape != params.phase.shape for p in params) or data["motion_id"].shape \
+                    != (n,):
+                raise ValueError("arrays of different lengths")
+            return LatentBuffer(params, data["motion_id"], data["trajectory"],
+                                data["start_frame"], list(data["motion_names"]),
+                                str(data["model_sha256"]))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise BmiError(f"{path}: malformed latent buffer: {exc}") from None
+
+
+@torch.no_grad()
+def build_buffer(model: PeriodicAutoencoder, data: PreparedDataset, stride: int,
+                 batch_size: int, model_sha256: str) -> LatentBuffer:
+    """Encode every ``stride``-th window of every trajectory (eval mode)."""
+    model.eval()
+    states = data.normalized_latent()
+    starts = torch.from_numpy(group_starts(data, model.window, stride))
+    chunks = []
+    for chunk in torch.split(starts, batch_size):
+        windows = gather_groups(states, chunk, model.window).transpose(1, 2)  # (B, d, H)
+        chunks.append(model.latent_params(model.encode(windows)))
+    params = LatentParams(*(torch.cat(p) for p in zip(*chunks)))
+    frames = data.frames.iloc[starts.numpy()]
+    return LatentBuffer(params, torch.from_numpy(frames["motion_id"].to_numpy(np.int64)),
+                        torch.from_numpy(frames["trajectory"].to_numpy(np.int64)),
+                        starts.to(torch.int64), data.motion_names, model_sha256)

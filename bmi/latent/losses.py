@@ -1,0 +1,69 @@
+"""FLD's multi-step prediction loss and SCAE's latent-reconstruction term (paper eqs. 4, 6).
+
+For a group of N + H consecutive normalised states, window i (i = 0 .. N) is
+``tau_{t+i} = group[:, i : i + H]``. The model encodes window 0 only and predicts every
+window from the propagated phase. Per window::
+
+    motion_i = mean over batch and frames of |(tau_hat'_{t+i} - tau_{t+i}) * std|^2
+    latent_i = mean over batch and frames of |z_hat_bar'_{t+i} - z_hat'_{t+i}|^2
+
+where ``|.|^2`` sums over the state (27) or latent (c) dimensions, the motion error is in
+the dataset's units (normalisation undone, as FLD's code does), and ``z_hat_bar'`` is the
+decoded window encoded again and rebuilt as a sinusoid. The loss is
+``sum_i alpha^i (motion_i + beta latent_i)``; with beta = 0 the latent term is neither
+computed nor optimised (FLD), and ``evaluate`` measures it without gradients.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+
+from bmi.latent.model import PeriodicAutoencoder
+
+
+class LossTerms(NamedTuple):
+    """Scalars. ``motion``/``latent``: unweighted means over the N + 1 windows."""
+
+    total: torch.Tensor
+    motion: torch.Tensor
+    latent: torch.Tensor
+
+
+def windows_of(groups: torch.Tensor, window: int) -> torch.Tensor:
+    """The N + 1 windows of each group, channels first.
+
+    Shape: ``(B, N + H, d) -> (N + 1, B, d, H)``.
+    """
+    return groups.unfold(1, window, 1).permute(1, 0, 2, 3)
+
+
+def multi_step_loss(model: PeriodicAutoencoder, groups: torch.Tensor, horizon: int,
+                    decay: float, beta: float, std: torch.Tensor,
+                    measure_latent: bool = False) -> LossTerms:
+    """The training loss of one minibatch of groups.
+
+    Args:
+        groups: normalised states, shape ``(B, horizon + H, d)``.
+        std: per-dimension std of the normalisation, shape ``(d,)``.
+        measure_latent: compute the latent term even when ``beta == 0``.
+    """
+    targets = windows_of(groups, model.window)  # (N + 1, B, d, H)
+    if targets.shape[0] != horizon + 1:
+        raise ValueError(f"groups of {groups.shape[1]} frames do not hold {horizon + 1} "
+                         f"windows of {model.window}")
+    out = model(targets[0], horizon)
+    err = ((out.prediction - targets) * std[:, None]).square().sum(2)  # (N + 1, B, H)
+    motion = err.mean(dim=(1, 2))  # (N + 1,)
+    weights = decay ** torch.arange(horizon + 1, dtype=groups.dtype, device=groups.device)
+    total = (weights * motion).sum()
+    if beta > 0 or measure_latent:
+        decoded = out.prediction.flatten(0, 1)
+        rebuilt = model.reencode_signal(decoded).view_as(out.signal)
+        latent = (rebuilt - out.signal).square().sum(2).mean(dim=(1, 2))  # (N + 1,)
+        if beta > 0:
+            total = total + beta * (weights * latent).sum()
+    else:
+        latent = torch.zeros_like(motion)
+    return LossTerms(total, motion.mean(), latent.mean())

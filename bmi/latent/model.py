@@ -1,0 +1,200 @@
+"""The periodic autoencoder of FLD, which SCAE shares (paper appendix, architecture table).
+
+A window of H normalised latent states ``x (B, d, H)`` is encoded by three same-padded
+convolutions (kernel H, BN + ELU after each) to ``z (B, c, H)``. An FFT of each channel
+gives frequency ``f``, amplitude ``a`` and offset ``b``; a per-channel Linear(H, 2) + BN
+and atan2 give the phase ``phi`` (in periods). The sinusoid
+``z_hat = a sin(2 pi (f T + phi)) + b`` over the window's time stamps T is decoded by
+three convolutions (BN + ELU after the first two) back to ``(B, d, H)``.
+
+Conventions: ``f`` is in Hz (FFT bin k of an H-sample window at step dt is k / (H dt));
+FLD uses the bin index k itself, which makes its phase advance f dt per step about 2 %
+off for H = 51. The last decoder layer has no BN or ELU, as in FLD's code (the paper's
+table lists them, but an ELU there would bound every normalised state below by -1).
+
+Every convolution runs through the FFT (``bmi.latent.fft_conv``): the same function as
+``nn.Conv1d``, several times faster on a CPU. ``decode_last`` decodes only the final
+state of each window, which is all the tracking environment uses.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from bmi.latent.fft_conv import conv1d_last, fft_conv1d, fft_size, weight_spectrum
+
+
+class LatentParams(NamedTuple):
+    """Latent parameters per channel. Each shape: ``(B, c)``."""
+
+    phase: torch.Tensor
+    frequency: torch.Tensor
+    amplitude: torch.Tensor
+    offset: torch.Tensor
+
+
+class ForwardResult(NamedTuple):
+    """Output of ``PeriodicAutoencoder.forward`` with ``horizon`` N."""
+
+    prediction: torch.Tensor  # (N + 1, B, d, H) decoded windows t .. t + N
+    latent: torch.Tensor  # (B, c, H) encoder output z_t
+    signal: torch.Tensor  # (N + 1, B, c, H) sinusoids z_hat'_{t+i} that were decoded
+    params: LatentParams  # at t
+
+
+def _conv(c_in: int, c_out: int, window: int) -> nn.Conv1d:
+    return nn.Conv1d(c_in, c_out, window, padding=(window - 1) // 2)
+
+
+class PeriodicAutoencoder(nn.Module):
+    """FLD/SCAE autoencoder with FFT convolutions.
+
+    Args:
+        state_dim: d, the state size (27).
+        window: H, the window length (odd; 51).
+        latent_channels: c (8).
+        encoder_channels: hidden sizes of the encoder ([64, 64]).
+        decoder_channels: hidden sizes of the decoder ([64, 64]).
+        dt: time step between frames in seconds (0.02).
+    """
+
+    def __init__(self, state_dim: int, window: int, latent_channels: int,
+                 encoder_channels: list[int] | tuple[int, ...],
+                 decoder_channels: list[int] | tuple[int, ...], dt: float) -> None:
+        super().__init__()
+        self.state_dim, self.window, self.latent_channels, self.dt = (
+            state_dim, window, latent_channels, dt)
+        enc = [state_dim, *encoder_channels, latent_channels]
+        dec = [latent_channels, *decoder_channels, state_dim]
+        self.encoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in zip(enc, enc[1:]))
+        self.encoder_norms = nn.ModuleList(nn.BatchNorm1d(o) for o in enc[1:])
+        self.phase_weight = nn.Parameter(torch.empty(latent_channels, 2, window))
+        self.phase_bias = nn.Parameter(torch.empty(latent_channels, 2))
+        self.phase_norm = nn.BatchNorm1d(2 * latent_channels)
+        self.decoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in zip(dec, dec[1:]))
+        self.decoder_norms = nn.ModuleList(nn.BatchNorm1d(o) for o in dec[1:-1])
+        bound = 1.0 / math.sqrt(window)  # nn.Linear's default initialisation
+        nn.init.uniform_(self.phase_weight, -bound, bound)
+        nn.init.uniform_(self.phase_bias, -bound, bound)
+        half = (window - 1) / 2
+        self.register_buffer("time", torch.linspace(-half * dt, half * dt, window),
+                             persistent=False)
+        self.register_buffer("freqs", torch.fft.rfftfreq(window, d=dt)[1:], persistent=False)
+        self._n_fft = fft_size(window, window)
+        self._decode_cache: tuple[tuple[int, ...], list] | None = None
+
+    # ------------------------------------------------------------------ encoder side
+    def encode(self, x: torch.Tensor, update_stats: bool = True) -> torch.Tensor:
+        """Conv encoder. Shape: ``(B, d, H) -> (B, c, H)``.
+
+        ``update_stats=False`` normalises with batch statistics in training mode without
+        updating the running averages (used when re-encoding decoded windows).
+        """
+        h = x
+        for conv, norm in zip(self.encoder_convs, self.encoder_norms):
+            h = fft_conv1d(h, conv.weight, conv.bias)
+            h = F.elu(_batch_norm(norm, h, update_stats))
+        return h
+
+    def latent_params(self, z: torch.Tensor, update_stats: bool = True) -> LatentParams:
+        """FFT parameters and phase of each channel. Shape: ``(B, c, H) -> 4 x (B, c)``."""
+        spectrum = torch.fft.rfft(z, dim=-1)
+        power = spectrum[..., 1:].abs().square()
+        total = power.sum(-1)
+        frequency = (power * self.freqs).sum(-1) / total.clamp_min(1e-12)
+        amplitude = 2.0 * total.sqrt() / self.window
+        offset = spectrum.real[..., 0] / self.window
+        shift = torch.einsum("bch,ckh->bck", z, self.phase_weight) + self.phase_bias
+        shift = _batch_norm(self.phase_norm, shift.flatten(1), update_stats).view_as(shift)
+        phase = torch.atan2(shift[..., 1], shift[..., 0]) / (2.0 * math.pi)
+        return LatentParams(phase, frequency, amplitude, offset)
+
+    def signal(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
+               offset: torch.Tensor) -> torch.Tensor:
+        """Sinusoidal latent reconstruction. Shape: ``4 x (..., c) -> (..., c, H)``."""
+        arg = frequency[..., None] * self.time + phase[..., None]
+        return amplitude[..., None] * torch.sin(2.0 * math.pi * arg) + offset[..., None]
+
+    # ------------------------------------------------------------------ decoder side
+    def decode(self, z: torch.Tensor) -> torch.Tensor:
+        """Conv decoder. Shape: ``(B, c, H) -> (B, d, H)``."""
+        h = z
+        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms):
+            h = F.elu(norm(fft_conv1d(h, conv.weight, conv.bias)))
+        last = self.decoder_convs[-1]
+        return fft_conv1d(h, last.weight, last.bias)
+
+    def decode_last(self, phase: torch.Tensor, frequency: torch.Tensor,
+                    amplitude: torch.Tensor, offset: torch.Tensor) -> torch.Tensor:
+        """Last state of each decoded window, normalised. Shape: ``4 x (B, c) -> (B, d)``.
+
+        In eval mode the decoder's batch norms are folded into the convolutions and only
+        the outputs the last state depends on are computed; without autograd the folded
+        weight spectra are cached until a parameter changes. In training mode this is
+        ``decode(...)[..., -1]``.
+        """
+        z = self.signal(phase, frequency, amplitude, offset)
+        if self.training:
+            return self.decode(z)[..., -1]
+        layers = self._folded_decoder()
+        h = z
+        for weight, bias, spectrum in layers[:-1]:
+            h = F.elu(fft_conv1d(h, weight, bias, spectrum))
+        weight, bias, _ = layers[-1]
+        return conv1d_last(h, weight, bias)
+
+    def _folded_decoder(self) -> list:
+        cacheable = not torch.is_grad_enabled()
+        key = tuple(t._version for t in (*self.decoder_convs.parameters(),
+                                         *self.decoder_norms.parameters(),
+                                         *self.decoder_norms.buffers()))
+        key = (*key, *(id(t) for t in self.decoder_convs.parameters()))
+        if cacheable and self._decode_cache is not None and self._decode_cache[0] == key:
+            return self._decode_cache[1]
+        layers = []
+        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms):
+            scale = norm.weight / torch.sqrt(norm.running_var + norm.eps)
+            weight = conv.weight * scale[:, None, None]
+            bias = (conv.bias - norm.running_mean) * scale + norm.bias
+            layers.append((weight, bias, weight_spectrum(weight, self._n_fft)))
+        last = self.decoder_convs[-1]
+        layers.append((last.weight, last.bias, None))
+        if cacheable:
+            self._decode_cache = (key, layers)
+        return layers
+
+    # ------------------------------------------------------------------ together
+    def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
+        """Encode window t and decode the predicted windows t .. t + horizon.
+
+        The phase of window t + i is ``phi + i f dt``; f, a, b are held (FLD's multi-step
+        prediction). Shape: ``x (B, d, H)``; see ``ForwardResult``.
+        """
+        z = self.encode(x)
+        params = self.latent_params(z)
+        steps = torch.arange(horizon + 1, device=x.device, dtype=x.dtype).view(-1, 1, 1)
+        phases = params.phase + params.frequency * self.dt * steps  # (N + 1, B, c)
+        signal = self.signal(phases, params.frequency.expand_as(phases),
+                             params.amplitude.expand_as(phases), params.offset.expand_as(phases))
+        pred = self.decode(signal.flatten(0, 1)).view(horizon + 1, *x.shape)
+        return ForwardResult(pred, z, signal, params)
+
+    def reencode_signal(self, windows: torch.Tensor) -> torch.Tensor:
+        """z_hat_bar: decoded windows encoded again and rebuilt as sinusoids.
+
+        Batch-norm running statistics are not updated by this pass.
+        Shape: ``(B, d, H) -> (B, c, H)``.
+        """
+        z = self.encode(windows, update_stats=False)
+        return self.signal(*self.latent_params(z, update_stats=False))
+
+
+def _batch_norm(norm: nn.BatchNorm1d, x: torch.Tensor, update_stats: bool) -> torch.Tensor:
+    if update_stats or not norm.training:
+        return norm(x)
+    return F.batch_norm(x, None, None, norm.weight, norm.bias, True, 0.0, norm.eps)

@@ -1,0 +1,96 @@
+"""A plain ``nn.Conv1d`` version of the autoencoder, laid out like FLD's code.
+
+It is the yardstick for ``PeriodicAutoencoder``: the benchmark (``benchmarks/latent.py``)
+times both, and the tests check that they compute the same function with the same
+weights (``PlainPeriodicAutoencoder.from_fast``). Nothing in the pipeline uses it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from bmi.latent.model import ForwardResult, LatentParams, PeriodicAutoencoder
+
+
+def _seq(channels: list[int], window: int, final_act: bool) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i, (c_in, c_out) in enumerate(zip(channels, channels[1:])):
+        layers.append(nn.Conv1d(c_in, c_out, window, padding=(window - 1) // 2))
+        if final_act or i < len(channels) - 2:
+            layers += [nn.BatchNorm1d(c_out), nn.ELU()]
+    return nn.Sequential(*layers)
+
+
+class PlainPeriodicAutoencoder(nn.Module):
+    """Same architecture and function as ``PeriodicAutoencoder``, with ``nn.Conv1d``."""
+
+    def __init__(self, state_dim: int, window: int, latent_channels: int,
+                 encoder_channels: list[int], decoder_channels: list[int], dt: float) -> None:
+        super().__init__()
+        self.window, self.latent_channels, self.dt = window, latent_channels, dt
+        self.encoder = _seq([state_dim, *encoder_channels, latent_channels], window, True)
+        self.phase_encoder = nn.ModuleList(
+            nn.Sequential(nn.Linear(window, 2), nn.BatchNorm1d(2)) for _ in range(latent_channels)
+        )
+        self.decoder = _seq([latent_channels, *decoder_channels, state_dim], window, False)
+        half = (window - 1) / 2
+        self.register_buffer("time", torch.linspace(-half * dt, half * dt, window))
+        self.register_buffer("freqs", torch.fft.rfftfreq(window, d=dt)[1:])
+
+    def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
+        z = self.encoder(x)
+        rfft = torch.fft.rfft(z, dim=2)
+        power = torch.square(rfft.abs()[:, :, 1:])
+        frequency = torch.sum(self.freqs * power, dim=2) / torch.sum(power, dim=2).clamp_min(1e-12)
+        amplitude = 2 * torch.sqrt(torch.sum(power, dim=2)) / self.window
+        offset = rfft.real[:, :, 0] / self.window
+        phase = torch.stack([
+            torch.atan2(s[:, 1], s[:, 0]) / (2 * math.pi)
+            for s in (enc(z[:, i, :]) for i, enc in enumerate(self.phase_encoder))
+        ], dim=1)
+        steps = torch.arange(horizon + 1, dtype=x.dtype).view(-1, 1, 1)
+        phases = phase.unsqueeze(0) + frequency.unsqueeze(0) * self.dt * steps
+        signal = amplitude[None, ..., None] * torch.sin(
+            2 * math.pi * (frequency[None, ..., None] * self.time + phases[..., None])
+        ) + offset[None, ..., None]
+        pred = self.decoder(signal.flatten(0, 1)).view(horizon + 1, *x.shape)
+        return ForwardResult(pred, z, signal, LatentParams(phase, frequency, amplitude, offset))
+
+    def decode_last(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
+                    offset: torch.Tensor) -> torch.Tensor:
+        """Decode whole windows and keep the last state. Shape: ``4 x (B, c) -> (B, d)``."""
+        arg = frequency[..., None] * self.time + phase[..., None]
+        signal = amplitude[..., None] * torch.sin(2 * math.pi * arg) + offset[..., None]
+        return self.decoder(signal)[..., -1]
+
+    @staticmethod
+    def from_fast(fast: PeriodicAutoencoder) -> PlainPeriodicAutoencoder:
+        """A plain model holding exact copies of ``fast``'s weights and BN statistics."""
+        enc = [c.out_channels for c in fast.encoder_convs]
+        dec = [c.out_channels for c in fast.decoder_convs]
+        plain = PlainPeriodicAutoencoder(fast.state_dim, fast.window, fast.latent_channels,
+                                         enc[:-1], dec[:-1], fast.dt)
+        convs = [m for m in plain.encoder if isinstance(m, nn.Conv1d)]
+        norms = [m for m in plain.encoder if isinstance(m, nn.BatchNorm1d)]
+        for dst, src in zip(convs + norms, [*fast.encoder_convs, *fast.encoder_norms]):
+            dst.load_state_dict(src.state_dict())
+        convs = [m for m in plain.decoder if isinstance(m, nn.Conv1d)]
+        norms = [m for m in plain.decoder if isinstance(m, nn.BatchNorm1d)]
+        for dst, src in zip(convs + norms, [*fast.decoder_convs, *fast.decoder_norms]):
+            dst.load_state_dict(src.state_dict())
+        with torch.no_grad():
+            for c, seq in enumerate(plain.phase_encoder):
+                linear, norm = seq[0], seq[1]
+                linear.weight.copy_(fast.phase_weight[c])
+                linear.bias.copy_(fast.phase_bias[c])
+                sl = slice(2 * c, 2 * c + 2)
+                norm.weight.copy_(fast.phase_norm.weight[sl])
+                norm.bias.copy_(fast.phase_norm.bias[sl])
+                norm.running_mean.copy_(fast.phase_norm.running_mean[sl])
+                norm.running_var.copy_(fast.phase_norm.running_var[sl])
+                norm.num_batches_tracked.copy_(fast.phase_norm.num_batches_tracked)
+        plain.train(fast.training)
+        return plain

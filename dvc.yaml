@@ -1,0 +1,94 @@
+# The BMI pipeline. Paths live here only; each stage script takes them as arguments.
+# Each stage depends on exactly the params keys and bmi/ folders it uses.
+stages:
+  fetch:
+    cmd: python pipeline/fetch.py --out data/raw/fld_mit_humanoid
+    deps:
+      - pipeline/fetch.py
+      - bmi/data/fetch.py
+      - bmi/data/synthetic.py
+    params:
+      - fetch
+    outs:
+      - data/raw/fld_mit_humanoid
+
+  prepare:
+    cmd: python pipeline/prepare.py --dataset data/raw/fld_mit_humanoid --out artifacts/prepare
+    deps:
+      - pipeline/prepare.py
+      - bmi/data
+      - bmi/robot/constants.py
+      - data/raw/fld_mit_humanoid
+      - data/raw/extra
+    params:
+      - prepare
+    outs:
+      - artifacts/prepare
+
+  train_latent:
+    matrix:
+      variant: [fld, scae]
+    cmd: >-
+      python pipeline/train_latent.py --variant ${item.variant}
+      --prepared artifacts/prepare --out artifacts/train_latent/${item.variant}
+    deps:
+      - pipeline/train_latent.py
+      - bmi/latent
+      - artifacts/prepare
+    params:
+      - train_latent.seed
+      - train_latent.device
+      - train_latent.model
+      - train_latent.horizon
+      - train_latent.decay
+      - train_latent.learning_rate
+      - train_latent.weight_decay
+      - train_latent.iterations
+      - train_latent.epochs
+      - train_latent.minibatches
+      - train_latent.samples_per_iteration
+      - train_latent.eval_stride
+      - train_latent.variants.${item.variant}
+    outs:
+      - artifacts/train_latent/${item.variant}/model.pt
+      - artifacts/train_latent/${item.variant}/config.yaml
+    metrics:
+      - artifacts/train_latent/${item.variant}/metrics.json:
+          cache: false
+    plots:
+      - artifacts/train_latent/${item.variant}/live/plots:
+          cache: false
+
+  build_buffer:
+    matrix:
+      variant: [fld, scae]
+    cmd: >-
+      python pipeline/build_buffer.py --model artifacts/train_latent/${item.variant}/model.pt
+      --prepared artifacts/prepare --out artifacts/build_buffer/${item.variant}
+    deps:
+      - pipeline/build_buffer.py
+      - bmi/latent
+      - artifacts/prepare
+      - artifacts/train_latent/${item.variant}/model.pt
+    params:
+      - build_buffer
+    outs:
+      - artifacts/build_buffer/${item.variant}
+
+plots:
+  - motion_reconstruction_error:
+      title: Motion reconstruction error (paper Fig. 3b)
+      x: step
+      y:
+        artifacts/train_latent/fld/live/plots/metrics/eval/motion_error.tsv: motion_error
+        artifacts/train_latent/scae/live/plots/metrics/eval/motion_error.tsv: motion_error
+  - latent_reconstruction_error:
+      title: Latent reconstruction error (paper Fig. 3a)
+      x: step
+      y:
+        artifacts/train_latent/fld/live/plots/metrics/eval/latent_error.tsv: latent_error
+        artifacts/train_latent/scae/live/plots/metrics/eval/latent_error.tsv: latent_error
+  - artifacts/build_buffer/fld/phase_circles.png
+  - artifacts/build_buffer/scae/phase_circles.png
+  - artifacts/build_buffer/fld/latent_manifold.png
+  - artifacts/build_buffer/scae/latent_manifold.png
