@@ -105,11 +105,11 @@ def read_params(path: str | Path) -> dict[str, Any]:
 
 
 def load_section(cls: type[T], path: str | Path, section: str) -> T:
-    """Load one section of a params file into its config class."""
-    data = read_params(path)
-    if section not in data:
-        raise BmiError(f"{path}: missing params section '{section}'")
-    return from_dict(cls, data[section], section)
+    """Load one section of a params file into its config class.
+
+    The whole file is validated first, so a typo anywhere is reported by any stage.
+    """
+    return validate_params(read_params(path), str(path))[section]
 
 
 def to_dict(config: Any) -> Any:
@@ -260,3 +260,23 @@ class BuildBufferConfig:
     def __post_init__(self) -> None:
         _require(self.stride >= 1, "params key 'build_buffer.stride' must be >= 1")
         _require(self.batch_size >= 1, "params key 'build_buffer.batch_size' must be >= 1")
+
+
+SECTIONS: dict[str, type] = {
+    "fetch": FetchConfig,
+    "prepare": PrepareConfig,
+    "train_latent": TrainLatentConfig,
+    "build_buffer": BuildBufferConfig,
+}
+"""Every params section and its config class."""
+
+
+def validate_params(data: dict[str, Any], source: str) -> dict[str, Any]:
+    """Check a whole params mapping: known sections only, each complete and well-typed."""
+    unknown = sorted(set(data) - set(SECTIONS))
+    if unknown:
+        raise BmiError(f"{source}: unknown params section '{unknown[0]}'")
+    missing = sorted(set(SECTIONS) - set(data))
+    if missing:
+        raise BmiError(f"{source}: missing params section '{missing[0]}'")
+    return {name: from_dict(cls, data[name], name) for name, cls in SECTIONS.items()}

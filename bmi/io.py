@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import json
 import os
 import pickle
 import shutil
 import tempfile
-import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -76,10 +76,16 @@ def write_yaml(path: str | Path, data: Any) -> None:
         tmp.write_text(yaml.safe_dump(data, sort_keys=False))
 
 
-def save_tensors(path: str | Path, data: dict[str, Any]) -> None:
-    """``torch.save`` a dict of tensors and plain values, atomically."""
+def save_tensors(path: str | Path, data: Any) -> None:
+    """``torch.save`` tensors and plain values, atomically and byte-reproducibly.
+
+    Saving to a buffer first keeps the archive's inner name fixed ("archive"); saving to
+    a path would embed the temporary file's random name, so equal data gave unequal files.
+    """
+    buffer = io.BytesIO()
+    torch.save(data, buffer)
     with atomic_path(path) as tmp:
-        torch.save(data, tmp)
+        tmp.write_bytes(buffer.getvalue())
 
 
 def load_tensors(path: str | Path, what: str = "file") -> Any:
@@ -101,7 +107,7 @@ def load_tensors(path: str | Path, what: str = "file") -> Any:
             f"{path}: refused to load: the {what} holds objects other than tensors "
             f"(a pickle that could run code is never loaded): {first}"
         ) from None
-    except (RuntimeError, EOFError, zipfile.BadZipFile, ValueError, OSError) as exc:
+    except Exception as exc:  # a malformed file can fail inside the unpickler in many ways
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise BmiError(f"{path}: not a readable torch file (truncated or corrupt?): {first}") \
             from None

@@ -83,6 +83,6 @@ def build_buffer(model: PeriodicAutoencoder, data: PreparedDataset, stride: int,
         chunks.append(model.latent_params(model.encode(windows)))
     params = LatentParams(*(torch.cat(p) for p in zip(*chunks)))
     frames = data.frames.iloc[starts.numpy()]
-    return LatentBuffer(params, torch.from_numpy(frames["motion_id"].to_numpy(np.int64)),
-                        torch.from_numpy(frames["trajectory"].to_numpy(np.int64)),
+    return LatentBuffer(params, torch.from_numpy(frames["motion_id"].to_numpy(np.int64).copy()),
+                        torch.from_numpy(frames["trajectory"].to_numpy(np.int64).copy()),
                         starts.to(torch.int64), data.motion_names, model_sha256)

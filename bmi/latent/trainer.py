@@ -106,7 +106,7 @@ def train_latent(data: PreparedDataset, cfg: TrainLatentConfig, beta: float,
                 terms.total.backward()
                 optimizer.step()
                 for key, value in zip(sums, terms):
-                    sums[key] += float(value)
+                    sums[key] += float(value.detach())
                 updates += 1
         train_s = time.perf_counter() - t0
         # ---- measure on the whole dataset
