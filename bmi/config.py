@@ -279,4 +279,7 @@ def validate_params(data: dict[str, Any], source: str) -> dict[str, Any]:
     missing = sorted(set(SECTIONS) - set(data))
     if missing:
         raise BmiError(f"{source}: missing params section '{missing[0]}'")
-    return {name: from_dict(cls, data[name], name) for name, cls in SECTIONS.items()}
+    try:
+        return {name: from_dict(cls, data[name], name) for name, cls in SECTIONS.items()}
+    except BmiError as exc:
+        raise BmiError(f"{source}: {exc}") from None

@@ -1,0 +1,141 @@
+"""The DVC pipeline on the smoke profile, in a temporary copy of the repository.
+
+Checks that stages rerun exactly when what they depend on changes, and that bad
+parameters stop a stage with one clear line and no artifact.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.conftest import ROOT
+
+pytestmark = pytest.mark.slow
+
+ALL_STAGES = {"fetch", "prepare", "train_latent@fld", "train_latent@scae", "build_buffer@fld",
+              "build_buffer@scae"}
+
+
+def _env() -> dict[str, str]:
+    bin_dir = str(Path(sys.executable).parent)
+    return {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}",
+            "DVC_NO_ANALYTICS": "1", "PYTHONPATH": "", "GIT_AUTHOR_NAME": "t",
+            "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
+
+
+def _sh(repo: Path, *cmd: str, check: bool = True) -> subprocess.CompletedProcess:
+    proc = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, env=_env())
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed:\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def _repro(repo: Path) -> set[str]:
+    out = _sh(repo, "dvc", "repro").stdout
+    return set(re.findall(r"Running stage '([^']+)'", out))
+
+
+def _edit(repo: Path, section: str, key: str, value: object) -> None:
+    path = repo / "params.yaml"
+    params = yaml.safe_load(path.read_text())
+    node = params[section]
+    *parents, last = key.split(".")
+    for k in parents:
+        node = node[k]
+    node[last] = value
+    path.write_text(yaml.safe_dump(params, sort_keys=False))
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory) -> Path:
+    """The working tree's tracked and untracked files, as a fresh git + DVC repository."""
+    dest = tmp_path_factory.mktemp("clone") / "repo"
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
+                           capture_output=True, text=True, check=True).stdout.split("\n")
+    for name in filter(None, files):
+        src = ROOT / name
+        if src.is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
+    shutil.copyfile(dest / "profiles" / "smoke.yaml", dest / "params.yaml")
+    _sh(dest, "git", "init", "-q")
+    _sh(dest, "git", "add", "-A")
+    _sh(dest, "git", "commit", "-qm", "smoke")
+    return dest
+
+
+def test_full_dag_then_noop(repo: Path) -> None:
+    assert _repro(repo) == ALL_STAGES
+    for variant in ("fld", "scae"):
+        assert (repo / f"artifacts/train_latent/{variant}/model.pt").is_file()
+        for name in ("buffer.pt", "stats.json", "phase_circles.png", "latent_manifold.png"):
+            assert (repo / f"artifacts/build_buffer/{variant}" / name).is_file()
+    assert _repro(repo) == set()
+    status = _sh(repo, "dvc", "status").stdout
+    assert "up to date" in status
+
+
+def test_scae_beta_reruns_only_the_scae_branch(repo: Path) -> None:
+    _repro(repo)
+    _edit(repo, "train_latent", "variants.scae.beta", 0.5)
+    assert _repro(repo) == {"train_latent@scae", "build_buffer@scae"}
+
+
+def test_prepare_param_reruns_everything_downstream(repo: Path) -> None:
+    _repro(repo)
+    _edit(repo, "prepare", "std_eps", 2.0e-6)
+    assert _repro(repo) == ALL_STAGES - {"fetch"}
+
+
+def test_plots_render_both_variants(repo: Path) -> None:
+    _repro(repo)
+    out = _sh(repo, "dvc", "plots", "show", "--json").stdout
+    assert "fld/live/plots/metrics/eval/latent_error.tsv" in out
+    assert "scae/live/plots/metrics/eval/latent_error.tsv" in out
+
+
+@pytest.mark.parametrize(("section", "key", "value", "message"), [
+    ("train_latent", "learning_rate", -1.0, "params key 'train_latent.learning_rate' must be > 0"),
+    ("train_latent", "lr", 1.0, "unknown params key 'train_latent.lr'"),
+])
+def test_bad_params_stop_with_one_line(repo: Path, section: str, key: str, value: object,
+                                       message: str) -> None:
+    _repro(repo)
+    saved = (repo / "params.yaml").read_text()
+    model = repo / "artifacts/train_latent/scae/model.pt"
+    try:
+        _edit(repo, section, key, value)
+        _edit(repo, "train_latent", "variants.scae.beta", 0.25)  # force a rerun
+        proc = _sh(repo, "python", "pipeline/train_latent.py", "--variant", "scae",
+                   "--prepared", "artifacts/prepare", "--out", "artifacts/train_latent/scae",
+                   check=False)
+        assert proc.returncode == 2
+        assert proc.stderr.strip() == f"error: params.yaml: {message}"
+        assert "Traceback" not in proc.stderr
+        assert not list(model.parent.glob(".*.part"))
+    finally:
+        (repo / "params.yaml").write_text(saved)
+
+
+def test_missing_params_key_fails_the_repro(repo: Path) -> None:
+    saved = (repo / "params.yaml").read_text()
+    params = yaml.safe_load(saved)
+    del params["build_buffer"]["stride"]
+    (repo / "params.yaml").write_text(yaml.safe_dump(params))
+    try:
+        proc = _sh(repo, "dvc", "repro", "build_buffer@fld", "--force", "--single-item",
+                   check=False)
+        assert proc.returncode != 0
+        assert "error: params.yaml: missing params key 'build_buffer.stride'" in proc.stdout \
+            + proc.stderr
+        assert "Traceback" not in proc.stdout + proc.stderr
+    finally:
+        (repo / "params.yaml").write_text(saved)
