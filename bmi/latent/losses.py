@@ -59,8 +59,7 @@ def multi_step_loss(model: PeriodicAutoencoder, groups: torch.Tensor, horizon: i
     weights = decay ** torch.arange(horizon + 1, dtype=groups.dtype, device=groups.device)
     total = (weights * motion).sum()
     if beta > 0 or measure_latent:
-        decoded = out.prediction.flatten(0, 1)
-        rebuilt = model.reencode_signal(decoded).view_as(out.signal)
+        rebuilt = model.reencode(out.prediction)
         latent = (rebuilt - out.signal).square().sum(2).mean(dim=(1, 2))  # (N + 1,)
         if beta > 0:
             total = total + beta * (weights * latent).sum()

@@ -12,9 +12,11 @@ FLD uses the bin index k itself, which makes its phase advance f dt per step abo
 off for H = 51. The last decoder layer has no BN or ELU, as in FLD's code (the paper's
 table lists them, but an ELU there would bound every normalised state below by -1).
 
-Every convolution runs through the FFT (``bmi.latent.fft_conv``): the same function as
-``nn.Conv1d``, several times faster on a CPU. ``decode_last`` decodes only the final
-state of each window, which is all the tracking environment uses.
+Every convolution is computed in the frequency domain as matrix products
+(``bmi.latent.dft_conv``): the same function as ``nn.Conv1d``, several times faster on
+a CPU. Internally activations are time-major, ``(H, B, C)``; the public methods take and
+return the channels-first shapes of ``nn.Conv1d``. ``decode_last`` decodes only the
+final state of each window, which is all the tracking environment uses.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from bmi.latent.fft_conv import conv1d_last, fft_conv1d, fft_size, weight_spectrum
+from bmi.latent.dft_conv import conv1d_last, dft_conv1d, kernel_spectrum
 
 
 class LatentParams(NamedTuple):
@@ -52,7 +54,7 @@ def _conv(c_in: int, c_out: int, window: int) -> nn.Conv1d:
 
 
 class PeriodicAutoencoder(nn.Module):
-    """FLD/SCAE autoencoder with FFT convolutions.
+    """FLD/SCAE autoencoder with frequency-domain convolutions.
 
     Args:
         state_dim: d, the state size (27).
@@ -85,49 +87,64 @@ class PeriodicAutoencoder(nn.Module):
         self.register_buffer("time", torch.linspace(-half * dt, half * dt, window),
                              persistent=False)
         self.register_buffer("freqs", torch.fft.rfftfreq(window, d=dt)[1:], persistent=False)
-        self._n_fft = fft_size(window, window)
         self._decode_cache: tuple[tuple[int, ...], list] | None = None
 
-    # ------------------------------------------------------------------ encoder side
+    # ------------------------------------------------------------------ time-major core
+    def _encode(self, x: torch.Tensor, update_stats: bool = True) -> torch.Tensor:
+        """Shape: ``(H, B, d) -> (H, B, c)``."""
+        h = x
+        for conv, norm in zip(self.encoder_convs, self.encoder_norms):
+            h = F.elu(_norm(norm, dft_conv1d(h, conv.weight, conv.bias), update_stats))
+        return h
+
+    def _params(self, z: torch.Tensor, update_stats: bool = True) -> LatentParams:
+        """Shape: ``(H, B, c) -> 4 x (B, c)``."""
+        spectrum = torch.fft.rfft(z, dim=0)
+        power = spectrum[1:].abs().square()
+        total = power.sum(0)
+        frequency = (power * self.freqs[:, None, None]).sum(0) / total.clamp_min(1e-12)
+        amplitude = 2.0 * total.sqrt() / self.window
+        offset = spectrum.real[0] / self.window
+        shift = torch.einsum("hbc,ckh->bck", z, self.phase_weight) + self.phase_bias
+        shift = _batch_norm(self.phase_norm, shift.flatten(1), update_stats).view_as(shift)
+        phase = torch.atan2(shift[..., 1], shift[..., 0]) / (2.0 * math.pi)
+        return LatentParams(phase, frequency, amplitude, offset)
+
+    def _signal(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
+                offset: torch.Tensor) -> torch.Tensor:
+        """Shape: ``4 x (..., c) -> (H, ..., c)``."""
+        time = self.time.view(-1, *([1] * phase.dim()))
+        return amplitude * torch.sin(2.0 * math.pi * (frequency * time + phase)) + offset
+
+    def _decode(self, z: torch.Tensor) -> torch.Tensor:
+        """Shape: ``(H, B, c) -> (H, B, d)``."""
+        h = z
+        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms):
+            h = F.elu(_norm(norm, dft_conv1d(h, conv.weight, conv.bias), True))
+        last = self.decoder_convs[-1]
+        return dft_conv1d(h, last.weight, last.bias)
+
+    # ------------------------------------------------------------------ public API
     def encode(self, x: torch.Tensor, update_stats: bool = True) -> torch.Tensor:
         """Conv encoder. Shape: ``(B, d, H) -> (B, c, H)``.
 
         ``update_stats=False`` normalises with batch statistics in training mode without
         updating the running averages (used when re-encoding decoded windows).
         """
-        h = x
-        for conv, norm in zip(self.encoder_convs, self.encoder_norms):
-            h = fft_conv1d(h, conv.weight, conv.bias)
-            h = F.elu(_batch_norm(norm, h, update_stats))
-        return h
+        return self._encode(x.permute(2, 0, 1), update_stats).permute(1, 2, 0)
 
     def latent_params(self, z: torch.Tensor, update_stats: bool = True) -> LatentParams:
         """FFT parameters and phase of each channel. Shape: ``(B, c, H) -> 4 x (B, c)``."""
-        spectrum = torch.fft.rfft(z, dim=-1)
-        power = spectrum[..., 1:].abs().square()
-        total = power.sum(-1)
-        frequency = (power * self.freqs).sum(-1) / total.clamp_min(1e-12)
-        amplitude = 2.0 * total.sqrt() / self.window
-        offset = spectrum.real[..., 0] / self.window
-        shift = torch.einsum("bch,ckh->bck", z, self.phase_weight) + self.phase_bias
-        shift = _batch_norm(self.phase_norm, shift.flatten(1), update_stats).view_as(shift)
-        phase = torch.atan2(shift[..., 1], shift[..., 0]) / (2.0 * math.pi)
-        return LatentParams(phase, frequency, amplitude, offset)
+        return self._params(z.permute(2, 0, 1), update_stats)
 
     def signal(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
                offset: torch.Tensor) -> torch.Tensor:
         """Sinusoidal latent reconstruction. Shape: ``4 x (..., c) -> (..., c, H)``."""
-        arg = frequency[..., None] * self.time + phase[..., None]
-        return amplitude[..., None] * torch.sin(2.0 * math.pi * arg) + offset[..., None]
+        return self._signal(phase, frequency, amplitude, offset).movedim(0, -1)
 
-    # ------------------------------------------------------------------ decoder side
     def decode(self, z: torch.Tensor) -> torch.Tensor:
         """Conv decoder. Shape: ``(B, c, H) -> (B, d, H)``."""
-        h = z
-        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms):
-            h = F.elu(norm(fft_conv1d(h, conv.weight, conv.bias)))
-        last = self.decoder_convs[-1]
-        return fft_conv1d(h, last.weight, last.bias)
+        return self._decode(z.permute(2, 0, 1)).permute(1, 2, 0)
 
     def decode_last(self, phase: torch.Tensor, frequency: torch.Tensor,
                     amplitude: torch.Tensor, offset: torch.Tensor) -> torch.Tensor:
@@ -135,25 +152,24 @@ class PeriodicAutoencoder(nn.Module):
 
         In eval mode the decoder's batch norms are folded into the convolutions and only
         the outputs the last state depends on are computed; without autograd the folded
-        weight spectra are cached until a parameter changes. In training mode this is
+        kernel spectra are cached until a parameter changes. In training mode this is
         ``decode(...)[..., -1]``.
         """
-        z = self.signal(phase, frequency, amplitude, offset)
+        z = self._signal(phase, frequency, amplitude, offset)  # (H, B, c)
         if self.training:
-            return self.decode(z)[..., -1]
+            return self._decode(z)[-1]
         layers = self._folded_decoder()
         h = z
         for weight, bias, spectrum in layers[:-1]:
-            h = F.elu(fft_conv1d(h, weight, bias, spectrum))
+            h = F.elu(dft_conv1d(h, weight, bias, spectrum))
         weight, bias, _ = layers[-1]
         return conv1d_last(h, weight, bias)
 
     def _folded_decoder(self) -> list:
         cacheable = not torch.is_grad_enabled()
-        key = tuple(t._version for t in (*self.decoder_convs.parameters(),
-                                         *self.decoder_norms.parameters(),
-                                         *self.decoder_norms.buffers()))
-        key = (*key, *(id(t) for t in self.decoder_convs.parameters()))
+        tensors = (*self.decoder_convs.parameters(), *self.decoder_norms.parameters(),
+                   *self.decoder_norms.buffers())
+        key = (*(t._version for t in tensors), *(id(t) for t in tensors))
         if cacheable and self._decode_cache is not None and self._decode_cache[0] == key:
             return self._decode_cache[1]
         layers = []
@@ -161,37 +177,47 @@ class PeriodicAutoencoder(nn.Module):
             scale = norm.weight / torch.sqrt(norm.running_var + norm.eps)
             weight = conv.weight * scale[:, None, None]
             bias = (conv.bias - norm.running_mean) * scale + norm.bias
-            layers.append((weight, bias, weight_spectrum(weight, self._n_fft)))
+            layers.append((weight, bias, kernel_spectrum(weight, self.window)))
         last = self.decoder_convs[-1]
         layers.append((last.weight, last.bias, None))
         if cacheable:
             self._decode_cache = (key, layers)
         return layers
 
-    # ------------------------------------------------------------------ together
     def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
         """Encode window t and decode the predicted windows t .. t + horizon.
 
         The phase of window t + i is ``phi + i f dt``; f, a, b are held (FLD's multi-step
-        prediction). Shape: ``x (B, d, H)``; see ``ForwardResult``.
+        prediction). Shape: ``x (B, d, H)``; see ``ForwardResult`` (whose tensors are
+        views of time-major results).
         """
-        z = self.encode(x)
-        params = self.latent_params(z)
+        batch = x.shape[0]
+        z = self._encode(x.permute(2, 0, 1))
+        params = self._params(z)
         steps = torch.arange(horizon + 1, device=x.device, dtype=x.dtype).view(-1, 1, 1)
         phases = params.phase + params.frequency * self.dt * steps  # (N + 1, B, c)
-        signal = self.signal(phases, params.frequency.expand_as(phases),
-                             params.amplitude.expand_as(phases), params.offset.expand_as(phases))
-        pred = self.decode(signal.flatten(0, 1)).view(horizon + 1, *x.shape)
-        return ForwardResult(pred, z, signal, params)
+        signal = self._signal(phases, params.frequency, params.amplitude, params.offset)
+        pred = self._decode(signal.reshape(self.window, (horizon + 1) * batch, -1))
+        pred = pred.view(self.window, horizon + 1, batch, self.state_dim)
+        return ForwardResult(pred.permute(1, 2, 3, 0), z.permute(1, 2, 0),
+                             signal.permute(1, 2, 3, 0), params)
 
-    def reencode_signal(self, windows: torch.Tensor) -> torch.Tensor:
+    def reencode(self, prediction: torch.Tensor) -> torch.Tensor:
         """z_hat_bar: decoded windows encoded again and rebuilt as sinusoids.
 
         Batch-norm running statistics are not updated by this pass.
-        Shape: ``(B, d, H) -> (B, c, H)``.
+        Shape: ``(N + 1, B, d, H) -> (N + 1, B, c, H)``.
         """
-        z = self.encode(windows, update_stats=False)
-        return self.signal(*self.latent_params(z, update_stats=False))
+        steps, batch = prediction.shape[:2]
+        windows = prediction.permute(3, 0, 1, 2).reshape(self.window, steps * batch, -1)
+        z = self._encode(windows, update_stats=False)
+        rebuilt = self._signal(*self._params(z, update_stats=False))  # (H, N+1 * B, c)
+        return rebuilt.view(self.window, steps, batch, -1).permute(1, 2, 3, 0)
+
+
+def _norm(norm: nn.BatchNorm1d, h: torch.Tensor, update_stats: bool) -> torch.Tensor:
+    """Batch norm of a time-major activation ``(H, B, C)`` (statistics over H and B)."""
+    return _batch_norm(norm, h.reshape(-1, h.shape[-1]), update_stats).view_as(h)
 
 
 def _batch_norm(norm: nn.BatchNorm1d, x: torch.Tensor, update_stats: bool) -> torch.Tensor:

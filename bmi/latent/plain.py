@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from bmi.latent.model import ForwardResult, LatentParams, PeriodicAutoencoder
@@ -22,6 +23,16 @@ def _seq(channels: list[int], window: int, final_act: bool) -> nn.Sequential:
         if final_act or i < len(channels) - 2:
             layers += [nn.BatchNorm1d(c_out), nn.ELU()]
     return nn.Sequential(*layers)
+
+
+def _no_stats(seq: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """Run ``seq``; in training mode its batch norms use batch statistics, unrecorded."""
+    for module in seq:
+        if isinstance(module, nn.BatchNorm1d) and module.training:
+            x = F.batch_norm(x, None, None, module.weight, module.bias, True, 0.0, module.eps)
+        else:
+            x = module(x)
+    return x
 
 
 class PlainPeriodicAutoencoder(nn.Module):
@@ -65,6 +76,26 @@ class PlainPeriodicAutoencoder(nn.Module):
         arg = frequency[..., None] * self.time + phase[..., None]
         signal = amplitude[..., None] * torch.sin(2 * math.pi * arg) + offset[..., None]
         return self.decoder(signal)[..., -1]
+
+    def reencode(self, prediction: torch.Tensor) -> torch.Tensor:
+        """Decoded windows encoded again and rebuilt as sinusoids, without updating BN stats.
+
+        Shape: ``(N + 1, B, d, H) -> (N + 1, B, c, H)``.
+        """
+        steps, batch = prediction.shape[:2]
+        z = _no_stats(self.encoder, prediction.flatten(0, 1))
+        rfft = torch.fft.rfft(z, dim=2)
+        power = torch.square(rfft.abs()[:, :, 1:])
+        frequency = torch.sum(self.freqs * power, dim=2) / torch.sum(power, dim=2).clamp_min(1e-12)
+        amplitude = 2 * torch.sqrt(torch.sum(power, dim=2)) / self.window
+        offset = rfft.real[:, :, 0] / self.window
+        phase = torch.stack([
+            torch.atan2(s[:, 1], s[:, 0]) / (2 * math.pi)
+            for s in (_no_stats(enc, z[:, i, :]) for i, enc in enumerate(self.phase_encoder))
+        ], dim=1)
+        signal = amplitude[..., None] * torch.sin(
+            2 * math.pi * (frequency[..., None] * self.time + phase[..., None])) + offset[..., None]
+        return signal.view(steps, batch, *signal.shape[1:])
 
     @staticmethod
     def from_fast(fast: PeriodicAutoencoder) -> PlainPeriodicAutoencoder:

@@ -23,9 +23,9 @@ class _Stub:
                              torch.zeros(horizon + 1, b, 1, 2),
                              LatentParams(zeros, zeros, zeros, zeros))
 
-    def reencode_signal(self, windows: torch.Tensor) -> torch.Tensor:
+    def reencode(self, prediction: torch.Tensor) -> torch.Tensor:
         self.reencoded += 1
-        return torch.ones(windows.shape[0], 1, 2)
+        return torch.ones(*prediction.shape[:2], 1, 2)
 
 
 GROUPS = torch.tensor([[[1.0, 0.0], [0.0, 2.0], [1.0, 1.0]]])  # (B=1, N + H = 3, d=2)
@@ -52,7 +52,7 @@ def test_beta_zero_is_exactly_the_fld_loss(monkeypatch) -> None:
     model = PeriodicAutoencoder(27, 51, 8, [16, 16], [16, 16], 0.02)
     groups, std = torch.randn(4, 51 + 3, 27), torch.rand(27) + 0.5
     calls = []
-    monkeypatch.setattr(model, "reencode_signal", lambda w: calls.append(w) or w)
+    monkeypatch.setattr(model, "reencode", lambda w: calls.append(w) or w)
     torch.manual_seed(1)
     terms = multi_step_loss(model, groups, horizon=3, decay=0.9, beta=0.0, std=std)
     assert calls == []  # FLD neither computes nor optimises the latent term

@@ -4,7 +4,11 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from bmi.latent.fft_conv import conv1d_last, fft_conv1d, fft_size
+from bmi.latent.dft_conv import conv1d_last, dft_conv1d, dft_size
+
+
+def tm(x: torch.Tensor) -> torch.Tensor:
+    return x.permute(2, 0, 1)
 
 
 @pytest.mark.parametrize(("c_in", "c_out", "length"), [(3, 5, 11), (8, 16, 51), (27, 4, 7)])
@@ -13,7 +17,8 @@ def test_equals_conv1d_forward_and_backward(c_in: int, c_out: int, length: int) 
     x = torch.randn(4, c_in, length, dtype=torch.float64, requires_grad=True)
     w = torch.randn(c_out, c_in, length, dtype=torch.float64, requires_grad=True)
     b = torch.randn(c_out, dtype=torch.float64, requires_grad=True)
-    fast, ref = fft_conv1d(x, w, b), F.conv1d(x, w, b, padding=(length - 1) // 2)
+    fast = dft_conv1d(tm(x), w, b).permute(1, 2, 0)
+    ref = F.conv1d(x, w, b, padding=(length - 1) // 2)
     assert torch.allclose(fast, ref, atol=1e-10)
     g = torch.randn_like(ref)
     for a, r in zip(torch.autograd.grad(fast, (x, w, b), g), torch.autograd.grad(ref, (x, w, b), g)):
@@ -22,24 +27,24 @@ def test_equals_conv1d_forward_and_backward(c_in: int, c_out: int, length: int) 
 
 def test_gradcheck() -> None:
     torch.manual_seed(1)
-    args = (torch.randn(2, 3, 9, dtype=torch.float64, requires_grad=True),
+    args = (torch.randn(9, 2, 3, dtype=torch.float64, requires_grad=True),
             torch.randn(4, 3, 9, dtype=torch.float64, requires_grad=True),
             torch.randn(4, dtype=torch.float64, requires_grad=True))
-    assert torch.autograd.gradcheck(lambda x, w, b: fft_conv1d(x, w, b), args)
+    assert torch.autograd.gradcheck(dft_conv1d, args)
 
 
-def test_fft_size_avoids_aliasing() -> None:
-    assert fft_size(51, 51) == 80  # needs >= 76
-    assert fft_size(9, 9) >= 13
+def test_dft_size_avoids_aliasing() -> None:
+    assert dft_size(51, 51) == 80  # needs >= 76
+    assert dft_size(9, 9) >= 13
 
 
 def test_conv1d_last_is_the_last_column() -> None:
     torch.manual_seed(2)
     x, w, b = torch.randn(5, 6, 51), torch.randn(7, 6, 51), torch.randn(7)
     full = F.conv1d(x, w, b, padding=25)
-    assert torch.allclose(conv1d_last(x, w, b), full[..., -1], atol=1e-4)
+    assert torch.allclose(conv1d_last(tm(x), w, b), full[..., -1], atol=1e-4)
 
 
 def test_even_kernel_is_refused() -> None:
     with pytest.raises(ValueError, match="odd kernel"):
-        fft_conv1d(torch.randn(1, 1, 4), torch.randn(1, 1, 4), None)
+        dft_conv1d(torch.randn(4, 1, 1), torch.randn(1, 1, 4), None)

@@ -1,0 +1,101 @@
+"""'Same' 1-D convolution as matrix products in the frequency domain, equal to ``nn.Conv1d``.
+
+The autoencoder's convolutions have kernel size K equal to the window length L (51)
+and zero padding P = (K - 1) / 2, so every output sees almost the whole window: a direct
+convolution costs C_out * C_in * L * K multiply-adds. In the frequency domain of a DFT of
+size M >= L + P (80 for L = K = 51) the circular convolution equals the linear one on
+every output position, and the channel mixing is one complex C_in x C_out product per
+frequency bin: about 4 * C_out * C_in * (M / 2 + 1) multiply-adds, 16x fewer for L = 51.
+
+Activations are kept **time-major**, ``(L, B, C)``. Then the forward DFT of every
+channel of every window is a matrix product ``D (F, L) @ x (L, B * C)`` (real and
+imaginary parts), the
+mixing is four batched products over the F bins, and the inverse DFT (cropped to the L
+outputs) is two more matrix products. Everything is a GEMM: no FFT calls, no layout
+copies, and autograd's backward of a GEMM is GEMMs again. On a 2-core CPU this trains
+about 4x and decodes about 6x faster than ``nn.Conv1d`` (``benchmarks/latent.py``).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import torch
+
+_FAST_SIZES = sorted(
+    2**a * 3**b * 5**c for a in range(12) for b in range(7) for c in range(5)
+    if 2**a * 3**b * 5**c <= 1 << 14
+)
+
+
+def dft_size(length: int, kernel: int) -> int:
+    """Smallest 5-smooth DFT size at which the circular convolution does not alias."""
+    need = length + (kernel - 1) // 2
+    return next(n for n in _FAST_SIZES if n >= need)
+
+
+@functools.lru_cache(maxsize=32)
+def _matrices(length: int, kernel: int, dtype: torch.dtype, device: str
+              ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Forward DFT ``D_r, D_i (F, L)`` and cropped inverse ``E_r, E_i (L, F)``."""
+    m, pad = dft_size(length, kernel), (kernel - 1) // 2
+    bins = m // 2 + 1
+    f = torch.arange(bins, dtype=torch.float64)
+    angle = 2 * math.pi * f[:, None] * torch.arange(length, dtype=torch.float64) / m
+    fwd_r, fwd_i = torch.cos(angle), -torch.sin(angle)
+    weight = torch.full((bins,), 2.0, dtype=torch.float64)  # Hermitian symmetry
+    weight[0] = 1.0
+    if m % 2 == 0:
+        weight[-1] = 1.0
+    angle = 2 * math.pi * (torch.arange(length, dtype=torch.float64)[:, None] + pad) * f / m
+    inv_r, inv_i = weight * torch.cos(angle) / m, -weight * torch.sin(angle) / m
+    return tuple(t.to(dtype=dtype, device=device).contiguous()  # type: ignore[return-value]
+                 for t in (fwd_r, fwd_i, inv_r, inv_i))
+
+
+def kernel_spectrum(weight: torch.Tensor, length: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Real and imaginary spectra of a Conv1d weight for windows of ``length``.
+
+    Shape: ``(C_out, C_in, K) -> 2 x (F, C_in, C_out)``. Differentiable.
+    """
+    m = dft_size(length, weight.shape[-1])
+    spec = torch.fft.rfft(weight.flip(-1), n=m).permute(2, 1, 0)
+    return spec.real.contiguous(), spec.imag.contiguous()
+
+
+def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
+               spectrum: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
+    """``F.conv1d(x, weight, bias, padding=(K - 1) // 2)`` in time-major layout.
+
+    Shape: ``x (L, B, C_in)``, ``weight (C_out, C_in, K)`` (odd K) -> ``(L, B, C_out)``.
+    ``spectrum`` may pass a precomputed ``kernel_spectrum(weight, L)``.
+    """
+    length, batch, c_in = x.shape
+    kernel, c_out = weight.shape[-1], weight.shape[0]
+    if kernel % 2 != 1:
+        raise ValueError("dft_conv1d needs an odd kernel size")
+    fwd_r, fwd_i, inv_r, inv_i = _matrices(length, kernel, x.dtype, str(x.device))
+    s_r, s_i = spectrum if spectrum is not None else kernel_spectrum(weight, length)
+    bins = s_r.shape[0]
+    flat = x.reshape(length, batch * c_in)
+    x_r = (fwd_r @ flat).view(bins, batch, c_in)  # two products, not one split in two:
+    x_i = (fwd_i @ flat).view(bins, batch, c_in)  # the split's backward zero-fills and copies
+    y_r = torch.baddbmm(torch.bmm(x_r, s_r), x_i, s_i, alpha=-1.0)  # Re(X S)
+    y_i = torch.baddbmm(torch.bmm(x_r, s_i), x_i, s_r)  # Im(X S)
+    y = torch.addmm(inv_r @ y_r.view(bins, batch * c_out), inv_i, y_i.view(bins, batch * c_out))
+    y = y.view(length, batch, c_out)
+    return y if bias is None else y + bias
+
+
+def conv1d_last(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
+    """Only the last output position of the same-padded convolution, time-major input.
+
+    Output t = L - 1 sees inputs L - 1 - P .. L - 1 through kernel taps 0 .. P.
+    Shape: ``x (L, B, C_in)``, ``weight (C_out, C_in, K)`` -> ``(B, C_out)``.
+    """
+    pad = (weight.shape[-1] - 1) // 2
+    tail = x[x.shape[0] - 1 - pad:].permute(1, 0, 2).reshape(x.shape[1], -1)  # (B, (P+1) C_in)
+    taps = weight[..., : pad + 1].permute(2, 1, 0).reshape(-1, weight.shape[0])
+    y = tail @ taps
+    return y if bias is None else y + bias
