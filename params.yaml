@@ -31,11 +31,11 @@ train_latent:
   decay: 1.0                    # alpha
   learning_rate: 1.0e-4
   weight_decay: 5.0e-4
-  iterations: 40
+  iterations: 60
   epochs: 1
   minibatches: 4
   samples_per_iteration: 1024   # groups drawn per iteration (0 = all)
-  eval_stride: 20               # error measured on every 20th group of every trajectory
+  eval_stride: 40               # errors measured on every 40th group of every trajectory
   variants:
     fld: {beta: 0.0}
     scae: {beta: 1.0}

@@ -3,11 +3,12 @@
 Prints one JSON object: training windows/s (one Adam step of the SCAE loss, beta = 1,
 multi-step horizon N) and decoded windows/s (last state of each window, eval mode) for
 ``PeriodicAutoencoder`` and for ``PlainPeriodicAutoencoder`` (FLD's layout, nn.Conv1d),
-both holding the same weights; their ratios; and ``max_rel_diff``, the largest
+both holding the same weights, in one process with the allocator setting the pipeline
+uses (``bmi.perf.tune_allocator``); their ratios; and ``max_rel_diff``, the largest
 ``max|fast - plain| / max|plain|`` over the compared outputs (training-mode prediction,
 loss, and eval-mode decoded states).
 
-    python benchmarks/latent.py --json            # batch 256, N = 50 (about 3 minutes)
+    python benchmarks/latent.py --json            # batch 256, N = 50 (about 4 minutes)
     python benchmarks/latent.py --json --check    # exit 1 unless >= 3x, >= 5x, <= 1e-4
 """
 
@@ -24,6 +25,7 @@ import torch
 from bmi.latent.losses import multi_step_loss
 from bmi.latent.model import PeriodicAutoencoder
 from bmi.latent.plain import PlainPeriodicAutoencoder
+from bmi.perf import tune_allocator
 
 TARGETS = {"train_speedup": 3.0, "decode_speedup": 5.0, "max_rel_diff": 1e-4}
 
@@ -32,32 +34,42 @@ def _rel(a: torch.Tensor, b: torch.Tensor) -> float:
     return float((a.detach() - b.detach()).abs().max() / b.detach().abs().max())
 
 
-def _time_train(model: torch.nn.Module, groups: torch.Tensor, horizon: int, steps: int) -> float:
-    """Median seconds of one training step (after one warm-up step)."""
-    optimizer = torch.optim.Adam(model.parameters(), lr=1e-4)
+def _time_train(models: list[torch.nn.Module], groups: torch.Tensor, horizon: int,
+                steps: int) -> list[float]:
+    """Median seconds of one training step of each model (after one warm-up step each).
+
+    The models' steps are interleaved (A B A B ...), so that a noisy machine slows both
+    alike and the ratio stays meaningful.
+    """
+    optimizers = [torch.optim.Adam(m.parameters(), lr=1e-4) for m in models]
     std = torch.ones(groups.shape[-1])
-    times = []
+    times: list[list[float]] = [[] for _ in models]
     for i in range(steps + 1):
-        start = time.perf_counter()
-        loss = multi_step_loss(model, groups, horizon, 1.0, 1.0, std).total  # type: ignore[arg-type]
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        if i:
-            times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for model, optimizer, log in zip(models, optimizers, times, strict=True):
+            start = time.perf_counter()
+            loss = multi_step_loss(model, groups, horizon, 1.0, 1.0, std).total  # type: ignore[arg-type]
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            if i:
+                log.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 @torch.no_grad()
-def _time_decode(model: torch.nn.Module, params: list[torch.Tensor], repeats: int) -> float:
-    model.eval()
-    model.decode_last(*params)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
+def _time_decode(models: list[torch.nn.Module], params: list[torch.Tensor],
+                 repeats: int) -> list[float]:
+    """Median seconds of one ``decode_last`` call of each model, interleaved."""
+    for model in models:
+        model.eval()
         model.decode_last(*params)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    times: list[list[float]] = [[] for _ in models]
+    for _ in range(repeats):
+        for model, log in zip(models, times, strict=True):
+            start = time.perf_counter()
+            model.decode_last(*params)
+            log.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 def run(batch: int, horizon: int, train_steps: int, decode_repeats: int) -> dict[str, float]:
@@ -81,12 +93,10 @@ def run(batch: int, horizon: int, train_steps: int, decode_repeats: int) -> dict
     with torch.no_grad():
         diffs["decode"] = _rel(fast.decode_last(*latent), plain.decode_last(*latent))
     # ---- speed
-    decode_fast = _time_decode(fast, latent, decode_repeats)
-    decode_plain = _time_decode(plain, latent, decode_repeats)
+    decode_fast, decode_plain = _time_decode([fast, plain], latent, decode_repeats)
     fast.train()
     plain.train()
-    train_fast = _time_train(fast, groups, horizon, train_steps)
-    train_plain = _time_train(plain, groups, horizon, train_steps)
+    train_fast, train_plain = _time_train([fast, plain], groups, horizon, train_steps)
     result = {
         "batch": batch, "horizon": horizon, "threads": torch.get_num_threads(),
         "train_windows_per_s": batch / train_fast,
@@ -96,7 +106,8 @@ def run(batch: int, horizon: int, train_steps: int, decode_repeats: int) -> dict
         "max_rel_diff": max(diffs.values()),
         "rel_diff": diffs,
     }
-    result["train_speedup"] = result["train_windows_per_s"] / result["train_windows_per_s_reference"]
+    result["train_speedup"] = (result["train_windows_per_s"]
+                               / result["train_windows_per_s_reference"])
     result["decode_speedup"] = result["decode_per_s"] / result["decode_per_s_reference"]
     result["targets_met"] = (result["train_speedup"] >= TARGETS["train_speedup"]
                              and result["decode_speedup"] >= TARGETS["decode_speedup"]
@@ -110,11 +121,13 @@ def main() -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--batch", type=int, default=256)
     p.add_argument("--horizon", type=int, default=50)
-    p.add_argument("--train-steps", type=int, default=2, help="timed steps (after a warm-up)")
+    p.add_argument("--train-steps", type=int, default=3, help="timed steps (after a warm-up)")
     p.add_argument("--decode-repeats", type=int, default=30)
     p.add_argument("--check", action="store_true", help=f"exit 1 unless targets {TARGETS}")
     args = p.parse_args()
+    tuned = tune_allocator()  # the process-wide setting the stages use, for both models
     result = run(args.batch, args.horizon, args.train_steps, args.decode_repeats)
+    result["allocator_tuned"] = tuned
     if args.json:
         print(json.dumps(result, indent=1))
     else:

@@ -13,6 +13,7 @@ from bmi.errors import BmiError
 from bmi.io import write_json, write_yaml
 from bmi.latent.checkpoint import save_latent_model
 from bmi.latent.trainer import train_latent
+from bmi.perf import tune_allocator
 from bmi.stage import parser, run
 
 
@@ -28,6 +29,7 @@ def main(argv: list[str] | None = None) -> None:
                        f"'train_latent.variants' has {sorted(cfg.variants)}")
     beta = cfg.variants[args.variant].beta
     data = PreparedDataset.load(args.prepared)
+    tune_allocator()
     resolved = {k: v for k, v in to_dict(cfg).items() if k != "variants"}
     resolved.update(variant=args.variant, beta=beta)
 

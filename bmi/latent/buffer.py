@@ -81,7 +81,7 @@ def build_buffer(model: PeriodicAutoencoder, data: PreparedDataset, stride: int,
     for chunk in torch.split(starts, batch_size):
         windows = gather_groups(states, chunk, model.window).transpose(1, 2)  # (B, d, H)
         chunks.append(model.latent_params(model.encode(windows)))
-    params = LatentParams(*(torch.cat(p) for p in zip(*chunks)))
+    params = LatentParams(*(torch.cat(p) for p in zip(*chunks, strict=True)))
     frames = data.frames.iloc[starts.numpy()]
     return LatentBuffer(params, torch.from_numpy(frames["motion_id"].to_numpy(np.int64).copy()),
                         torch.from_numpy(frames["trajectory"].to_numpy(np.int64).copy()),

@@ -3,9 +3,9 @@
 The autoencoder's convolutions have kernel size K equal to the window length L (51)
 and zero padding P = (K - 1) / 2, so every output sees almost the whole window: a direct
 convolution costs C_out * C_in * L * K multiply-adds. In the frequency domain of a DFT of
-size M >= L + P (80 for L = K = 51) the circular convolution equals the linear one on
+size M >= L + P (76 for L = K = 51) the circular convolution equals the linear one on
 every output position, and the channel mixing is one complex C_in x C_out product per
-frequency bin: about 4 * C_out * C_in * (M / 2 + 1) multiply-adds, 16x fewer for L = 51.
+frequency bin: about 4 * C_out * C_in * (M / 2 + 1) multiply-adds, 17x fewer for L = 51.
 
 Activations are kept **time-major**, ``(L, B, C)``. Then the forward DFT of every
 channel of every window is a matrix product ``D (F, L) @ x (L, B * C)`` (real and
@@ -23,16 +23,13 @@ import math
 
 import torch
 
-_FAST_SIZES = sorted(
-    2**a * 3**b * 5**c for a in range(12) for b in range(7) for c in range(5)
-    if 2**a * 3**b * 5**c <= 1 << 14
-)
-
 
 def dft_size(length: int, kernel: int) -> int:
-    """Smallest 5-smooth DFT size at which the circular convolution does not alias."""
-    need = length + (kernel - 1) // 2
-    return next(n for n in _FAST_SIZES if n >= need)
+    """Smallest DFT size at which the circular convolution does not alias: L + P.
+
+    The DFTs are matrix products, so any size is as fast as any other.
+    """
+    return length + (kernel - 1) // 2
 
 
 @functools.lru_cache(maxsize=32)
@@ -83,9 +80,10 @@ def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     x_i = (fwd_i @ flat).view(bins, batch, c_in)  # the split's backward zero-fills and copies
     y_r = torch.baddbmm(torch.bmm(x_r, s_r), x_i, s_i, alpha=-1.0)  # Re(X S)
     y_i = torch.baddbmm(torch.bmm(x_r, s_i), x_i, s_r)  # Im(X S)
+    if bias is not None:  # a constant lives in the DC bin alone: B * C adds, not L * B * C
+        y_r[0] += bias * (length + (kernel - 1) // 2)
     y = torch.addmm(inv_r @ y_r.view(bins, batch * c_out), inv_i, y_i.view(bins, batch * c_out))
-    y = y.view(length, batch, c_out)
-    return y if bias is None else y + bias
+    return y.view(length, batch, c_out)
 
 
 def conv1d_last(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:

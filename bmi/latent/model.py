@@ -21,6 +21,7 @@ final state of each window, which is all the tracking environment uses.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import NamedTuple
 
@@ -73,12 +74,12 @@ class PeriodicAutoencoder(nn.Module):
             state_dim, window, latent_channels, dt)
         enc = [state_dim, *encoder_channels, latent_channels]
         dec = [latent_channels, *decoder_channels, state_dim]
-        self.encoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in zip(enc, enc[1:]))
+        self.encoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in itertools.pairwise(enc))
         self.encoder_norms = nn.ModuleList(nn.BatchNorm1d(o) for o in enc[1:])
         self.phase_weight = nn.Parameter(torch.empty(latent_channels, 2, window))
         self.phase_bias = nn.Parameter(torch.empty(latent_channels, 2))
         self.phase_norm = nn.BatchNorm1d(2 * latent_channels)
-        self.decoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in zip(dec, dec[1:]))
+        self.decoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in itertools.pairwise(dec))
         self.decoder_norms = nn.ModuleList(nn.BatchNorm1d(o) for o in dec[1:-1])
         bound = 1.0 / math.sqrt(window)  # nn.Linear's default initialisation
         nn.init.uniform_(self.phase_weight, -bound, bound)
@@ -93,7 +94,7 @@ class PeriodicAutoencoder(nn.Module):
     def _encode(self, x: torch.Tensor, update_stats: bool = True) -> torch.Tensor:
         """Shape: ``(H, B, d) -> (H, B, c)``."""
         h = x
-        for conv, norm in zip(self.encoder_convs, self.encoder_norms):
+        for conv, norm in zip(self.encoder_convs, self.encoder_norms, strict=True):
             h = F.elu(_norm(norm, dft_conv1d(h, conv.weight, conv.bias), update_stats))
         return h
 
@@ -119,7 +120,7 @@ class PeriodicAutoencoder(nn.Module):
     def _decode(self, z: torch.Tensor) -> torch.Tensor:
         """Shape: ``(H, B, c) -> (H, B, d)``."""
         h = z
-        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms):
+        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms, strict=True):
             h = F.elu(_norm(norm, dft_conv1d(h, conv.weight, conv.bias), True))
         last = self.decoder_convs[-1]
         return dft_conv1d(h, last.weight, last.bias)
@@ -173,7 +174,7 @@ class PeriodicAutoencoder(nn.Module):
         if cacheable and self._decode_cache is not None and self._decode_cache[0] == key:
             return self._decode_cache[1]
         layers = []
-        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms):
+        for conv, norm in zip(self.decoder_convs[:-1], self.decoder_norms, strict=True):
             scale = norm.weight / torch.sqrt(norm.running_var + norm.eps)
             weight = conv.weight * scale[:, None, None]
             bias = (conv.bias - norm.running_mean) * scale + norm.bias

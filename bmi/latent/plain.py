@@ -7,6 +7,7 @@ weights (``PlainPeriodicAutoencoder.from_fast``). Nothing in the pipeline uses i
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import torch
@@ -18,7 +19,7 @@ from bmi.latent.model import ForwardResult, LatentParams, PeriodicAutoencoder
 
 def _seq(channels: list[int], window: int, final_act: bool) -> nn.Sequential:
     layers: list[nn.Module] = []
-    for i, (c_in, c_out) in enumerate(zip(channels, channels[1:])):
+    for i, (c_in, c_out) in enumerate(itertools.pairwise(channels)):
         layers.append(nn.Conv1d(c_in, c_out, window, padding=(window - 1) // 2))
         if final_act or i < len(channels) - 2:
             layers += [nn.BatchNorm1d(c_out), nn.ELU()]
@@ -106,11 +107,11 @@ class PlainPeriodicAutoencoder(nn.Module):
                                          enc[:-1], dec[:-1], fast.dt)
         convs = [m for m in plain.encoder if isinstance(m, nn.Conv1d)]
         norms = [m for m in plain.encoder if isinstance(m, nn.BatchNorm1d)]
-        for dst, src in zip(convs + norms, [*fast.encoder_convs, *fast.encoder_norms]):
+        for dst, src in zip(convs + norms, [*fast.encoder_convs, *fast.encoder_norms], strict=True):
             dst.load_state_dict(src.state_dict())
         convs = [m for m in plain.decoder if isinstance(m, nn.Conv1d)]
         norms = [m for m in plain.decoder if isinstance(m, nn.BatchNorm1d)]
-        for dst, src in zip(convs + norms, [*fast.decoder_convs, *fast.decoder_norms]):
+        for dst, src in zip(convs + norms, [*fast.decoder_convs, *fast.decoder_norms], strict=True):
             dst.load_state_dict(src.state_dict())
         with torch.no_grad():
             for c, seq in enumerate(plain.phase_encoder):

@@ -8,11 +8,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from bmi.io import atomic_path  # noqa: E402
-from bmi.latent.buffer import LatentBuffer  # noqa: E402
+from bmi.io import atomic_path
+from bmi.latent.buffer import LatentBuffer
 
 
 def _pca2(x: np.ndarray) -> np.ndarray:
@@ -70,7 +70,7 @@ def latent_manifold(buffer: LatentBuffer, windows: np.ndarray, path: Path, title
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
     cmap = plt.get_cmap("tab20")
     motion_id, trajectory = buffer.motion_id.numpy(), buffer.trajectory.numpy()
-    for ax, (name, xy) in zip(axes, panels):
+    for ax, (name, xy) in zip(axes, panels, strict=True):
         for m, motion in enumerate(buffer.motion_names):
             sel = np.flatnonzero((motion_id == m) & (trajectory == trajectory[motion_id == m][0]))
             pts = xy[sel]

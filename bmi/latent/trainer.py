@@ -100,12 +100,12 @@ def train_latent(data: PreparedDataset, cfg: TrainLatentConfig, beta: float,
                 batch = gather_groups(states, train_starts[batch_idx], length)
                 terms = multi_step_loss(model, batch, cfg.horizon, cfg.decay, beta, std)
                 if not torch.isfinite(terms.total):
-                    raise BmiError(f"train_latent: loss became {float(terms.total)} at "
+                    raise BmiError(f"train_latent: loss became {float(terms.total.detach())} at "
                                    f"iteration {iteration}; lower the learning rate")
                 optimizer.zero_grad(set_to_none=True)
                 terms.total.backward()
                 optimizer.step()
-                for key, value in zip(sums, terms):
+                for key, value in zip(sums, terms, strict=True):
                     sums[key] += float(value.detach())
                 updates += 1
         train_s = time.perf_counter() - t0

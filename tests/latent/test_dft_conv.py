@@ -21,7 +21,8 @@ def test_equals_conv1d_forward_and_backward(c_in: int, c_out: int, length: int) 
     ref = F.conv1d(x, w, b, padding=(length - 1) // 2)
     assert torch.allclose(fast, ref, atol=1e-10)
     g = torch.randn_like(ref)
-    for a, r in zip(torch.autograd.grad(fast, (x, w, b), g), torch.autograd.grad(ref, (x, w, b), g)):
+    grads = torch.autograd.grad(fast, (x, w, b), g), torch.autograd.grad(ref, (x, w, b), g)
+    for a, r in zip(*grads, strict=True):
         assert torch.allclose(a, r, atol=1e-9)
 
 
@@ -34,8 +35,24 @@ def test_gradcheck() -> None:
 
 
 def test_dft_size_avoids_aliasing() -> None:
-    assert dft_size(51, 51) == 80  # needs >= 76
-    assert dft_size(9, 9) >= 13
+    assert dft_size(51, 51) == 76
+    assert dft_size(9, 9) == 13
+
+
+@pytest.mark.parametrize("n_fft", [70, 75])
+def test_a_smaller_dft_would_alias(n_fft: int, monkeypatch) -> None:
+    """The size bound is tight: below L + P the circular convolution wraps around."""
+    from bmi.latent import dft_conv
+
+    monkeypatch.setattr(dft_conv, "dft_size", lambda length, kernel: n_fft)
+    dft_conv._matrices.cache_clear()
+    torch.manual_seed(3)
+    x, w = torch.randn(2, 3, 51, dtype=torch.float64), torch.randn(4, 3, 51, dtype=torch.float64)
+    try:
+        fast = dft_conv.dft_conv1d(tm(x), w, None).permute(1, 2, 0)
+        assert not torch.allclose(fast, F.conv1d(x, w, padding=25), atol=1e-6)
+    finally:
+        dft_conv._matrices.cache_clear()
 
 
 def test_conv1d_last_is_the_last_column() -> None:

@@ -52,7 +52,7 @@ def test_fast_equals_plain(training: bool) -> None:
     a, b = fast(x, 3), plain(x, 3)
     scale = b.prediction.abs().max()
     assert ((a.prediction - b.prediction).abs().max() / scale) < 1e-4
-    for u, v in zip(a.params, b.params):
+    for u, v in zip(a.params, b.params, strict=True):
         assert torch.allclose(u, v, atol=1e-4)
     if training:
         # weight gradients (a conv bias before batch norm has a gradient of zero in theory)

@@ -33,7 +33,7 @@ def test_same_seed_same_metrics(data: PreparedDataset, smoke_params: dict) -> No
     _, first = trainer.train_latent(data, cfg(smoke_params), beta=1.0)
     _, second = trainer.train_latent(data, cfg(smoke_params), beta=1.0)
     assert len(first) == 2
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=True):
         assert a.keys() == b.keys()
         for key in a:
             assert abs(a[key] - b[key]) <= 1e-6, key

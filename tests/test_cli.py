@@ -1,0 +1,55 @@
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import torch
+
+from bmi.data.synthetic import write_synthetic_dataset
+from tests.conftest import ROOT
+
+
+def _bmi(cwd: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "bmi.cli", *args], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+def test_profile_apply_copies_a_validated_profile(tmp_path: Path) -> None:
+    shutil.copytree(ROOT / "profiles", tmp_path / "profiles")
+    proc = _bmi(tmp_path, "profile", "apply", "smoke")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "params.yaml").read_text() == (ROOT / "profiles/smoke.yaml").read_text()
+    listing = _bmi(tmp_path, "profile", "list").stdout
+    assert {line.split()[0] for line in listing.splitlines()} == {"cpu", "paper", "smoke"}
+
+
+def test_profile_apply_rejects_unknown_and_invalid_profiles(tmp_path: Path) -> None:
+    shutil.copytree(ROOT / "profiles", tmp_path / "profiles")
+    proc = _bmi(tmp_path, "profile", "apply", "gpu")
+    assert proc.returncode == 2
+    assert "profiles/gpu.yaml: no such profile (available: cpu, paper, smoke)" in proc.stderr
+    text = (tmp_path / "profiles/smoke.yaml").read_text().replace("horizon: 4", "horizon: -4")
+    (tmp_path / "profiles/broken.yaml").write_text(text)
+    proc = _bmi(tmp_path, "profile", "apply", "broken")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "params key 'train_latent.horizon' must be >= 0" in proc.stderr
+    assert not (tmp_path / "params.yaml").exists()
+
+
+def test_prepare_stage_on_a_bad_file_leaves_nothing(tmp_path: Path) -> None:
+    raw = tmp_path / "raw"
+    write_synthetic_dataset(raw, trajectories=1, steps=60, seed=0)
+    motion = torch.load(raw / "motion_data_back.pt", weights_only=True)
+    motion[0, 4, 3:7] = 0.0
+    torch.save(motion, raw / "motion_data_back.pt")
+    shutil.copyfile(ROOT / "profiles/smoke.yaml", tmp_path / "params.yaml")
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "pipeline/prepare.py"), "--dataset", "raw", "--out", "out"],
+        cwd=tmp_path, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 2
+    assert proc.stderr == ("error: raw/motion_data_back.pt: base quaternion (columns 3:7) is "
+                           "not unit length at trajectory 0, step 4: norm 0\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml", "raw"]
