@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from bmi.config import FetchConfig, load_section
@@ -17,8 +18,6 @@ def fetch(cfg: FetchConfig, out: Path) -> str:
         write_synthetic_dataset(out, s.trajectories, s.steps, s.seed)
         return f"wrote 13 synthetic motions ({s.trajectories} x {s.steps} frames) to {out}"
     fetch_dataset(out, cfg.upstream_ref, cfg.timeout_s)
-    import os
-
     origin = os.environ.get(SOURCE_ENV) or f"upstream (ref {cfg.upstream_ref})"
     return f"fetched 13 motion files from {origin} into {out}, all SHA-256 sums match"
 

@@ -7,7 +7,10 @@ import torch
 from bmi.data import format as fmt
 from bmi.robot import DATASET_TO_MODEL, JOINT_NAMES, MODEL_TO_DATASET
 
-LATENT_NAMES: tuple[str, ...] = (*fmt.LATENT_NAMES, *(f"q_{n}" for n in JOINT_NAMES))
+LATENT_NAMES: tuple[str, ...] = (
+    "v_x", "v_y", "v_z", "w_x", "w_y", "w_z", "g_x", "g_y", "g_z",
+    *(f"q_{n}" for n in JOINT_NAMES),
+)
 """Names of the 27 latent-state columns, in order."""
 
 FULL_NAMES: tuple[str, ...] = (

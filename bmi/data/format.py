@@ -25,7 +25,3 @@ JOINT_VEL = slice(34, 52)
 LATENT_DIM = 27
 LATENT_FROM_FULL = slice(7, 34)
 """The latent state is columns 7:34 of the full state (v, w, g, q), in either convention."""
-
-LATENT_NAMES: tuple[str, ...] = (
-    "v_x", "v_y", "v_z", "w_x", "w_y", "w_z", "g_x", "g_y", "g_z",
-)  # joint names are appended by bmi.data.convert
