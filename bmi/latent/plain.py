@@ -52,31 +52,39 @@ class PlainPeriodicAutoencoder(nn.Module):
         self.register_buffer("time", torch.linspace(-half * dt, half * dt, window))
         self.register_buffer("freqs", torch.fft.rfftfreq(window, d=dt)[1:])
 
-    def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
-        z = self.encoder(x)
+    def _params(self, z: torch.Tensor, update_stats: bool) -> LatentParams:
+        """FFT parameters and phase of the latent curves ``z (B, c, H)``."""
         rfft = torch.fft.rfft(z, dim=2)
         power = torch.square(rfft.abs()[:, :, 1:])
         frequency = torch.sum(self.freqs * power, dim=2) / torch.sum(power, dim=2).clamp_min(1e-12)
         amplitude = 2 * torch.sqrt(torch.sum(power, dim=2)) / self.window
         offset = rfft.real[:, :, 0] / self.window
+        run = (lambda enc, v: enc(v)) if update_stats else _no_stats
         phase = torch.stack([
             torch.atan2(s[:, 1], s[:, 0]) / (2 * math.pi)
-            for s in (enc(z[:, i, :]) for i, enc in enumerate(self.phase_encoder))
+            for s in (run(enc, z[:, i, :]) for i, enc in enumerate(self.phase_encoder))
         ], dim=1)
+        return LatentParams(phase, frequency, amplitude, offset)
+
+    def _signal(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
+                offset: torch.Tensor) -> torch.Tensor:
+        """Shape: ``4 x (..., c) -> (..., c, H)``."""
+        arg = frequency[..., None] * self.time + phase[..., None]
+        return amplitude[..., None] * torch.sin(2 * math.pi * arg) + offset[..., None]
+
+    def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
+        z = self.encoder(x)
+        p = self._params(z, update_stats=True)
         steps = torch.arange(horizon + 1, dtype=x.dtype).view(-1, 1, 1)
-        phases = phase.unsqueeze(0) + frequency.unsqueeze(0) * self.dt * steps
-        signal = amplitude[None, ..., None] * torch.sin(
-            2 * math.pi * (frequency[None, ..., None] * self.time + phases[..., None])
-        ) + offset[None, ..., None]
+        phases = p.phase.unsqueeze(0) + p.frequency.unsqueeze(0) * self.dt * steps
+        signal = self._signal(phases, p.frequency, p.amplitude, p.offset)
         pred = self.decoder(signal.flatten(0, 1)).view(horizon + 1, *x.shape)
-        return ForwardResult(pred, z, signal, LatentParams(phase, frequency, amplitude, offset))
+        return ForwardResult(pred, z, signal, p)
 
     def decode_last(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
                     offset: torch.Tensor) -> torch.Tensor:
         """Decode whole windows and keep the last state. Shape: ``4 x (B, c) -> (B, d)``."""
-        arg = frequency[..., None] * self.time + phase[..., None]
-        signal = amplitude[..., None] * torch.sin(2 * math.pi * arg) + offset[..., None]
-        return self.decoder(signal)[..., -1]
+        return self.decoder(self._signal(phase, frequency, amplitude, offset))[..., -1]
 
     def reencode(self, prediction: torch.Tensor) -> torch.Tensor:
         """Decoded windows encoded again and rebuilt as sinusoids, without updating BN stats.
@@ -85,17 +93,7 @@ class PlainPeriodicAutoencoder(nn.Module):
         """
         steps, batch = prediction.shape[:2]
         z = _no_stats(self.encoder, prediction.flatten(0, 1))
-        rfft = torch.fft.rfft(z, dim=2)
-        power = torch.square(rfft.abs()[:, :, 1:])
-        frequency = torch.sum(self.freqs * power, dim=2) / torch.sum(power, dim=2).clamp_min(1e-12)
-        amplitude = 2 * torch.sqrt(torch.sum(power, dim=2)) / self.window
-        offset = rfft.real[:, :, 0] / self.window
-        phase = torch.stack([
-            torch.atan2(s[:, 1], s[:, 0]) / (2 * math.pi)
-            for s in (_no_stats(enc, z[:, i, :]) for i, enc in enumerate(self.phase_encoder))
-        ], dim=1)
-        signal = amplitude[..., None] * torch.sin(
-            2 * math.pi * (frequency[..., None] * self.time + phase[..., None])) + offset[..., None]
+        signal = self._signal(*self._params(z, update_stats=False))
         return signal.view(steps, batch, *signal.shape[1:])
 
     @staticmethod
