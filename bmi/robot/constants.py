@@ -10,6 +10,8 @@ floor, so every conversion goes through the two index maps below.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 _LEG = ("hip_yaw", "hip_abad", "hip_pitch", "knee", "ankle")
 _ARM = ("shoulder_pitch", "shoulder_abad", "shoulder_yaw", "elbow")
 
@@ -39,3 +41,32 @@ MODEL_TO_DATASET: tuple[int, ...] = tuple(JOINT_NAMES.index(n) for n in DATASET_
 
 LEG_JOINTS: tuple[str, ...] = tuple(n for n in JOINT_NAMES if n.split("_", 1)[1] in _LEG)
 ARM_JOINTS: tuple[str, ...] = tuple(n for n in JOINT_NAMES if n.split("_", 1)[1] in _ARM)
+
+# ----------------------------------------------------------------------- the MJCF model
+MJCF_PATH = Path(__file__).with_name("mit_humanoid.xml")
+"""The robot as a complete MuJoCo scene (floor, actuators, sensors); see its header."""
+
+BASE_BODY = "base"
+FOOT_BODIES: tuple[str, str] = ("left_foot", "right_foot")
+FOOT_GEOMS: tuple[str, str] = ("left_foot", "right_foot")
+
+TOTAL_MASS = 24.25
+"""kg: base 7.95 plus 16.30 of limbs (the URDF's figures)."""
+
+DEFAULT_POSE: dict[str, float] = {n: 0.0 for n in JOINT_NAMES} | {
+    f"{side}_{j}": v for side in ("left", "right")
+    for j, v in (("hip_pitch", -0.4), ("knee", 0.9), ("ankle", -0.45))
+}
+"""FLD's default joint angles (the PD targets at zero action), rad."""
+
+KP: dict[str, float] = {n: 30.0 if n in LEG_JOINTS else 40.0 for n in JOINT_NAMES}
+KD: dict[str, float] = dict.fromkeys(JOINT_NAMES, 5.0)
+"""The paper's PD gains: (30, 5) on the legs, (40, 5) on the arms."""
+
+EFFORT_LIMIT: dict[str, float] = {
+    n: {"hip_yaw": 34.0, "hip_abad": 34.0, "hip_pitch": 72.0, "knee": 144.0, "ankle": 68.0,
+        "shoulder_pitch": 34.0, "shoulder_abad": 34.0, "shoulder_yaw": 34.0,
+        "elbow": 55.0}[n.split("_", 1)[1]]
+    for n in JOINT_NAMES
+}
+"""The URDF's effort limits, N m."""

@@ -1,0 +1,108 @@
+"""The MJCF robot: structure, mass, gains and limits, and kinematic replay of the dataset."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from bmi.data.convert import raw_to_full
+from bmi.data.fetch import MOTIONS, motion_filename
+from bmi.robot import DATASET_TO_MODEL, JOINT_NAMES
+from bmi.robot.constants import (
+    DEFAULT_POSE,
+    EFFORT_LIMIT,
+    FOOT_GEOMS,
+    KD,
+    KP,
+    MJCF_PATH,
+    TOTAL_MASS,
+)
+
+CORNERS = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
+
+
+@pytest.fixture(scope="module")
+def model() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_path(str(MJCF_PATH))
+
+
+def test_names_and_order(model: mujoco.MjModel) -> None:
+    assert model.joint(0).name == "base" and model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+    assert tuple(model.joint(i).name for i in range(1, model.njnt)) == JOINT_NAMES
+    assert tuple(model.actuator(i).name for i in range(model.nu)) == JOINT_NAMES
+    for name in ("base", "left_foot", "right_foot", "floor"):
+        assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY if name != "floor"
+                                 else mujoco.mjtObj.mjOBJ_GEOM, name) >= 0
+    assert model.opt.timestep == 0.005
+    assert set(DEFAULT_POSE) == set(JOINT_NAMES) and DEFAULT_POSE["right_knee"] == 0.9
+
+
+def test_total_mass_within_one_percent(model: mujoco.MjModel) -> None:
+    assert abs(model.body_mass.sum() - TOTAL_MASS) / TOTAL_MASS < 0.01
+
+
+def test_gains_and_force_limits(model: mujoco.MjModel) -> None:
+    for i, name in enumerate(JOINT_NAMES):
+        assert model.actuator_gainprm[i, 0] == KP[name]
+        assert model.actuator_biasprm[i, 1] == -KP[name]
+        assert model.actuator_biasprm[i, 2] == -KD[name]
+        jnt = model.joint(name).id
+        assert tuple(model.jnt_actfrcrange[jnt]) == (-EFFORT_LIMIT[name], EFFORT_LIMIT[name])
+    assert EFFORT_LIMIT["left_knee"] == 144.0 and KP["left_elbow"] == 40.0
+    knee = model.joint("left_knee").id
+    assert tuple(model.jnt_range[knee]) == (0.0, 3.0)
+
+
+def test_pd_torque_is_saturated_at_the_effort_limit(model: mujoco.MjModel) -> None:
+    data = mujoco.MjData(model)
+    data.qpos[2], data.qpos[3] = 1.0, 1.0
+    data.ctrl[:] = 3.0  # far from every joint: kp * 3 exceeds the 34 N m of the hip yaw
+    mujoco.mj_forward(model, data)
+    dof = model.joint("left_hip_yaw").dofadr[0]
+    assert data.qfrc_actuator[dof] == pytest.approx(34.0)  # 30 * 3 clamped to the limit
+    knee = model.joint("left_knee").dofadr[0]
+    assert data.qfrc_actuator[knee] == pytest.approx(90.0)  # under its 144 N m
+
+
+def _lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    low = np.inf
+    for name in FOOT_GEOMS:
+        g = model.geom(name).id
+        rot = data.geom_xmat[g].reshape(3, 3)
+        corners = data.geom_xpos[g] + (CORNERS * model.geom_size[g]) @ rot.T
+        low = min(low, float(corners[:, 2].min()))
+    return low
+
+
+def _replay(model: mujoco.MjModel, path: Path, joint_index: list[int]) -> np.ndarray:
+    raw = torch.load(path, map_location="cpu", weights_only=True).reshape(-1, 52).double()
+    full = raw_to_full(raw).numpy()
+    data = mujoco.MjData(model)
+    low = np.empty(len(full))
+    for k, frame in enumerate(full):
+        data.qpos[:7] = frame[:7]  # position, quaternion w x y z
+        data.qpos[7:] = raw[k, 16:34].numpy()[joint_index]
+        mujoco.mj_kinematics(model, data)
+        low[k] = _lowest_foot_point(model, data)
+    return low
+
+
+def test_kinematic_replay_puts_the_lower_foot_on_the_floor(model: mujoco.MjModel,
+                                                           real_dataset: Path) -> None:
+    for motion in MOTIONS:
+        low = _replay(model, real_dataset / motion_filename(motion), list(DATASET_TO_MODEL))
+        assert abs(np.percentile(low, 10)) <= 0.005, motion
+        assert np.percentile(low, 1) > -0.010, motion
+
+
+def test_replay_in_the_wrong_joint_order_fails(model: mujoco.MjModel,
+                                               real_dataset: Path) -> None:
+    """The check can fail: reading the columns in the model's order sinks the feet."""
+    for motion in ("jump", "crossover"):
+        low = _replay(model, real_dataset / motion_filename(motion), list(range(18)))
+        assert np.percentile(low, 10) < -0.010, motion
