@@ -6,11 +6,11 @@ import argparse
 import sys
 from collections.abc import Callable
 
+from bmi.errors import BmiError
+
 
 def run(main: Callable[[list[str] | None], None], argv: list[str] | None = None) -> None:
     """Run a stage's ``main``; a ``BmiError`` becomes one line on stderr and exit code 2."""
-    from bmi.errors import BmiError
-
     try:
         main(argv)
     except BmiError as exc:

@@ -22,6 +22,5 @@ PROJECTED_GRAVITY = slice(13, 16)
 JOINT_POS = slice(16, 34)
 JOINT_VEL = slice(34, 52)
 
-LATENT_DIM = 27
 LATENT_FROM_FULL = slice(7, 34)
 """The latent state is columns 7:34 of the full state (v, w, g, q), in either convention."""
