@@ -44,3 +44,40 @@ build_buffer:
   stride: 1
   batch_size: 1024
   phase_figure_motions: [run, jog, step_fast, jump]
+
+env:
+  num_envs: 256
+  nthread: 0                    # physics threads; 0 = one per core
+  decimation: 4                 # physics steps (dt 0.005 s) per policy step: 50 Hz
+  episode_length_s: 20.0
+  action_scale: 0.5             # PD target = default pose + action_scale * action (legged_gym)
+  action_clip: 100.0            # actions are clipped to +-this (legged_gym's clip_actions)
+  only_positive_rewards: true   # total reward clipped at 0 per step (legged_gym, FLD)
+  observation:                  # paper appendix, observation table; noise in scaled units
+    lin_vel_scale: 2.0
+    ang_vel_scale: 0.25
+    joint_vel_scale: 0.05
+    lin_vel_noise: 0.2
+    ang_vel_noise: 0.05
+    gravity_noise: 0.05
+    joint_pos_noise: 0.01
+    joint_vel_noise: 0.75
+    clip: 100.0
+  domain_rand:                  # FLD's MIT Humanoid settings
+    observation_noise: true
+    added_base_mass: [-1.0, 1.0]  # kg, uniform, drawn once per robot
+    push_interval_s: 15.0       # every robot's base gets a random xy velocity this often
+    max_push_vel: 0.5           # m/s
+  termination:
+    base_contact: true          # the torso touches anything
+    min_base_height: 0.3        # m
+    max_tilt: 1.0               # rad between the base z axis and the vertical
+  rewards:                      # paper appendix: weights and temperatures (sigma)
+    track_lin_vel: {weight: 1.0, params: {sigma: 0.2}}
+    track_ang_vel: {weight: 1.0, params: {sigma: 0.2}}
+    track_gravity: {weight: 1.0, params: {sigma: 1.0}}
+    track_joint_pos_leg: {weight: 1.0, params: {sigma: 1.0}}
+    track_joint_pos_arm: {weight: 1.0, params: {sigma: 1.0}}
+    action_rate: {weight: -0.01, params: {}}
+    joint_acc: {weight: -2.5e-7, params: {}}
+    torque: {weight: -1.0e-5, params: {}}

@@ -262,11 +262,102 @@ class BuildBufferConfig:
         _require(self.batch_size >= 1, "params key 'build_buffer.batch_size' must be >= 1")
 
 
+@dataclass(frozen=True)
+class RewardTermConfig:
+    """One reward term: its weight and the keyword parameters of its function."""
+
+    weight: float
+    params: dict[str, float]
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """Observation scales and noise levels (paper appendix, observation table).
+
+    The table's noise levels are in scaled units (legged_gym's convention, which FLD and
+    BMI inherit): each entry is ``scale * value + U(-noise, noise)``.
+    """
+
+    lin_vel_scale: float
+    ang_vel_scale: float
+    joint_vel_scale: float
+    lin_vel_noise: float
+    ang_vel_noise: float
+    gravity_noise: float
+    joint_pos_noise: float
+    joint_vel_noise: float
+    clip: float
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _require(getattr(self, f.name) >= 0,
+                     f"params key 'env.observation.{f.name}' must be >= 0")
+        _require(self.clip > 0, "params key 'env.observation.clip' must be > 0")
+
+
+@dataclass(frozen=True)
+class DomainRandConfig:
+    """Domain randomisation (FLD's MIT Humanoid settings)."""
+
+    observation_noise: bool
+    added_base_mass: list[float]
+    push_interval_s: float
+    max_push_vel: float
+
+    def __post_init__(self) -> None:
+        _require(len(self.added_base_mass) == 2
+                 and self.added_base_mass[0] <= self.added_base_mass[1],
+                 "params key 'env.domain_rand.added_base_mass' must be [low, high]")
+        _require(self.push_interval_s >= 0,
+                 "params key 'env.domain_rand.push_interval_s' must be >= 0 (0 = no pushes)")
+        _require(self.max_push_vel >= 0, "params key 'env.domain_rand.max_push_vel' must be >= 0")
+
+
+@dataclass(frozen=True)
+class TerminationConfig:
+    """When an episode ends before its time limit."""
+
+    base_contact: bool
+    min_base_height: float
+    max_tilt: float
+
+    def __post_init__(self) -> None:
+        _require(0 < self.max_tilt <= math.pi,
+                 "params key 'env.termination.max_tilt' must be in (0, pi]")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Section ``env``: the latent-conditioned tracking environment."""
+
+    num_envs: int
+    nthread: int
+    decimation: int
+    episode_length_s: float
+    action_scale: float
+    action_clip: float
+    only_positive_rewards: bool
+    observation: ObservationConfig
+    domain_rand: DomainRandConfig
+    termination: TerminationConfig
+    rewards: dict[str, RewardTermConfig]
+
+    def __post_init__(self) -> None:
+        _require(self.num_envs >= 1, "params key 'env.num_envs' must be >= 1")
+        _require(self.nthread >= 0, "params key 'env.nthread' must be >= 0 (0 = one per core)")
+        _require(self.decimation >= 1, "params key 'env.decimation' must be >= 1")
+        _require(self.episode_length_s > 0, "params key 'env.episode_length_s' must be > 0")
+        _require(self.action_scale > 0, "params key 'env.action_scale' must be > 0")
+        _require(self.action_clip > 0, "params key 'env.action_clip' must be > 0")
+        _require(len(self.rewards) >= 1, "params key 'env.rewards' must name at least one term")
+
+
 SECTIONS: dict[str, type] = {
     "fetch": FetchConfig,
     "prepare": PrepareConfig,
     "train_latent": TrainLatentConfig,
     "build_buffer": BuildBufferConfig,
+    "env": EnvConfig,
 }
 """Every params section and its config class."""
 

@@ -21,6 +21,9 @@
     shoulders 34, elbow 55 N m). Joint ranges are the URDF's.
   - dt 0.005 s with the implicitfast integrator (the env applies 4 physics steps per
     50 Hz policy step); flat ground.
+  - Sensors: IMU at the base origin (orientation, gyro, velocimeter, accelerometer), touch
+    on each foot's sole box and on the torso box (the base-contact termination), and the
+    force of every actuator (the applied, clamped joint torque) in actuator order.
 -->
 <mujoco model="mit_humanoid">
   <compiler angle="radian" autolimits="true"/>
@@ -70,5 +73,7 @@
     <accelerometer name="base_acc" site="imu"/>
     <touch name="left_foot_touch" site="left_foot"/>
     <touch name="right_foot_touch" site="right_foot"/>
+    <touch name="base_touch" site="torso"/>
+{TORQUES}
   </sensor>
 </mujoco>

@@ -92,13 +92,17 @@ def main(urdf: str, out: str = "bmi/robot/mit_humanoid.xml") -> None:
 
     base = links["base"]
     col = base.find("collision")
-    size = " ".join(f"{float(v) / 2:g}" for v in col.find("geometry/box").get("size").split())
+    box = [float(v) for v in col.find("geometry/box").get("size").split()]
+    size = " ".join(f"{v / 2:g}" for v in box)
+    grown = " ".join(f"{v / 2 + 0.002:g}" for v in box)
     body = [
         '    <body name="base" pos="0 0 0.7">',
         '      <freejoint name="base"/>',
         inertial("base", "      "),
         f'      <geom name="torso" type="box" pos="{_num(col.find("origin").get("xyz"))}" '
         f'size="{size}" rgba="0.45 0.5 0.6 1"/>',
+        f'      <site name="torso" type="box" pos="{_num(col.find("origin").get("xyz"))}" '
+        f'size="{grown}"/>',
         '      <site name="imu" pos="0 0 0"/>',
     ]
     for side in ("left", "right"):
@@ -110,7 +114,11 @@ def main(urdf: str, out: str = "bmi/robot/mit_humanoid.xml") -> None:
                  for s in ("left", "right") for j in LEG]
     actuators += [f'    <position name="{s}_{j}" joint="{s}_{j}" class="arm"/>'
                   for s in ("left", "right") for j in ARM]
-    text = HEADER.replace("{BODY}", "\n".join(body)).replace("{ACTUATORS}", "\n".join(actuators))
+    names = [a.split('"')[1] for a in actuators]
+    torques = [f'    <actuatorfrc name="{n}_torque" actuator="{n}"/>' for n in names]
+    text = (HEADER.replace("{BODY}", "\n".join(body))
+            .replace("{ACTUATORS}", "\n".join(actuators))
+            .replace("{TORQUES}", "\n".join(torques)))
     Path(out).write_text(text)
     print(f"wrote {out}")
 

@@ -1,8 +1,10 @@
 """The latent buffer: (phase, f, a, b) of every dataset window, with motion labels.
 
 The tracking environment samples (f, a, b) from it at reset, and normalises them with
-its statistics. It records the SHA-256 of the latent-model checkpoint that produced it,
-so a buffer is never paired with another model by mistake.
+its statistics. It records the SHA-256 of the latent-model checkpoint that produced it
+and the digest of that model's encoder (``PeriodicAutoencoder.encoder_digest``), which the
+environment checks, so a buffer is never paired with another model by mistake (a model
+whose decoder alone was fine-tuned keeps its encoder and stays compatible).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from bmi.io import load_tensors, save_tensors
 from bmi.latent.model import LatentParams, PeriodicAutoencoder
 from bmi.latent.trainer import gather_groups, group_starts
 
-FORMAT = "bmi.latent_buffer/1"
+FORMAT = "bmi.latent_buffer/2"
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,7 @@ class LatentBuffer:
     start_frame: torch.Tensor
     motion_names: list[str]
     model_sha256: str
+    encoder_digest: str
 
     def theta(self) -> torch.Tensor:
         """(f, a, b) concatenated. Shape: ``(W, 3c)``."""
@@ -48,7 +51,8 @@ class LatentBuffer:
             "format": FORMAT, **self.params._asdict(),
             "motion_id": self.motion_id, "trajectory": self.trajectory,
             "start_frame": self.start_frame, "motion_names": list(self.motion_names),
-            "model_sha256": self.model_sha256, "stats": self.stats(),
+            "model_sha256": self.model_sha256, "encoder_digest": self.encoder_digest,
+            "stats": self.stats(),
         })
 
     @staticmethod
@@ -65,7 +69,7 @@ class LatentBuffer:
                 raise ValueError("arrays of different lengths")
             return LatentBuffer(params, data["motion_id"], data["trajectory"],
                                 data["start_frame"], list(data["motion_names"]),
-                                str(data["model_sha256"]))
+                                str(data["model_sha256"]), str(data["encoder_digest"]))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise BmiError(f"{path}: malformed latent buffer: {exc}") from None
 
@@ -85,4 +89,5 @@ def build_buffer(model: PeriodicAutoencoder, data: PreparedDataset, stride: int,
     frames = data.frames.iloc[starts.numpy()]
     return LatentBuffer(params, torch.from_numpy(frames["motion_id"].to_numpy(np.int64).copy()),
                         torch.from_numpy(frames["trajectory"].to_numpy(np.int64).copy()),
-                        starts.to(torch.int64), data.motion_names, model_sha256)
+                        starts.to(torch.int64), data.motion_names, model_sha256,
+                        model.encoder_digest())

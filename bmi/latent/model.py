@@ -21,6 +21,7 @@ final state of each window, which is all the tracking environment uses.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import math
 from typing import NamedTuple
@@ -184,6 +185,19 @@ class PeriodicAutoencoder(nn.Module):
         if cacheable:
             self._decode_cache = (key, layers)
         return layers
+
+    def encoder_digest(self) -> str:
+        """SHA-256 of the encoder's parameters and statistics (everything but the decoder).
+
+        Latent parameters are a function of these alone, so a latent buffer is valid for
+        any model with the same digest, a fine-tuned decoder included.
+        """
+        digest = hashlib.sha256()
+        for name, value in sorted(self.state_dict().items()):
+            if not name.startswith("decoder_"):
+                digest.update(name.encode())
+                digest.update(value.detach().cpu().contiguous().numpy().tobytes())
+        return digest.hexdigest()
 
     def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
         """Encode window t and decode the predicted windows t .. t + horizon.

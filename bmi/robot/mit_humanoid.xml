@@ -21,6 +21,9 @@
     shoulders 34, elbow 55 N m). Joint ranges are the URDF's.
   - dt 0.005 s with the implicitfast integrator (the env applies 4 physics steps per
     50 Hz policy step); flat ground.
+  - Sensors: IMU at the base origin (orientation, gyro, velocimeter, accelerometer), touch
+    on each foot's sole box and on the torso box (the base-contact termination), and the
+    force of every actuator (the applied, clamped joint torque) in actuator order.
 -->
 <mujoco model="mit_humanoid">
   <compiler angle="radian" autolimits="true"/>
@@ -60,6 +63,7 @@
       <freejoint name="base"/>
       <inertial pos="0.009598 0.000935 0.151714" mass="7.95405" fullinertia="0.168459 0.101358 0.091754 0.000124 0.006493 0.000278"/>
       <geom name="torso" type="box" pos="0.023 0 0.08" size="0.075 0.15 0.175" rgba="0.45 0.5 0.6 1"/>
+      <site name="torso" type="box" pos="0.023 0 0.08" size="0.077 0.152 0.177"/>
       <site name="imu" pos="0 0 0"/>
       <body name="left_hip_yaw" pos="0 0.082 0" euler="0 -0.174533 0">
         <joint name="left_hip_yaw" axis="0 0 -1" range="-3 3" actuatorfrcrange="-34 34"/>
@@ -192,5 +196,24 @@
     <accelerometer name="base_acc" site="imu"/>
     <touch name="left_foot_touch" site="left_foot"/>
     <touch name="right_foot_touch" site="right_foot"/>
+    <touch name="base_touch" site="torso"/>
+    <actuatorfrc name="left_hip_yaw_torque" actuator="left_hip_yaw"/>
+    <actuatorfrc name="left_hip_abad_torque" actuator="left_hip_abad"/>
+    <actuatorfrc name="left_hip_pitch_torque" actuator="left_hip_pitch"/>
+    <actuatorfrc name="left_knee_torque" actuator="left_knee"/>
+    <actuatorfrc name="left_ankle_torque" actuator="left_ankle"/>
+    <actuatorfrc name="right_hip_yaw_torque" actuator="right_hip_yaw"/>
+    <actuatorfrc name="right_hip_abad_torque" actuator="right_hip_abad"/>
+    <actuatorfrc name="right_hip_pitch_torque" actuator="right_hip_pitch"/>
+    <actuatorfrc name="right_knee_torque" actuator="right_knee"/>
+    <actuatorfrc name="right_ankle_torque" actuator="right_ankle"/>
+    <actuatorfrc name="left_shoulder_pitch_torque" actuator="left_shoulder_pitch"/>
+    <actuatorfrc name="left_shoulder_abad_torque" actuator="left_shoulder_abad"/>
+    <actuatorfrc name="left_shoulder_yaw_torque" actuator="left_shoulder_yaw"/>
+    <actuatorfrc name="left_elbow_torque" actuator="left_elbow"/>
+    <actuatorfrc name="right_shoulder_pitch_torque" actuator="right_shoulder_pitch"/>
+    <actuatorfrc name="right_shoulder_abad_torque" actuator="right_shoulder_abad"/>
+    <actuatorfrc name="right_shoulder_yaw_torque" actuator="right_shoulder_yaw"/>
+    <actuatorfrc name="right_elbow_torque" actuator="right_elbow"/>
   </sensor>
 </mujoco>

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 
 import mujoco
@@ -16,14 +15,12 @@ from bmi.robot import DATASET_TO_MODEL, JOINT_NAMES
 from bmi.robot.constants import (
     DEFAULT_POSE,
     EFFORT_LIMIT,
-    FOOT_GEOMS,
     KD,
     KP,
     MJCF_PATH,
     TOTAL_MASS,
 )
-
-CORNERS = np.array(list(itertools.product([-1.0, 1.0], repeat=3)))
+from bmi.robot.kinematics import lowest_foot_point
 
 
 @pytest.fixture(scope="module")
@@ -69,16 +66,6 @@ def test_pd_torque_is_saturated_at_the_effort_limit(model: mujoco.MjModel) -> No
     assert data.qfrc_actuator[knee] == pytest.approx(90.0)  # under its 144 N m
 
 
-def _lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
-    low = np.inf
-    for name in FOOT_GEOMS:
-        g = model.geom(name).id
-        rot = data.geom_xmat[g].reshape(3, 3)
-        corners = data.geom_xpos[g] + (CORNERS * model.geom_size[g]) @ rot.T
-        low = min(low, float(corners[:, 2].min()))
-    return low
-
-
 def _replay(model: mujoco.MjModel, path: Path, joint_index: list[int]) -> np.ndarray:
     raw = torch.load(path, map_location="cpu", weights_only=True).reshape(-1, 52).double()
     full = raw_to_full(raw).numpy()
@@ -88,7 +75,7 @@ def _replay(model: mujoco.MjModel, path: Path, joint_index: list[int]) -> np.nda
         data.qpos[:7] = frame[:7]  # position, quaternion w x y z
         data.qpos[7:] = raw[k, 16:34].numpy()[joint_index]
         mujoco.mj_kinematics(model, data)
-        low[k] = _lowest_foot_point(model, data)
+        low[k] = lowest_foot_point(model, data)
     return low
 
 

@@ -1,0 +1,1 @@
+"""The latent-conditioned tracking environment (an rsl-rl-lib 5.5.1 ``VecEnv``)."""

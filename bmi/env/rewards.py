@@ -1,0 +1,126 @@
+"""Reward terms (paper appendix, reward tables), each a small function of one step.
+
+Every term maps a :class:`StepData` and its keyword parameters to ``(N,)`` values; the
+environment multiplies each by its weight and by the policy step ``dt`` (legged_gym's
+convention, which FLD and BMI inherit: the tables' weights are per second) and sums them.
+``TERMS`` is the registry the ``env.rewards`` params section names terms from.
+
+Tracking terms are ``exp(-sigma * |target - actual|^2)`` over one part of the 27-d latent
+state; the target is the decoded reference state (see ``bmi.env.references``).
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import torch
+
+from bmi.config import RewardTermConfig
+from bmi.env import layout
+from bmi.errors import BmiError
+
+
+@dataclass(frozen=True)
+class StepData:
+    """What the reward terms see after one policy step. Shapes ``(N, ...)``.
+
+    ``state`` and ``target`` are 27-d latent states (base-frame velocities, projected
+    gravity, joint positions); velocities and torques are per joint, model order.
+    """
+
+    state: torch.Tensor  # (N, 27)
+    target: torch.Tensor  # (N, 27)
+    action: torch.Tensor  # (N, 18)
+    last_action: torch.Tensor  # (N, 18)
+    joint_vel: torch.Tensor  # (N, 18)
+    last_joint_vel: torch.Tensor  # (N, 18)
+    torque: torch.Tensor  # (N, 18), applied during the last physics step
+    dt: float  # policy step, s
+
+
+def _track(actual: torch.Tensor, target: torch.Tensor, sigma: float) -> torch.Tensor:
+    return torch.exp(-sigma * (target - actual).square().sum(-1))
+
+
+# ---------------------------------------------------------------- tracking (r^T)
+def track_lin_vel(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma |v_hat - v|^2)``, base linear velocity, base frame."""
+    return _track(d.state[:, layout.LIN_VEL], d.target[:, layout.LIN_VEL], sigma)
+
+
+def track_ang_vel(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma |w_hat - w|^2)``, base angular velocity, base frame."""
+    return _track(d.state[:, layout.ANG_VEL], d.target[:, layout.ANG_VEL], sigma)
+
+
+def track_gravity(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma |g_hat - g|^2)``, projected gravity."""
+    return _track(d.state[:, layout.GRAVITY], d.target[:, layout.GRAVITY], sigma)
+
+
+def track_joint_pos_leg(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma |q_hat - q|^2)`` over the 10 leg joints."""
+    q, q_hat = d.state[:, layout.JOINT_POS], d.target[:, layout.JOINT_POS]
+    idx = list(layout.LEG_INDEX)
+    return _track(q[:, idx], q_hat[:, idx], sigma)
+
+
+def track_joint_pos_arm(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma |q_hat - q|^2)`` over the 8 arm joints."""
+    q, q_hat = d.state[:, layout.JOINT_POS], d.target[:, layout.JOINT_POS]
+    idx = list(layout.ARM_INDEX)
+    return _track(q[:, idx], q_hat[:, idx], sigma)
+
+
+# ---------------------------------------------------------------- regularisation (r^R)
+def action_rate(d: StepData) -> torch.Tensor:
+    """``|a' - a|^2``."""
+    return (d.last_action - d.action).square().sum(-1)
+
+
+def joint_acc(d: StepData) -> torch.Tensor:
+    """``|(qdot' - qdot) / dt|^2``, dt the policy step."""
+    return ((d.last_joint_vel - d.joint_vel) / d.dt).square().sum(-1)
+
+
+def torque(d: StepData) -> torch.Tensor:
+    """``|T|^2``, the joint torques applied in the last physics step."""
+    return d.torque.square().sum(-1)
+
+
+TermFn = Callable[..., torch.Tensor]
+TERMS: dict[str, TermFn] = {f.__name__: f for f in (
+    track_lin_vel, track_ang_vel, track_gravity, track_joint_pos_leg, track_joint_pos_arm,
+    action_rate, joint_acc, torque)}
+"""Every reward term by its params name."""
+
+
+@dataclass(frozen=True)
+class RewardTerm:
+    """A configured term: ``weight * fn(step, **params)``."""
+
+    name: str
+    fn: TermFn
+    weight: float
+    params: Mapping[str, float]
+
+    def __call__(self, d: StepData) -> torch.Tensor:
+        return self.weight * self.fn(d, **self.params)
+
+
+def build_terms(config: Mapping[str, RewardTermConfig]) -> list[RewardTerm]:
+    """The configured terms, in params order; unknown names or parameters are errors."""
+    terms = []
+    for name, cfg in config.items():
+        if name not in TERMS:
+            raise BmiError(f"unknown reward term '{name}' in params key 'env.rewards' "
+                           f"(known: {', '.join(TERMS)})")
+        fn = TERMS[name]
+        expected = list(inspect.signature(fn).parameters)[1:]
+        if sorted(cfg.params) != sorted(expected):
+            raise BmiError(f"params key 'env.rewards.{name}.params' must have exactly "
+                           f"{expected or 'no keys'}, got {sorted(cfg.params) or 'none'}")
+        terms.append(RewardTerm(name, fn, cfg.weight, dict(cfg.params)))
+    return terms
