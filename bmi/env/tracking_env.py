@@ -48,12 +48,8 @@ from bmi.config import EnvConfig
 from bmi.env import layout
 from bmi.env.references import LatentReferences
 from bmi.env.rewards import StepData, build_terms
-from bmi.env.rotations import (
-    projected_gravity,
-    quat_from_gravity,
-    quat_rotate,
-    quat_rotate_inverse,
-)
+from bmi.env.rotations import quat_from_gravity, quat_rotate
+from bmi.env.state import robot_state
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
@@ -86,8 +82,6 @@ class TrackingEnv(VecEnv):
 
     def __init__(self, cfg: EnvConfig, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
                  seed: int, device: str = "cpu", simulator: Simulator | None = None) -> None:
-        if cfg.num_envs <= 0:
-            raise BmiError(f"num_envs must be positive, got {cfg.num_envs}")
         model = load_model()
         if not actuator_order_ok(model) or not np.array_equal(
                 joint_qpos_index(model), np.arange(7, model.nq)):
@@ -219,10 +213,8 @@ class TrackingEnv(VecEnv):
         qpos = torch.from_numpy(self.sim.qpos)
         qvel = torch.from_numpy(self.sim.qvel)
         sensors = torch.from_numpy(self.sim.sensordata)
-        quat = qpos[:, 3:7]
-        state = torch.cat([quat_rotate_inverse(quat, qvel[:, :3]), qvel[:, 3:6],
-                           projected_gravity(quat), qpos[:, 7:]], dim=1).float()
-        state = torch.nan_to_num(state, nan=0.0, posinf=0.0, neginf=0.0)
+        state = torch.nan_to_num(robot_state(qpos, qvel).float(), nan=0.0, posinf=0.0,
+                                 neginf=0.0)
         joint_vel = torch.nan_to_num(qvel[:, 6:].float(), nan=0.0, posinf=0.0, neginf=0.0)
         torque = torch.nan_to_num(sensors[:, self._torque].float())
         base_height = torch.nan_to_num(qpos[:, 2].float())

@@ -79,3 +79,15 @@ def test_decode_last_equals_last_frame_of_decode() -> None:
     with torch.no_grad():  # the cache follows parameter updates
         m.decoder_convs[0].weight.mul_(1.1)
         assert not torch.allclose(m.decode_last(*params), fast_last)
+
+
+def test_encoder_digest_ignores_the_decoder_only() -> None:
+    torch.manual_seed(0)
+    model = PeriodicAutoencoder(5, 11, 2, (4,), (4,), 0.02)
+    digest = model.encoder_digest()
+    with torch.no_grad():
+        model.decoder_convs[0].weight.add_(1.0)
+    assert model.encoder_digest() == digest
+    with torch.no_grad():
+        model.encoder_convs[0].weight.add_(1e-6)
+    assert model.encoder_digest() != digest

@@ -1,0 +1,61 @@
+"""A small latent model and buffer for environment tests (no pipeline run needed)."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import pytest
+import torch
+
+from bmi.config import EnvConfig, from_dict
+from bmi.env import layout
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.model import LatentParams, PeriodicAutoencoder
+from bmi.robot.kinematics import default_joint_pos
+from tests.conftest import profile
+
+
+def tiny_checkpoint(seed: int = 0) -> LatentCheckpoint:
+    """Random decoder; de-normalisation centred on the default pose, small spread."""
+    torch.manual_seed(seed)
+    model = PeriodicAutoencoder(layout.STATE_DIM, 51, 8, (8,), (8,), 0.02).eval()
+    mean = torch.zeros(layout.STATE_DIM)
+    mean[layout.GRAVITY] = torch.tensor([0.0, 0.0, -1.0])
+    mean[layout.JOINT_POS] = torch.from_numpy(default_joint_pos()).float()
+    std = torch.full((layout.STATE_DIM,), 0.05)
+    return LatentCheckpoint(model, mean, std, "scae", 1.0, {})
+
+
+def tiny_buffer(ckpt: LatentCheckpoint, rows: int = 64, seed: int = 0) -> LatentBuffer:
+    g = torch.Generator().manual_seed(seed)
+    c = ckpt.model.latent_channels
+    params = LatentParams(torch.rand(rows, c, generator=g) - 0.5,
+                          0.5 + 1.5 * torch.rand(rows, c, generator=g),
+                          0.5 * torch.rand(rows, c, generator=g),
+                          0.2 * torch.randn(rows, c, generator=g))
+    ids = torch.arange(rows)
+    return LatentBuffer(params, ids % 2, ids % 3, ids, ["run", "jog"], "0" * 64,
+                        ckpt.model.encoder_digest())
+
+
+def env_params(**overrides: Any) -> dict[str, Any]:
+    """The smoke profile's env section with top-level overrides."""
+    data = copy.deepcopy(profile("smoke")["env"])
+    data.update(overrides)
+    return data
+
+
+def env_config(**overrides: Any) -> EnvConfig:
+    return from_dict(EnvConfig, env_params(**overrides), "env")
+
+
+@pytest.fixture(scope="module")
+def ckpt() -> LatentCheckpoint:
+    return tiny_checkpoint()
+
+
+@pytest.fixture(scope="module")
+def buffer(ckpt: LatentCheckpoint) -> LatentBuffer:
+    return tiny_buffer(ckpt)

@@ -1,0 +1,117 @@
+"""Reward terms against hand-computed values; observation layout against the paper's table."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from bmi.config import RewardTermConfig
+from bmi.env import layout, rewards
+from bmi.env.rotations import projected_gravity, quat_from_gravity, quat_rotate, quat_rotate_inverse
+from bmi.errors import BmiError
+from bmi.robot.constants import ARM_JOINTS, JOINT_NAMES, LEG_JOINTS
+
+PAPER_TABLE = [  # entry, start, stop (paper appendix, observation space table)
+    ("lin_vel", 0, 3), ("ang_vel", 3, 6), ("gravity", 6, 9), ("joint_pos", 9, 27),
+    ("joint_vel", 27, 45), ("last_action", 45, 63), ("phase_sin", 63, 71),
+    ("phase_cos", 71, 79), ("frequency", 79, 87), ("amplitude", 87, 95), ("offset", 95, 103)]
+
+
+def test_observation_layout_is_the_papers_table() -> None:
+    lay = layout.observation_layout(8)
+    assert [(k, s.start, s.stop) for k, s in lay.items()] == PAPER_TABLE
+
+
+def test_state_layout_and_joint_groups() -> None:
+    assert layout.STATE_DIM == 27
+    assert [JOINT_NAMES[i] for i in layout.LEG_INDEX] == list(LEG_JOINTS)
+    assert [JOINT_NAMES[i] for i in layout.ARM_INDEX] == list(ARM_JOINTS)
+    assert len(layout.LEG_INDEX) == 10 and len(layout.ARM_INDEX) == 8
+
+
+def _step(**kw: torch.Tensor) -> rewards.StepData:
+    base = {k: torch.zeros(2, 27) for k in ("state", "target")}
+    base |= {k: torch.zeros(2, 18) for k in ("action", "last_action", "joint_vel",
+                                            "last_joint_vel", "torque")}
+    base |= kw
+    return rewards.StepData(**base, dt=0.02)
+
+
+def test_tracking_terms_hand_computed() -> None:
+    state = torch.zeros(2, 27)
+    target = torch.zeros(2, 27)
+    target[0, 0:3] = torch.tensor([1.0, 2.0, 0.0])  # |dv|^2 = 5
+    target[0, 3:6] = torch.tensor([0.0, 0.0, 3.0])  # |dw|^2 = 9
+    state[0, 6:9] = torch.tensor([0.0, 0.0, -1.0])
+    target[0, 6:9] = torch.tensor([0.6, 0.0, -0.8])  # |dg|^2 = 0.36 + 0.04 = 0.4
+    target[0, 9] = 0.5  # left hip yaw (leg): 0.25
+    target[0, 9 + 12] = 2.0  # left shoulder abad (arm, joint 12): 4
+    d = _step(state=state, target=target)
+    assert rewards.track_lin_vel(d, sigma=0.2)[0].item() == pytest.approx(math.exp(-1.0))
+    assert rewards.track_ang_vel(d, sigma=0.2)[0].item() == pytest.approx(math.exp(-1.8))
+    assert rewards.track_gravity(d, sigma=1.0)[0].item() == pytest.approx(math.exp(-0.4))
+    assert rewards.track_joint_pos_leg(d, sigma=1.0)[0].item() == pytest.approx(
+        math.exp(-0.25))
+    assert rewards.track_joint_pos_arm(d, sigma=2.0)[0].item() == pytest.approx(math.exp(-8))
+    for fn in (rewards.track_lin_vel, rewards.track_ang_vel, rewards.track_gravity,
+               rewards.track_joint_pos_leg, rewards.track_joint_pos_arm):
+        assert fn(d, sigma=1.0)[1].item() == 1.0  # perfect tracking
+
+
+def test_regularisation_terms_hand_computed() -> None:
+    action, last = torch.zeros(2, 18), torch.zeros(2, 18)
+    action[0, :2] = torch.tensor([1.0, -2.0])
+    last[0, 0] = 3.0  # diffs -2, 2 -> 8
+    vel, last_vel = torch.zeros(2, 18), torch.zeros(2, 18)
+    vel[0, 5] = 0.1  # (0 - 0.1) / 0.02 = -5 -> 25
+    torque = torch.zeros(2, 18)
+    torque[0, [1, 2]] = torch.tensor([3.0, 4.0])  # 25
+    d = _step(action=action, last_action=last, joint_vel=vel, last_joint_vel=last_vel,
+              torque=torque)
+    assert rewards.action_rate(d).tolist() == pytest.approx([8.0, 0.0])
+    assert rewards.joint_acc(d).tolist() == pytest.approx([25.0, 0.0])
+    assert rewards.torque(d).tolist() == pytest.approx([25.0, 0.0])
+
+
+def test_configured_terms_apply_weights() -> None:
+    terms = rewards.build_terms({"torque": RewardTermConfig(-1e-5, {}),
+                                 "track_lin_vel": RewardTermConfig(2.0, {"sigma": 0.2})})
+    torque = torch.zeros(2, 18)
+    torque[0, 0] = 10.0
+    d = _step(torque=torque)
+    assert [t.name for t in terms] == ["torque", "track_lin_vel"]
+    assert terms[0](d).tolist() == pytest.approx([-1e-3, 0.0])
+    assert terms[1](d).tolist() == pytest.approx([2.0, 2.0])
+
+
+def test_unknown_term_or_parameter_is_an_error() -> None:
+    with pytest.raises(BmiError, match="unknown reward term 'feet_air_time'.*track_lin_vel"):
+        rewards.build_terms({"feet_air_time": RewardTermConfig(1.0, {})})
+    with pytest.raises(BmiError, match=r"env.rewards.track_gravity.params.*\['sigma'\]"):
+        rewards.build_terms({"track_gravity": RewardTermConfig(1.0, {"temperature": 1.0})})
+    with pytest.raises(BmiError, match="env.rewards.torque.params"):
+        rewards.build_terms({"torque": RewardTermConfig(1.0, {"sigma": 1.0})})
+
+
+def test_rotations_match_mujoco() -> None:
+    g = torch.Generator().manual_seed(0)
+    q = torch.randn(6, 4, generator=g, dtype=torch.float64)
+    q = q / q.norm(dim=1, keepdim=True)
+    v = torch.randn(6, 3, generator=g, dtype=torch.float64)
+    for i in range(6):
+        out = np.zeros(3)
+        mujoco.mju_rotVecQuat(out, v[i].numpy(), q[i].numpy())
+        np.testing.assert_allclose(quat_rotate(q, v)[i].numpy(), out, atol=1e-12)
+    torch.testing.assert_close(quat_rotate_inverse(q, quat_rotate(q, v)), v)
+    identity = torch.tensor([[1.0, 0.0, 0.0, 0.0]], dtype=torch.float64)
+    assert projected_gravity(identity).tolist() == [[0.0, 0.0, -1.0]]
+    grav = projected_gravity(q)
+    back = quat_from_gravity(grav)
+    torch.testing.assert_close(projected_gravity(back), grav)
+    # zero yaw: the base x axis has no world y component
+    assert quat_rotate(back, torch.tensor([[1.0, 0, 0]]).double().expand(6, 3))[:, 1].abs(
+    ).max() < 1e-12

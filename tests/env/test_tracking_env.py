@@ -1,0 +1,198 @@
+"""The tracking environment: observations, resets, determinism, robustness, errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from bmi.config import EnvConfig, from_dict
+from bmi.env import layout
+from bmi.env.tracking_env import _RESET_CLEARANCE, TrackingEnv
+from bmi.errors import BmiError
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.robot.kinematics import lowest_foot_point
+from tests.env.conftest import env_config, env_params, tiny_buffer, tiny_checkpoint
+
+
+def _quiet(**overrides: object) -> EnvConfig:
+    """No noise, no mass offsets, no pushes: observations follow from the state."""
+    cfg = env_config(**overrides)
+    dr = dataclasses.replace(cfg.domain_rand, observation_noise=False,
+                             added_base_mass=(0.0, 0.0), push_interval_s=0.0)
+    return dataclasses.replace(cfg, domain_rand=dr)
+
+
+def test_observation_groups_and_shapes(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = TrackingEnv(env_config(num_envs=5), ckpt, buffer, seed=0)
+    obs = env.get_observations()
+    assert obs.batch_size == torch.Size([5])
+    assert obs["policy"].shape == (5, 103) and obs["critic"].shape == (5, 107)
+    assert env.num_actions == 18 and env.max_episode_length == math.ceil(20.0 / 0.02)
+    obs, rew, dones, extras = env.step(torch.zeros(5, 18))
+    assert rew.shape == (5,) and dones.shape == (5,) and extras["time_outs"].shape == (5,)
+    env.close()
+
+
+def test_observation_entries_hand_computed(ckpt: LatentCheckpoint,
+                                           buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_quiet(num_envs=3), ckpt, buffer, seed=1)
+    action = torch.linspace(-1, 1, 18).expand(3, 18)
+    obs = env.step(action)[0]["policy"]
+    lay, o, refs = env.obs_layout, env.cfg.observation, env.references
+    qpos, qvel = torch.from_numpy(env.sim.qpos), torch.from_numpy(env.sim.qvel)
+    quat = qpos[:, 3:7]
+    # v: world-frame qvel[0:3] rotated into the base frame, by MuJoCo
+    v_base = np.stack([_to_base(quat[i].numpy(), qvel[i, :3].numpy()) for i in range(3)])
+    torch.testing.assert_close(obs[:, lay["lin_vel"]], torch.from_numpy(v_base).float() * 2.0)
+    torch.testing.assert_close(obs[:, lay["ang_vel"]], qvel[:, 3:6].float() * 0.25)
+    g = np.stack([_to_base(quat[i].numpy(), np.array([0, 0, -1.0])) for i in range(3)])
+    torch.testing.assert_close(obs[:, lay["gravity"]], torch.from_numpy(g).float())
+    torch.testing.assert_close(obs[:, lay["joint_pos"]],
+                               (qpos[:, 7:] - env.default_joint_pos).float())
+    torch.testing.assert_close(obs[:, lay["joint_vel"]], qvel[:, 6:].float() * o.joint_vel_scale)
+    torch.testing.assert_close(obs[:, lay["last_action"]], action)
+    torch.testing.assert_close(obs[:, lay["phase_sin"]], torch.sin(2 * math.pi * refs.phase))
+    torch.testing.assert_close(obs[:, lay["phase_cos"]], torch.cos(2 * math.pi * refs.phase))
+    theta = buffer.theta()[refs.row]
+    z = (theta - buffer.theta().mean(0)) / buffer.theta().std(0)
+    torch.testing.assert_close(obs[:, lay["frequency"]], z[:, :8])
+    torch.testing.assert_close(obs[:, lay["amplitude"]], z[:, 8:16])
+    torch.testing.assert_close(obs[:, lay["offset"]], z[:, 16:])
+    env.close()
+
+
+def _to_base(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    neg = np.zeros(4)
+    mujoco.mju_negQuat(neg, quat)
+    out = np.zeros(3)
+    mujoco.mju_rotVecQuat(out, v, neg)
+    return out
+
+
+def test_noise_levels_follow_the_table(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = TrackingEnv(env_config(num_envs=64), ckpt, buffer, seed=2)
+    noise = env.obs["policy"] - env.obs["critic"][:, :103]
+    lay = env.obs_layout
+    for name, level in (("lin_vel", 0.2), ("ang_vel", 0.05), ("gravity", 0.05),
+                        ("joint_pos", 0.01), ("joint_vel", 0.75)):
+        part = noise[:, lay[name]].abs()
+        assert part.max() <= level + 1e-6 and part.max() > 0.8 * level, name
+    for name in ("last_action", "phase_sin", "phase_cos", "frequency", "amplitude", "offset"):
+        assert noise[:, lay[name]].abs().max() == 0, name
+    env.close()
+
+
+def test_reset_starts_from_the_reference_state(ckpt: LatentCheckpoint,
+                                               buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_quiet(num_envs=4), ckpt, buffer, seed=3)
+    target = env.target  # the reference the robots were reset to
+    state = env.state
+    torch.testing.assert_close(state[:, layout.JOINT_POS], target[:, layout.JOINT_POS])
+    g = target[:, layout.GRAVITY] / target[:, layout.GRAVITY].norm(dim=1, keepdim=True)
+    torch.testing.assert_close(state[:, layout.GRAVITY], g)
+    torch.testing.assert_close(state[:, layout.LIN_VEL], target[:, layout.LIN_VEL])
+    torch.testing.assert_close(state[:, layout.ANG_VEL], target[:, layout.ANG_VEL])
+    data = mujoco.MjData(env._model)
+    for i in range(4):
+        data.qpos[:] = env.sim.qpos[i]
+        mujoco.mj_kinematics(env._model, data)
+        assert lowest_foot_point(env._model, data) == pytest.approx(_RESET_CLEARANCE, abs=1e-9)
+    env.close()
+
+
+def _rollout(seed: int, steps: int = 15) -> list[torch.Tensor]:
+    ckpt = tiny_checkpoint()
+    env = TrackingEnv(env_config(num_envs=6, episode_length_s=0.1), ckpt, tiny_buffer(ckpt),
+                      seed=seed)
+    g = torch.Generator().manual_seed(0)
+    out = [env.get_observations()["policy"]]
+    for _ in range(steps):
+        obs, rew, dones, _ = env.step(torch.randn(6, 18, generator=g))
+        out += [obs["policy"], obs["critic"], rew, dones.float()]
+    env.close()
+    return out
+
+
+def test_same_seed_same_run_other_seed_other_run() -> None:
+    a, b, c = _rollout(7), _rollout(7), _rollout(8)
+    for x, y in zip(a, b, strict=True):
+        torch.testing.assert_close(x, y, rtol=0, atol=0)
+    assert not torch.equal(a[0], c[0])
+
+
+def test_time_outs_after_episode_length(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_quiet(num_envs=4, episode_length_s=0.1), ckpt, buffer, seed=4)
+    assert env.max_episode_length == 5
+    for k in range(5):
+        _, _, dones, extras = env.step(torch.zeros(4, 18))
+        if k < 4:
+            assert not extras["time_outs"].any()
+    assert (extras["time_outs"] | dones).all() and dones.all()
+    assert (env.episode_length_buf == 0).all()
+    log = extras["log"]
+    for name in ("track_lin_vel", "track_ang_vel", "track_gravity", "track_joint_pos_leg",
+                 "track_joint_pos_arm", "action_rate", "joint_acc", "torque"):
+        assert math.isfinite(log[f"Episode_Reward/{name}"])
+    assert log["Episode_Termination/time_out"] + log["Episode_Termination/fall"] == 4
+    env.close()
+
+
+def test_nan_and_huge_actions_keep_everything_finite(ckpt: LatentCheckpoint,
+                                                     buffer: LatentBuffer) -> None:
+    env = TrackingEnv(env_config(num_envs=4), ckpt, buffer, seed=5)
+    bad = torch.tensor([float("nan"), float("inf"), -float("inf"), 1e30]).repeat(4, 5)[:, :18]
+    for action in (bad, torch.full((4, 18), 1e9), torch.full((4, 18), float("nan"))):
+        for _ in range(5):
+            obs, rew, _, _ = env.step(action)
+            assert torch.isfinite(obs["policy"]).all() and torch.isfinite(obs["critic"]).all()
+            assert torch.isfinite(rew).all()
+    env.close()
+
+
+def test_diverged_robot_is_reset_alone_and_counted(ckpt: LatentCheckpoint,
+                                                   buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_quiet(num_envs=3), ckpt, buffer, seed=6)
+    for _ in range(2):
+        env.step(torch.zeros(3, 18))
+    qpos, qvel = env.sim.qpos.copy(), env.sim.qvel.copy()
+    qvel[1, 6:] = 1e12
+    env.sim.reset(np.array([1]), qpos[1:2], qvel[1:2])
+    length = env.episode_length_buf.clone()
+    obs, rew, dones, extras = env.step(torch.zeros(3, 18))
+    assert dones.tolist() == [False, True, False]
+    assert extras["log"]["Sim/diverged"] == 1.0 and extras["log"]["Sim/diverged_total"] == 1.0
+    assert extras["log"]["Episode_Termination/diverged"] == 1.0
+    assert rew[1] == 0.0 and torch.isfinite(obs["policy"]).all()
+    assert env.episode_length_buf.tolist() == [int(length[0]) + 1, 0, int(length[2]) + 1]
+    _, _, dones, extras = env.step(torch.zeros(3, 18))
+    assert not dones[1] and extras["log"]["Sim/diverged"] == 0.0
+    env.close()
+
+
+def test_base_mass_is_randomised_within_range(ckpt: LatentCheckpoint,
+                                              buffer: LatentBuffer) -> None:
+    env = TrackingEnv(env_config(num_envs=32), ckpt, buffer, seed=9)
+    base = env._model.body("base").mass[0]
+    offsets = env.sim.body_mass("base") - base
+    assert offsets.min() >= -1.0 and offsets.max() <= 1.0 and offsets.std() > 0.3
+    np.testing.assert_allclose(offsets, env.added_base_mass.numpy())
+    env.close()
+
+
+def test_errors_name_the_problem(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    other = tiny_checkpoint(seed=1)
+    with pytest.raises(BmiError, match="latent buffer was encoded by another model"):
+        TrackingEnv(env_config(num_envs=2), other, buffer, seed=0)
+    with pytest.raises(BmiError, match="'env.num_envs' must be >= 1"):
+        from_dict(EnvConfig, env_params(num_envs=0), "env")
+    rewards = dict(env_params()["rewards"]) | {"feet_air_time": {"weight": 1.0, "params": {}}}
+    with pytest.raises(BmiError, match="unknown reward term 'feet_air_time'"):
+        TrackingEnv(from_dict(EnvConfig, env_params(rewards=rewards), "env"), ckpt, buffer, 0)
+    with pytest.raises(BmiError, match="unknown params key 'env.reward_scale'"):
+        from_dict(EnvConfig, env_params(reward_scale=1.0), "env")
