@@ -1,0 +1,142 @@
+"""Throughput of the tracking environment against the physics alone, measured in one run.
+
+Prints one JSON object:
+
+- ``physics_steps_per_s``: policy steps per second (``decimation`` physics steps each) of
+  the same robot model, batch size and thread count, stepped through the same simulator
+  with constant PD targets (the default pose; each round starts standing);
+- ``env_steps_per_s``: policy steps per second of the full ``TrackingEnv`` with random
+  actions: PD targets, physics, state, rewards, terminations and resets, one batched
+  decode of every reference, observations with noise;
+- ``ratio``: env / physics.
+
+Rounds of the two alternate (physics, env, physics, env, ...) and each figure is the
+median over rounds, so a noisy machine slows both alike. The decoder's weights come from
+``--model`` and ``--buffer`` when given (a trained checkpoint and its buffer), otherwise
+from a randomly initialised model with the params' architecture and a random buffer:
+the decoding cost depends on the architecture, not on the weights.
+
+    python benchmarks/env.py --num-envs 256 --json
+    python benchmarks/env.py --num-envs 256 --json --check   # exit 1 unless ratio >= 0.3
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from bmi.config import EnvConfig, TrainLatentConfig, load_section
+from bmi.env import layout
+from bmi.env.tracking_env import TrackingEnv
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import LatentCheckpoint, load_latent_model
+from bmi.latent.model import LatentParams, PeriodicAutoencoder
+from bmi.perf import tune_allocator
+from bmi.robot.kinematics import default_joint_pos, floor_height, load_model
+from bmi.sim.mujoco_cpu import MujocoCpuSimulator
+
+TARGET_RATIO = 0.3
+
+
+def _random_latent(params: Path, rows: int = 4096) -> tuple[LatentCheckpoint, LatentBuffer]:
+    cfg = load_section(TrainLatentConfig, params, "train_latent").model
+    torch.manual_seed(0)
+    model = PeriodicAutoencoder(layout.STATE_DIM, cfg.window, cfg.latent_channels,
+                                cfg.encoder_channels, cfg.decoder_channels, 0.02).eval()
+    mean = torch.zeros(layout.STATE_DIM)
+    mean[layout.GRAVITY] = torch.tensor([0.0, 0.0, -1.0])
+    mean[layout.JOINT_POS] = torch.from_numpy(default_joint_pos()).float()
+    ckpt = LatentCheckpoint(model, mean, torch.full((layout.STATE_DIM,), 0.1), "random", 0.0,
+                            {})
+    c = cfg.latent_channels
+    theta = LatentParams(torch.rand(rows, c) - 0.5, 0.5 + 2 * torch.rand(rows, c),
+                         torch.rand(rows, c), 0.3 * torch.randn(rows, c))
+    ids = torch.arange(rows)
+    buffer = LatentBuffer(theta, ids % 13, ids % 10, ids, ["random"], "", model.encoder_digest())
+    return ckpt, buffer
+
+
+def _physics_round(sim: MujocoCpuSimulator, start: tuple[np.ndarray, np.ndarray],
+                   targets: np.ndarray, steps: int) -> float:
+    sim.reset(np.arange(sim.num_envs), *start)
+    begin = time.perf_counter()
+    for _ in range(steps):
+        sim.step(targets)
+    return sim.num_envs * steps / (time.perf_counter() - begin)
+
+
+def _env_round(env: TrackingEnv, steps: int, generator: torch.Generator) -> float:
+    actions = [torch.randn(env.num_envs, env.num_actions, generator=generator)
+               for _ in range(steps)]
+    begin = time.perf_counter()
+    for a in actions:
+        env.step(a)
+    return env.num_envs * steps / (time.perf_counter() - begin)
+
+
+def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds: int,
+            steps: int) -> dict[str, float | int]:
+    env = TrackingEnv(cfg, ckpt, buffer, seed=0)
+    model = load_model()
+    sim = MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation, cfg.nthread)
+    qpos = model.qpos0.copy()
+    qpos[7:] = default_joint_pos()
+    qpos[2] = floor_height(model, env._scratch, qpos, 0.002)
+    start = (np.tile(qpos, (cfg.num_envs, 1)), np.zeros((cfg.num_envs, model.nv)))
+    targets = np.tile(default_joint_pos(), (cfg.num_envs, 1))
+    generator = torch.Generator().manual_seed(0)
+    _physics_round(sim, start, targets, 5)  # warm-up
+    _env_round(env, 5, generator)
+    physics, full = [], []
+    for _ in range(rounds):
+        physics.append(_physics_round(sim, start, targets, steps))
+        full.append(_env_round(env, steps, generator))
+    diverged = env.diverged_total
+    env.close()
+    sim.close()
+    p, e = statistics.median(physics), statistics.median(full)
+    return {"num_envs": cfg.num_envs, "nthread": sim.nthread, "decimation": cfg.decimation,
+            "rounds": rounds, "steps_per_round": steps,
+            "physics_steps_per_s": round(p, 1), "env_steps_per_s": round(e, 1),
+            "ratio": round(e / p, 3), "diverged": diverged}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--num-envs", type=int, default=256)
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--model", type=Path, help="latent model checkpoint (model.pt)")
+    parser.add_argument("--buffer", type=Path, help="its latent buffer (buffer.pt)")
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
+    parser.add_argument("--json", action="store_true", help="print only the JSON object")
+    parser.add_argument("--check", action="store_true",
+                        help=f"exit 1 unless ratio >= {TARGET_RATIO}")
+    args = parser.parse_args()
+    tune_allocator()
+    cfg = load_section(EnvConfig, args.params, "env")
+    cfg = dataclasses.replace(cfg, num_envs=args.num_envs)
+    if (args.model is None) != (args.buffer is None):
+        parser.error("--model and --buffer go together")
+    if args.model is not None:
+        ckpt, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+    else:
+        ckpt, buffer = _random_latent(args.params)
+    result = measure(cfg, ckpt, buffer, args.rounds, args.steps)
+    result["decoder"] = str(args.model) if args.model else "random weights"
+    print(json.dumps(result) if args.json else json.dumps(result, indent=2))
+    if args.check and result["ratio"] < TARGET_RATIO:
+        print(f"ratio {result['ratio']} < {TARGET_RATIO}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
