@@ -1,8 +1,10 @@
-"""The ``bmi`` command: profiles, data checks.
+"""The ``bmi`` command: profiles, data checks, kinematic replay.
 
     bmi profile list
     bmi profile apply NAME        # profiles/NAME.yaml -> params.yaml (validated first)
     bmi data check PATH...        # the checks prepare runs, on any motion files
+    bmi view motion NAME          # replay a dataset motion (viewer, or GIF + PNG headless)
+    bmi view latent --motion NAME # replay a decoded latent sample of that motion
 """
 
 from __future__ import annotations
@@ -48,6 +50,42 @@ def _data_check(args: argparse.Namespace) -> int:
     return 1 if problems else 0
 
 
+def _view(args: argparse.Namespace) -> int:
+    from bmi.config import PrepareConfig, load_section
+    from bmi.data.prepare import checks_from
+    from bmi.view import frames, show
+
+    fps = 50.0
+    if args.what == "motion":
+        checks = checks_from(load_section(PrepareConfig, args.params, "prepare"))
+        qpos = frames.motion_qpos(Path(args.dataset), args.name, args.trajectory, checks)
+        label = f"{args.name}_{args.trajectory}"
+    else:
+        import torch
+
+        from bmi.latent.buffer import LatentBuffer
+        from bmi.latent.checkpoint import load_latent_model
+        from bmi.robot.kinematics import load_model
+
+        ckpt, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+        if args.row is not None:
+            row = args.row
+        else:
+            rows = frames.motion_rows(buffer, args.motion or buffer.motion_names[0])
+            row = int(rows[torch.randint(len(rows), (1,),
+                                         generator=torch.Generator().manual_seed(args.seed))])
+        states = frames.latent_states(ckpt, buffer, row, args.seconds, 1.0 / fps)
+        qpos = frames.states_to_qpos(load_model(), states, 1.0 / fps)
+        label = f"latent_{buffer.motion_names[int(buffer.motion_id[row])]}_row{row}"
+    if show.has_display() and not args.headless:
+        show.interactive(qpos, fps)
+        return 0
+    out = Path(args.out) if args.out else Path("artifacts/view") / f"{label}.gif"
+    _, message = show.headless(qpos, fps, out, args.every)
+    print(message)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bmi", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -65,6 +103,28 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--params", default="params.yaml",
                        help="thresholds come from its prepare section")
     check.set_defaults(func=_data_check)
+    view = sub.add_parser("view", help="replay a dataset motion or a decoded latent sample")
+    view_sub = view.add_subparsers(dest="what", required=True)
+    vm = view_sub.add_parser("motion", help="a dataset motion, kinematically")
+    vm.add_argument("name")
+    vm.add_argument("--trajectory", type=int, default=0)
+    vm.add_argument("--dataset", default="data/raw/fld_mit_humanoid")
+    vm.add_argument("--params", default="params.yaml",
+                    help="the file checks come from its prepare section")
+    vl = view_sub.add_parser("latent", help="a decoded latent sample, kinematically")
+    vl.add_argument("--model", default="artifacts/train_latent/scae/model.pt")
+    vl.add_argument("--buffer", default="artifacts/build_buffer/scae/buffer.pt")
+    pick = vl.add_mutually_exclusive_group()
+    pick.add_argument("--motion", help="a random window of this motion (default: the first)")
+    pick.add_argument("--row", type=int, help="this buffer row")
+    vl.add_argument("--seconds", type=float, default=4.0)
+    vl.add_argument("--seed", type=int, default=0)
+    for p in (vm, vl):
+        p.add_argument("--headless", action="store_true", help="write files even with a display")
+        p.add_argument("--out", help="GIF path (default artifacts/view/<name>.gif); a PNG "
+                       "strip is written beside it")
+        p.add_argument("--every", type=int, default=2, help="render every n-th frame")
+        p.set_defaults(func=_view)
     return parser
 
 

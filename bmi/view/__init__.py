@@ -1,0 +1,1 @@
+"""Kinematic replay of dataset motions and decoded latent samples (``bmi view``)."""

@@ -1,0 +1,88 @@
+"""Robot poses (MuJoCo ``qpos``) to replay: from a dataset motion or a latent sample."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+
+from bmi.data.convert import raw_to_full
+from bmi.data.fetch import motion_filename
+from bmi.data.motion_file import MotionChecks, load_motion
+from bmi.env import layout
+from bmi.env.references import LatentReferences
+from bmi.env.rotations import quat_from_gravity, quat_rotate
+from bmi.errors import BmiError
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.robot.kinematics import floor_height
+
+
+def motion_qpos(dataset: Path, motion: str, trajectory: int,
+                checks: MotionChecks) -> np.ndarray:
+    """Every frame of one trajectory of a dataset motion file. Shape ``(T, 25)``."""
+    path = dataset / motion_filename(motion)
+    raw = load_motion(path, checks)
+    if not 0 <= trajectory < raw.shape[0]:
+        raise BmiError(f"{path}: no trajectory {trajectory} (it has {raw.shape[0]})")
+    full = raw_to_full(raw[trajectory].double()).numpy()
+    return np.concatenate([full[:, :7], full[:, 16:34]], axis=1)
+
+
+def states_to_qpos(model: mujoco.MjModel, states: torch.Tensor, dt: float) -> np.ndarray:
+    """Poses from 27-d latent states ``(T, 27)`` -> ``(T, 25)``.
+
+    Joints are the states' own; roll and pitch come from the projected gravity; yaw and
+    the horizontal position integrate the base velocities (rotated to the world frame);
+    the height puts the lower foot on the floor (flight phases are not shown).
+    """
+    states = states.double()
+    tilt = quat_from_gravity(states[:, layout.GRAVITY])
+    qpos = np.zeros((len(states), model.nq))
+    data = mujoco.MjData(model)
+    yaw, xy = 0.0, np.zeros(2)
+    for t, s in enumerate(states):
+        heading = torch.tensor([[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]], dtype=torch.float64)
+        quat = _mul(heading, tilt[t:t + 1])
+        qpos[t, 3:7] = quat[0].numpy()
+        qpos[t, 7:] = s[layout.JOINT_POS].numpy()
+        qpos[t, :2] = xy
+        qpos[t, 2] = floor_height(model, data, qpos[t])
+        v = quat_rotate(quat, s[None, layout.LIN_VEL])[0].numpy()
+        w = quat_rotate(quat, s[None, layout.ANG_VEL])[0].numpy()
+        xy = xy + v[:2] * dt
+        yaw += float(w[2]) * dt
+    return qpos
+
+
+def _mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Quaternion product ``a b``, w, x, y, z."""
+    w1, v1, w2, v2 = a[:, :1], a[:, 1:], b[:, :1], b[:, 1:]
+    return torch.cat([w1 * w2 - (v1 * v2).sum(-1, keepdim=True),
+                      w1 * v2 + w2 * v1 + torch.linalg.cross(v1, v2, dim=-1)], dim=-1)
+
+
+def latent_states(checkpoint: LatentCheckpoint, buffer: LatentBuffer, row: int,
+                  seconds: float, dt: float) -> torch.Tensor:
+    """Decoded reference states of buffer row ``row``, from its own phase. ``(T, 27)``."""
+    if not 0 <= row < len(buffer.motion_id):
+        raise BmiError(f"the latent buffer has no row {row} (it has {len(buffer.motion_id)})")
+    refs = LatentReferences(checkpoint, buffer, 1, dt)
+    refs.restrict(torch.tensor([row]))
+    refs.sample(torch.tensor([0]), torch.Generator().manual_seed(0))
+    refs.phase[0] = buffer.params.phase[row]
+    out = []
+    for _ in range(max(1, round(seconds / dt))):
+        out.append(refs.decode()[0])
+        refs.advance()
+    return torch.stack(out)
+
+
+def motion_rows(buffer: LatentBuffer, motion: str) -> torch.Tensor:
+    """Buffer rows of one motion."""
+    if motion not in buffer.motion_names:
+        raise BmiError(f"the latent buffer has no motion {motion!r} "
+                       f"(it has {', '.join(buffer.motion_names)})")
+    return (buffer.motion_id == buffer.motion_names.index(motion)).nonzero().flatten()
