@@ -75,6 +75,39 @@ stages:
     outs:
       - artifacts/build_buffer/${item.variant}
 
+  pretrain:
+    matrix:
+      variant: [fld, scae]
+    cmd: >-
+      python pipeline/pretrain.py --variant ${item.variant}
+      --model artifacts/train_latent/${item.variant}/model.pt
+      --buffer artifacts/build_buffer/${item.variant}/buffer.pt
+      --out artifacts/pretrain/${item.variant}
+      --checkpoints artifacts/checkpoints/pretrain_${item.variant}
+    deps:
+      - pipeline/pretrain.py
+      - bmi/env
+      - bmi/rl
+      - bmi/sim
+      - bmi/robot
+      - bmi/latent
+      - artifacts/train_latent/${item.variant}/model.pt
+      - artifacts/build_buffer/${item.variant}/buffer.pt
+    params:
+      - env
+      - pretrain
+    outs:
+      - artifacts/pretrain/${item.variant}/policy.pt
+      - artifacts/pretrain/${item.variant}/config.yaml
+      - artifacts/pretrain/${item.variant}/tensorboard:
+          cache: false
+    metrics:
+      - artifacts/pretrain/${item.variant}/summary.json:
+          cache: false
+    plots:
+      - artifacts/pretrain/${item.variant}/live/plots:
+          cache: false
+
 plots:
   - motion_reconstruction_error:
       title: Motion reconstruction error (paper Fig. 3b)
@@ -92,3 +125,15 @@ plots:
   - artifacts/build_buffer/scae/phase_circles.png
   - artifacts/build_buffer/fld/latent_manifold.png
   - artifacts/build_buffer/scae/latent_manifold.png
+  - pretrain_mean_reward:
+      title: Pretraining, mean episode reward
+      x: step
+      y:
+        artifacts/pretrain/fld/live/plots/metrics/mean_reward.tsv: mean_reward
+        artifacts/pretrain/scae/live/plots/metrics/mean_reward.tsv: mean_reward
+  - pretrain_mean_episode_length:
+      title: Pretraining, mean episode length (policy steps)
+      x: step
+      y:
+        artifacts/pretrain/fld/live/plots/metrics/mean_episode_length.tsv: mean_episode_length
+        artifacts/pretrain/scae/live/plots/metrics/mean_episode_length.tsv: mean_episode_length

@@ -352,12 +352,105 @@ class EnvConfig:
         _require(len(self.rewards) >= 1, "params key 'env.rewards' must name at least one term")
 
 
+@dataclass(frozen=True)
+class PolicyConfig:
+    """Actor and critic MLPs (paper appendix, policy architecture table)."""
+
+    actor_hidden_dims: list[int]
+    critic_hidden_dims: list[int]
+    activation: Literal["elu", "relu", "tanh"]
+    init_noise_std: float
+    obs_normalization: bool
+
+    def __post_init__(self) -> None:
+        _require(len(self.actor_hidden_dims) >= 1 and min(self.actor_hidden_dims) >= 1,
+                 "params key 'pretrain.policy.actor_hidden_dims' must be positive sizes")
+        _require(len(self.critic_hidden_dims) >= 1 and min(self.critic_hidden_dims) >= 1,
+                 "params key 'pretrain.policy.critic_hidden_dims' must be positive sizes")
+        _require(self.init_noise_std > 0, "params key 'pretrain.policy.init_noise_std' must be > 0")
+
+
+@dataclass(frozen=True)
+class PpoConfig:
+    """PPO (paper appendix, policy training table; rsl-rl's names)."""
+
+    learning_rate: float
+    schedule: Literal["adaptive", "fixed"]
+    desired_kl: float
+    num_learning_epochs: int
+    num_mini_batches: int
+    gamma: float
+    lam: float
+    clip_param: float
+    entropy_coef: float
+    value_loss_coef: float
+    max_grad_norm: float
+    use_clipped_value_loss: bool
+
+    def __post_init__(self) -> None:
+        _require(self.learning_rate > 0, "params key 'pretrain.ppo.learning_rate' must be > 0")
+        _require(self.desired_kl > 0, "params key 'pretrain.ppo.desired_kl' must be > 0")
+        _require(self.num_learning_epochs >= 1,
+                 "params key 'pretrain.ppo.num_learning_epochs' must be >= 1")
+        _require(self.num_mini_batches >= 1,
+                 "params key 'pretrain.ppo.num_mini_batches' must be >= 1")
+        _require(0 < self.gamma <= 1, "params key 'pretrain.ppo.gamma' must be in (0, 1]")
+        _require(0 <= self.lam <= 1, "params key 'pretrain.ppo.lam' must be in [0, 1]")
+        _require(self.clip_param > 0, "params key 'pretrain.ppo.clip_param' must be > 0")
+        _require(self.max_grad_norm > 0, "params key 'pretrain.ppo.max_grad_norm' must be > 0")
+
+
+@dataclass(frozen=True)
+class PretrainConfig:
+    """Section ``pretrain``: PPO on the tracking environment, one run per latent variant."""
+
+    seed: int
+    device: str
+    iterations: int
+    num_steps_per_env: int
+    checkpoint_interval: int
+    policy: PolicyConfig
+    ppo: PpoConfig
+
+    def __post_init__(self) -> None:
+        _require(self.iterations >= 1, "params key 'pretrain.iterations' must be >= 1")
+        _require(self.num_steps_per_env >= 1,
+                 "params key 'pretrain.num_steps_per_env' must be >= 1")
+        _require(self.checkpoint_interval >= 1,
+                 "params key 'pretrain.checkpoint_interval' must be >= 1")
+
+
+@dataclass(frozen=True)
+class FinetuneConfig:
+    """Section ``finetune``: Algorithm 1 (BMI) from the SCAE policy and decoder."""
+
+    seed: int
+    iterations: int
+    ppo_iterations: int
+    decoder_epochs: int
+    decoder_minibatches: int
+    decoder_learning_rate: float
+    beta: float
+
+    def __post_init__(self) -> None:
+        _require(self.iterations >= 1, "params key 'finetune.iterations' must be >= 1")
+        _require(self.ppo_iterations >= 1, "params key 'finetune.ppo_iterations' must be >= 1")
+        _require(self.decoder_epochs >= 1, "params key 'finetune.decoder_epochs' must be >= 1")
+        _require(self.decoder_minibatches >= 1,
+                 "params key 'finetune.decoder_minibatches' must be >= 1")
+        _require(self.decoder_learning_rate > 0,
+                 "params key 'finetune.decoder_learning_rate' must be > 0")
+        _require(self.beta >= 0, "params key 'finetune.beta' must be >= 0")
+
+
 SECTIONS: dict[str, type] = {
     "fetch": FetchConfig,
     "prepare": PrepareConfig,
     "train_latent": TrainLatentConfig,
     "build_buffer": BuildBufferConfig,
     "env": EnvConfig,
+    "pretrain": PretrainConfig,
+    "finetune": FinetuneConfig,
 }
 """Every params section and its config class."""
 

@@ -80,3 +80,38 @@ env:
     action_rate: {weight: -0.01, params: {}}
     joint_acc: {weight: -2.5e-7, params: {}}
     torque: {weight: -1.0e-5, params: {}}
+
+pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
+  seed: 0
+  device: cuda
+  iterations: 3000
+  num_steps_per_env: 24
+  checkpoint_interval: 50       # iterations between resumable checkpoints
+  policy:
+    actor_hidden_dims: [128, 128, 128]
+    critic_hidden_dims: [128, 128, 128]
+    activation: elu
+    init_noise_std: 1.0
+    obs_normalization: true
+  ppo:
+    learning_rate: 1.0e-3
+    schedule: adaptive
+    desired_kl: 0.01
+    num_learning_epochs: 5
+    num_mini_batches: 4
+    gamma: 0.99
+    lam: 0.95
+    clip_param: 0.2
+    entropy_coef: 0.01
+    value_loss_coef: 1.0
+    max_grad_norm: 1.0
+    use_clipped_value_loss: true
+
+finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
+  seed: 0
+  iterations: 50                # K outer iterations
+  ppo_iterations: 1             # M1 PPO iterations per outer iteration, filling D
+  decoder_epochs: 1             # M2 = decoder_epochs x decoder_minibatches decoder updates
+  decoder_minibatches: 2
+  decoder_learning_rate: 1.0e-5
+  beta: 200.0

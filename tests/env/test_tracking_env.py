@@ -33,7 +33,7 @@ def test_observation_groups_and_shapes(ckpt: LatentCheckpoint, buffer: LatentBuf
     obs = env.get_observations()
     assert obs.batch_size == torch.Size([5])
     assert obs["policy"].shape == (5, 103) and obs["critic"].shape == (5, 107)
-    assert env.num_actions == 18 and env.max_episode_length == math.ceil(20.0 / 0.02)
+    assert env.num_actions == 18 and env.max_episode_length == math.ceil(0.4 / 0.02)
     obs, rew, dones, extras = env.step(torch.zeros(5, 18))
     assert rew.shape == (5,) and dones.shape == (5,) and extras["time_outs"].shape == (5,)
     env.close()

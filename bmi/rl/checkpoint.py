@@ -1,0 +1,89 @@
+"""Policy checkpoints: final results and resumable intermediate ones.
+
+A checkpoint holds rsl-rl's actor and critic state (the observation normalisers are
+inside them), the optimiser state, the iteration count, the per-iteration metrics so
+far, and a fingerprint of everything the run depends on except its length. It is
+written atomically and read with ``weights_only=True``.
+
+Resuming: intermediate checkpoints live in a folder that is not a DVC output (DVC
+deletes a stage's outputs before rerunning it), named ``iter_<k>.pt``. A run starts from
+the newest one whose fingerprint matches and which is not past the requested number of
+iterations; the environments themselves start afresh (their state is not saved).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+from rsl_rl.algorithms import PPO
+
+from bmi.errors import BmiError
+from bmi.io import load_tensors, save_tensors
+
+FORMAT = "bmi.policy/1"
+_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict")
+
+
+def fingerprint(parts: dict[str, Any]) -> str:
+    """SHA-256 of a JSON-able description of a run."""
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+
+
+def save_policy(path: Path, alg: PPO, iteration: int, history: list[dict[str, float]],
+                run_fingerprint: str, meta: dict[str, Any]) -> None:
+    """Write ``path`` atomically; ``iteration`` = number of completed iterations."""
+    state = alg.save()
+    save_tensors(path, {"format": FORMAT, **{k: state[k] for k in _KEYS},
+                        "iteration": iteration, "history": history,
+                        "fingerprint": run_fingerprint, "meta": meta})
+
+
+def load_policy(path: Path) -> dict[str, Any]:
+    """Read and check a policy checkpoint."""
+    data = load_tensors(path, what="policy checkpoint")
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise BmiError(f"{path}: not a policy checkpoint (expected format {FORMAT})")
+    missing = [k for k in (*_KEYS, "iteration", "history", "fingerprint", "meta")
+               if k not in data]
+    if missing:
+        raise BmiError(f"{path}: malformed policy checkpoint: missing {missing[0]!r}")
+    return data
+
+
+def restore(alg: PPO, data: dict[str, Any], path: Path, optimizer: bool = True) -> None:
+    """Load actor, critic (and optimiser) state into ``alg``."""
+    try:
+        alg.load(data, {"actor": True, "critic": True, "optimizer": optimizer}, strict=True)
+    except (RuntimeError, KeyError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise BmiError(f"{path}: policy does not fit this configuration: {first}") from None
+
+
+def latest(folder: Path, run_fingerprint: str, max_iteration: int
+           ) -> tuple[Path, dict[str, Any]] | None:
+    """The newest usable intermediate checkpoint in ``folder``, if any."""
+    found = []
+    for path in folder.glob("iter_*.pt") if folder.is_dir() else []:
+        match = re.fullmatch(r"iter_(\d+)\.pt", path.name)
+        if match and int(match.group(1)) <= max_iteration:
+            found.append((int(match.group(1)), path))
+    for _, path in sorted(found, reverse=True):
+        try:
+            data = load_policy(path)
+        except BmiError as exc:
+            print(f"ignoring {exc}")
+            continue
+        if data["fingerprint"] == run_fingerprint:
+            return path, data
+    return None
+
+
+def prune(folder: Path, keep: Path) -> None:
+    """Remove every intermediate checkpoint in ``folder`` but ``keep``."""
+    for path in folder.glob("iter_*.pt"):
+        if path != keep:
+            path.unlink(missing_ok=True)

@@ -1,0 +1,156 @@
+"""Stage pretrain@<variant>: PPO on the tracking env, conditioned on one latent model.
+
+Resumable: every ``pretrain.checkpoint_interval`` iterations a checkpoint goes to
+``--checkpoints`` (not a DVC output, so it survives an interrupted run); a rerun with the
+same inputs and params (the number of iterations aside) continues from the newest one.
+SIGTERM stops after the current iteration with a checkpoint; SIGKILL loses at most the
+iterations since the last one. The outputs are written only when the run completes.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import signal
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from bmi.config import EnvConfig, PretrainConfig, load_section, to_dict
+from bmi.env.tracking_env import TrackingEnv
+from bmi.errors import BmiError
+from bmi.io import sha256, write_json, write_yaml
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import load_latent_model
+from bmi.perf import tune_allocator
+from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.episodes import EpisodeTracker
+from bmi.rl.loop import ppo_iteration
+from bmi.rl.ppo import make_ppo
+from bmi.rl.writer import MetricsWriter
+from bmi.stage import parser, run
+
+SUMMARY_FRACTION = 0.05
+"""first / last = mean over the first / last 5 % of iterations (at least one)."""
+
+
+def summarize(history: list[dict[str, float]], variant: str, resumed_from: int) -> dict[str, Any]:
+    """summary.json from the per-iteration metrics."""
+    k = max(1, math.ceil(SUMMARY_FRACTION * len(history)))
+
+    def mean(key: str, rows: list[dict[str, float]]) -> float | None:
+        """None when no iteration in ``rows`` had a finished episode yet."""
+        values = [r[key] for r in rows if math.isfinite(r.get(key, math.nan))]
+        return sum(values) / len(values) if values else None
+
+    first, last = history[:k], history[-k:]
+    return {
+        "variant": variant, "iterations": len(history), "resumed_from": resumed_from,
+        "mean_reward_first": mean("mean_reward", first),
+        "mean_reward_last": mean("mean_reward", last),
+        "mean_episode_length_first": mean("mean_episode_length", first),
+        "mean_episode_length_last": mean("mean_episode_length", last),
+        "mean_step_reward_first": mean("mean_step_reward", first),
+        "mean_step_reward_last": mean("mean_step_reward", last),
+        "env_steps_per_s": statistics.median(r["env_steps_per_s"] for r in history),
+        "learning_rate_last": history[-1]["learning_rate"],
+        "action_std_last": history[-1]["action_std"],
+    }
+
+
+class _Stop:
+    """SIGTERM sets a flag; the loop checkpoints and stops after the current iteration."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        signal.signal(signal.SIGTERM, self._handle)
+
+    def _handle(self, signum: int, frame: object) -> None:
+        self.requested = True
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = parser(__doc__)
+    p.add_argument("--variant", required=True)
+    p.add_argument("--model", required=True, type=Path, help="latent model (model.pt)")
+    p.add_argument("--buffer", required=True, type=Path, help="its latent buffer (buffer.pt)")
+    p.add_argument("--out", required=True, type=Path, help="output folder")
+    p.add_argument("--checkpoints", required=True, type=Path,
+                   help="folder of resumable intermediate checkpoints (not a DVC output)")
+    args = p.parse_args(argv)
+    env_cfg = load_section(EnvConfig, args.params, "env")
+    cfg = load_section(PretrainConfig, args.params, "pretrain")
+    latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+    tune_allocator()
+    stop = _Stop()
+
+    torch.manual_seed(cfg.seed)
+    env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
+    alg = make_ppo(env, cfg, cfg.device)
+    run_id = ckpt_io.fingerprint({
+        "variant": args.variant, "env": to_dict(env_cfg),
+        "pretrain": {k: v for k, v in to_dict(cfg).items()
+                     if k not in ("iterations", "checkpoint_interval")},
+        "model": sha256(args.model), "buffer": sha256(args.buffer)})
+    meta = {"variant": args.variant, "model_sha256": sha256(args.model),
+            "buffer_sha256": sha256(args.buffer), "env": to_dict(env_cfg),
+            "pretrain": to_dict(cfg)}
+
+    history: list[dict[str, float]] = []
+    found = ckpt_io.latest(args.checkpoints, run_id, cfg.iterations)
+    if found is not None:
+        path, data = found
+        ckpt_io.restore(alg, data, path)
+        history = list(data["history"])
+        if "rng" in data["meta"]:
+            torch.set_rng_state(data["meta"]["rng"])
+        print(f"[{args.variant}] resuming from {path} (iteration {data['iteration']})")
+    resumed_from = len(history)
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(args.out / "tensorboard", ignore_errors=True)  # the history is logged anew
+    tracker = EpisodeTracker(env.num_envs)
+    obs = env.get_observations().to(cfg.device)
+    alg.train_mode()
+    start = time.perf_counter()
+    with MetricsWriter(args.out) as writer:
+        for step, row in enumerate(history):
+            writer.log(step, row)
+        for it in range(resumed_from, cfg.iterations):
+            obs, metrics = ppo_iteration(env, alg, obs, cfg.num_steps_per_env, tracker, it)
+            history.append(metrics)
+            writer.log(it, metrics)
+            done = it + 1
+            left = (time.perf_counter() - start) / (done - resumed_from) * (cfg.iterations - done)
+            print(f"[{args.variant}] it {done}/{cfg.iterations}  "
+                  f"{metrics['env_steps_per_s']:.0f} steps/s  "
+                  f"reward {metrics['mean_reward']:.3f}  "
+                  f"episode {metrics['mean_episode_length']:.1f}  ~{left:.0f}s left", flush=True)
+            if done < cfg.iterations and (done % cfg.checkpoint_interval == 0 or stop.requested):
+                path = args.checkpoints / f"iter_{done}.pt"
+                ckpt_io.save_policy(path, alg, done, history, run_id,
+                                    meta | {"rng": torch.get_rng_state()})
+                ckpt_io.prune(args.checkpoints, keep=path)
+            if stop.requested:
+                raise BmiError(f"stopped by SIGTERM after iteration {done}; a checkpoint is in "
+                               f"{args.checkpoints}: rerun to resume")
+    env.close()
+    final = args.checkpoints / f"iter_{cfg.iterations}.pt"  # a longer run continues from here
+    ckpt_io.save_policy(final, alg, cfg.iterations, history, run_id,
+                        meta | {"rng": torch.get_rng_state()})
+    ckpt_io.prune(args.checkpoints, keep=final)
+
+    summary = summarize(history, args.variant, resumed_from)
+    write_yaml(args.out / "config.yaml", {"env": to_dict(env_cfg), "pretrain": to_dict(cfg)})
+    write_json(args.out / "summary.json", summary)
+    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history, run_id, meta)
+    print(f"[{args.variant}] done in {time.perf_counter() - start:.0f}s: reward "
+          f"{summary['mean_reward_first']} -> {summary['mean_reward_last']}, episode length "
+          f"{summary['mean_episode_length_first']} -> {summary['mean_episode_length_last']}")
+
+
+if __name__ == "__main__":
+    run(main)

@@ -1,0 +1,180 @@
+"""pretrain: smoke run, summary, resume, SIGTERM / SIGKILL, NaN, same seed twice."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+
+from bmi.config import EnvConfig, PretrainConfig, from_dict
+from bmi.env.tracking_env import TrackingEnv
+from bmi.errors import BmiError
+from bmi.latent.checkpoint import save_latent_model
+from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.episodes import EpisodeTracker
+from bmi.rl.loop import ppo_iteration
+from bmi.rl.ppo import make_ppo
+from pipeline.pretrain import main, summarize
+from tests.conftest import ROOT, profile
+from tests.env.conftest import tiny_buffer, tiny_checkpoint
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    folder = tmp_path_factory.mktemp("latent")
+    ckpt = tiny_checkpoint()
+    save_latent_model(folder / "model.pt", ckpt.model, ckpt.mean, ckpt.std, "scae", 1.0, {})
+    tiny_buffer(ckpt).save(folder / "buffer.pt")
+    return {"model": folder / "model.pt", "buffer": folder / "buffer.pt"}
+
+
+def _params(tmp: Path, **pretrain: object) -> Path:
+    data = profile("smoke")
+    data["pretrain"].update(pretrain)
+    path = tmp / "params.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _args(inputs: dict[str, Path], tmp: Path, params: Path, out: str = "out") -> list[str]:
+    return ["--params", str(params), "--variant", "scae", "--model", str(inputs["model"]),
+            "--buffer", str(inputs["buffer"]), "--out", str(tmp / out),
+            "--checkpoints", str(tmp / "ckpt")]
+
+
+def test_smoke_run_writes_policy_summary_and_curves(inputs: dict[str, Path],
+                                                     tmp_path: Path) -> None:
+    main(_args(inputs, tmp_path, _params(tmp_path, iterations=3, checkpoint_interval=2)))
+    out = tmp_path / "out"
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("mean_reward_first", "mean_reward_last", "mean_episode_length_first",
+                "mean_episode_length_last", "env_steps_per_s"):
+        assert key in summary
+    assert summary["iterations"] == 3 and summary["resumed_from"] == 0
+    assert summary["env_steps_per_s"] > 0
+    policy = ckpt_io.load_policy(out / "policy.pt")
+    assert policy["iteration"] == 3 and len(policy["history"]) == 3
+    assert "actor_state_dict" in policy and "obs_normalizer._mean" in " ".join(
+        policy["actor_state_dict"])
+    for name in ("mean_reward", "mean_episode_length", "learning_rate", "action_std",
+                 "env_steps_per_s", "Episode_Reward/track_lin_vel", "Episode_Reward/torque"):
+        tsv = out / "live/plots/metrics" / f"{name}.tsv"
+        assert tsv.is_file(), name
+    assert list((out / "tensorboard").glob("events.out.tfevents.*"))
+    assert [p.name for p in (tmp_path / "ckpt").iterdir()] == ["iter_3.pt"]
+
+
+def test_longer_run_resumes_and_other_params_do_not(inputs: dict[str, Path],
+                                                   tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    main(_args(inputs, tmp_path, _params(tmp_path, iterations=2, checkpoint_interval=1)))
+    main(_args(inputs, tmp_path, _params(tmp_path, iterations=4, checkpoint_interval=1)))
+    assert "resuming from" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "out/summary.json").read_text())
+    assert summary["iterations"] == 4 and summary["resumed_from"] == 2
+    assert len(ckpt_io.load_policy(tmp_path / "out/policy.pt")["history"]) == 4
+    # a different entropy coefficient is a different run: it starts from scratch
+    ppo = profile("smoke")["pretrain"]["ppo"] | {"entropy_coef": 0.02}
+    main(_args(inputs, tmp_path, _params(tmp_path, iterations=5, ppo=ppo)))
+    assert "resuming" not in capsys.readouterr().out
+    assert json.loads((tmp_path / "out/summary.json").read_text())["resumed_from"] == 0
+
+
+def _spawn(inputs: dict[str, Path], tmp: Path, params: Path) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen([sys.executable, str(ROOT / "pipeline/pretrain.py"),
+                             *_args(inputs, tmp, params)], cwd=tmp, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_checkpoint(tmp: Path, proc: subprocess.Popen, timeout: float = 60) -> None:
+    end = time.monotonic() + timeout
+    while not list((tmp / "ckpt").glob("iter_*.pt")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < end, "no checkpoint appeared"
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_interrupted_run_leaves_no_output_and_resumes(inputs: dict[str, Path], tmp_path: Path,
+                                                      sig: signal.Signals) -> None:
+    params = _params(tmp_path, iterations=400, checkpoint_interval=2)
+    proc = _spawn(inputs, tmp_path, params)
+    _wait_for_checkpoint(tmp_path, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    out = tmp_path / "out"
+    assert not (out / "policy.pt").exists() and not (out / "summary.json").exists()
+    assert not list(out.glob(".*.part")) or sig == signal.SIGKILL
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 2
+        assert "error: stopped by SIGTERM after iteration" in err and "Traceback" not in err
+    else:
+        assert proc.returncode == -signal.SIGKILL
+    saved = max(int(p.stem.split("_")[1]) for p in (tmp_path / "ckpt").glob("iter_*.pt"))
+    shorter = _params(tmp_path, iterations=saved + 2, checkpoint_interval=2)
+    rerun = subprocess.run([sys.executable, str(ROOT / "pipeline/pretrain.py"),
+                            *_args(inputs, tmp_path, shorter)], cwd=tmp_path,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, capture_output=True,
+                           text=True, check=True)
+    assert f"iteration {saved})" in rerun.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["resumed_from"] == saved and summary["iterations"] == saved + 2
+
+
+def test_nan_in_training_names_the_iteration(inputs: dict[str, Path]) -> None:
+    from bmi.latent.buffer import LatentBuffer
+    from bmi.latent.checkpoint import load_latent_model
+
+    data = profile("smoke")
+    env = TrackingEnv(from_dict(EnvConfig, data["env"], "env"),
+                      load_latent_model(inputs["model"]), LatentBuffer.load(inputs["buffer"]), 0)
+    cfg = from_dict(PretrainConfig, data["pretrain"], "pretrain")
+    alg = make_ppo(env, cfg, "cpu")
+    update = alg.update
+
+    def poisoned() -> dict[str, float]:
+        losses = update()
+        with torch.no_grad():
+            next(alg.actor.parameters()).fill_(float("nan"))
+        return losses
+
+    alg.update = poisoned  # type: ignore[method-assign]
+    obs = env.get_observations()
+    tracker = EpisodeTracker(env.num_envs)
+    with pytest.raises(BmiError, match="training diverged at iteration 7: non-finite "
+                                       "parameter actor"):
+        ppo_iteration(env, alg, obs, cfg.num_steps_per_env, tracker, iteration=7)
+    env.close()
+
+
+def test_same_seed_same_summary(inputs: dict[str, Path], tmp_path: Path) -> None:
+    params = _params(tmp_path, iterations=3)
+    main(_args(inputs, tmp_path / "a", params))
+    main(_args(inputs, tmp_path / "b", params))
+    a, b = (json.loads((tmp_path / x / "out/summary.json").read_text()) for x in "ab")
+    timing = {"env_steps_per_s"}
+    assert {k: v for k, v in a.items() if k not in timing} == \
+        {k: v for k, v in b.items() if k not in timing}
+    pa, pb = (ckpt_io.load_policy(tmp_path / x / "out/policy.pt") for x in "ab")
+    for key, value in pa["actor_state_dict"].items():
+        assert torch.equal(value, pb["actor_state_dict"][key]), key
+
+
+def test_summary_first_and_last_are_five_percent_means() -> None:
+    rows = [{"mean_reward": float(i), "mean_episode_length": 10.0 * i,
+             "mean_step_reward": 0.1, "env_steps_per_s": 100.0 + i, "learning_rate": 1e-3,
+             "action_std": 1.0} for i in range(40)]
+    rows[0]["mean_reward"] = float("nan")  # no finished episode yet
+    s = summarize(rows, "fld", 0)
+    assert s["mean_reward_first"] == 1.0  # iterations 0, 1: only 1 is defined
+    assert s["mean_reward_last"] == 38.5 and s["mean_episode_length_last"] == 385.0
+    assert s["env_steps_per_s"] == 119.5
