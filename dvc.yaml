@@ -108,6 +108,38 @@ stages:
       - artifacts/pretrain/${item.variant}/live/plots:
           cache: false
 
+  finetune:
+    cmd: >-
+      python pipeline/finetune.py --policy artifacts/pretrain/scae/policy.pt
+      --model artifacts/train_latent/scae/model.pt
+      --buffer artifacts/build_buffer/scae/buffer.pt --out artifacts/finetune
+    deps:
+      - pipeline/finetune.py
+      - bmi/env
+      - bmi/rl
+      - bmi/sim
+      - bmi/robot
+      - bmi/latent
+      - artifacts/pretrain/scae/policy.pt
+      - artifacts/train_latent/scae/model.pt
+      - artifacts/build_buffer/scae/buffer.pt
+    params:
+      - env
+      - pretrain
+      - finetune
+    outs:
+      - artifacts/finetune/policy.pt
+      - artifacts/finetune/model.pt
+      - artifacts/finetune/config.yaml
+      - artifacts/finetune/tensorboard:
+          cache: false
+    metrics:
+      - artifacts/finetune/summary.json:
+          cache: false
+    plots:
+      - artifacts/finetune/live/plots:
+          cache: false
+
 plots:
   - motion_reconstruction_error:
       title: Motion reconstruction error (paper Fig. 3b)
@@ -137,3 +169,9 @@ plots:
       y:
         artifacts/pretrain/fld/live/plots/metrics/mean_episode_length.tsv: mean_episode_length
         artifacts/pretrain/scae/live/plots/metrics/mean_episode_length.tsv: mean_episode_length
+  - finetune_decoder_loss:
+      title: BMI decoder update, both terms of eq. 5
+      x: step
+      y:
+        artifacts/finetune/live/plots/metrics/decoder/motion.tsv: motion
+        artifacts/finetune/live/plots/metrics/decoder/latent.tsv: latent

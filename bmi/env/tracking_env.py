@@ -37,6 +37,7 @@ noise, plus base height, the base mass offset and both feet's contact flags.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -66,6 +67,23 @@ from bmi.sim.simulator import Simulator
 
 _RESET_CLEARANCE = 0.002
 """m between the lowest foot corner and the floor at reset."""
+
+
+class TrackedStep(NamedTuple):
+    """What one step tracked: the latent sample behind its target and the state reached.
+
+    ``phase``, ``frequency``, ``amplitude``, ``offset``: ``(N, c)``, the latent parameters
+    the step's target was decoded from; ``state``: ``(N, 27)`` the robot's latent state
+    after the step; ``valid``: ``(N,)`` False where the physics diverged. BMI's decoder
+    update learns from these pairs.
+    """
+
+    phase: torch.Tensor
+    frequency: torch.Tensor
+    amplitude: torch.Tensor
+    offset: torch.Tensor
+    state: torch.Tensor
+    valid: torch.Tensor
 
 
 class TrackingEnv(VecEnv):
@@ -124,6 +142,7 @@ class TrackingEnv(VecEnv):
         self.target = torch.zeros(n, layout.STATE_DIM)
         self.episode_sums = {t.name: torch.zeros(n) for t in self.terms}
         self.diverged_total = 0
+        self.tracked: TrackedStep | None = None
 
         low, high = cfg.domain_rand.added_base_mass
         self.added_base_mass = low + (high - low) * torch.rand(n, generator=self.generator,
@@ -185,6 +204,9 @@ class TrackingEnv(VecEnv):
         done_ids = dones.nonzero().flatten()
         extras = {"time_outs": time_outs.to(self.device),
                   "log": self._episode_log(done_ids, terminated, time_outs, diverged)}
+        refs = self.references
+        self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
+                                   refs.offset.clone(), self.state.clone(), ~diverged)
         # 7. phases and new latent parameters
         self.references.advance()
         self.references.sample(done_ids, self.generator)

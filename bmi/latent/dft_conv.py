@@ -36,19 +36,22 @@ def dft_size(length: int, kernel: int) -> int:
 def _matrices(length: int, kernel: int, dtype: torch.dtype, device: str
               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Forward DFT ``D_r, D_i (F, L)`` and cropped inverse ``E_r, E_i (L, F)``."""
-    m, pad = dft_size(length, kernel), (kernel - 1) // 2
-    bins = m // 2 + 1
-    f = torch.arange(bins, dtype=torch.float64)
-    angle = 2 * math.pi * f[:, None] * torch.arange(length, dtype=torch.float64) / m
-    fwd_r, fwd_i = torch.cos(angle), -torch.sin(angle)
-    weight = torch.full((bins,), 2.0, dtype=torch.float64)  # Hermitian symmetry
-    weight[0] = 1.0
-    if m % 2 == 0:
-        weight[-1] = 1.0
-    angle = 2 * math.pi * (torch.arange(length, dtype=torch.float64)[:, None] + pad) * f / m
-    inv_r, inv_i = weight * torch.cos(angle) / m, -weight * torch.sin(angle) / m
-    return tuple(t.to(dtype=dtype, device=device).contiguous()  # type: ignore[return-value]
-                 for t in (fwd_r, fwd_i, inv_r, inv_i))
+    # normal tensors even when first asked for under inference mode: the cache is shared
+    # with training, and autograd refuses inference tensors
+    with torch.inference_mode(False):
+        m, pad = dft_size(length, kernel), (kernel - 1) // 2
+        bins = m // 2 + 1
+        f = torch.arange(bins, dtype=torch.float64)
+        angle = 2 * math.pi * f[:, None] * torch.arange(length, dtype=torch.float64) / m
+        fwd_r, fwd_i = torch.cos(angle), -torch.sin(angle)
+        weight = torch.full((bins,), 2.0, dtype=torch.float64)  # Hermitian symmetry
+        weight[0] = 1.0
+        if m % 2 == 0:
+            weight[-1] = 1.0
+        angle = 2 * math.pi * (torch.arange(length, dtype=torch.float64)[:, None] + pad) * f / m
+        inv_r, inv_i = weight * torch.cos(angle) / m, -weight * torch.sin(angle) / m
+        return tuple(t.to(dtype=dtype, device=device).contiguous()  # type: ignore[return-value]
+                     for t in (fwd_r, fwd_i, inv_r, inv_i))
 
 
 def kernel_spectrum(weight: torch.Tensor, length: int) -> tuple[torch.Tensor, torch.Tensor]:

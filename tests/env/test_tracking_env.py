@@ -196,3 +196,20 @@ def test_errors_name_the_problem(ckpt: LatentCheckpoint, buffer: LatentBuffer) -
         TrackingEnv(from_dict(EnvConfig, env_params(rewards=rewards), "env"), ckpt, buffer, 0)
     with pytest.raises(BmiError, match="unknown params key 'env.reward_scale'"):
         from_dict(EnvConfig, env_params(reward_scale=1.0), "env")
+
+
+def test_tracked_step_pairs_the_target_latent_with_the_state(ckpt: LatentCheckpoint,
+                                                             buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_quiet(num_envs=3), ckpt, buffer, seed=10)
+    phase, target = env.references.phase.clone(), env.target.clone()
+    env.step(torch.zeros(3, 18))
+    tracked = env.tracked
+    assert tracked is not None and tracked.valid.all()
+    torch.testing.assert_close(tracked.phase, phase)
+    with torch.inference_mode():
+        decoded = ckpt.denormalize(ckpt.model.decode_last(
+            tracked.phase, tracked.frequency, tracked.amplitude, tracked.offset))
+    torch.testing.assert_close(decoded, target)  # the step was rewarded against this target
+    assert not torch.equal(env.references.phase, phase)  # and the phase moved on
+    torch.testing.assert_close(tracked.state, env.state)
+    env.close()

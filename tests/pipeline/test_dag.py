@@ -21,7 +21,7 @@ from tests.conftest import ROOT
 pytestmark = pytest.mark.slow
 
 ALL_STAGES = {"fetch", "prepare", "train_latent@fld", "train_latent@scae", "build_buffer@fld",
-              "build_buffer@scae", "pretrain@fld", "pretrain@scae"}
+              "build_buffer@scae", "pretrain@fld", "pretrain@scae", "finetune"}
 
 
 def _env() -> dict[str, str]:
@@ -80,6 +80,8 @@ def test_full_dag_then_noop(repo: Path) -> None:
             assert (repo / f"artifacts/build_buffer/{variant}" / name).is_file()
         for name in ("policy.pt", "summary.json", "config.yaml"):
             assert (repo / f"artifacts/pretrain/{variant}" / name).is_file()
+    for name in ("policy.pt", "model.pt", "summary.json", "live/plots/metrics/decoder/motion.tsv"):
+        assert (repo / "artifacts/finetune" / name).is_file()
     assert _repro(repo) == set()
     status = _sh(repo, "dvc", "status").stdout
     assert "up to date" in status
@@ -88,13 +90,22 @@ def test_full_dag_then_noop(repo: Path) -> None:
 def test_scae_beta_reruns_only_the_scae_branch(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "train_latent", "variants.scae.beta", 0.5)
-    assert _repro(repo) == {"train_latent@scae", "build_buffer@scae", "pretrain@scae"}
+    assert _repro(repo) == {"train_latent@scae", "build_buffer@scae", "pretrain@scae",
+                            "finetune"}
 
 
-def test_pretrain_key_reruns_both_policies_only(repo: Path) -> None:
+def test_pretrain_key_reruns_both_policies_and_finetune(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "pretrain", "ppo.entropy_coef", 0.005)
-    assert _repro(repo) == {"pretrain@fld", "pretrain@scae"}
+    assert _repro(repo) == {"pretrain@fld", "pretrain@scae", "finetune"}
+
+
+def test_finetune_key_reruns_finetune_only(repo: Path) -> None:
+    _repro(repo)
+    _edit(repo, "finetune", "beta", 100.0)
+    assert _repro(repo) == {"finetune"}
+    summary = yaml.safe_load((repo / "artifacts/finetune/summary.json").read_text())
+    assert summary["decoder_changed"] is True and summary["encoder_changed"] is False
 
 
 def test_prepare_param_reruns_everything_downstream(repo: Path) -> None:

@@ -22,7 +22,8 @@ from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
-from pipeline.pretrain import main, summarize
+from bmi.rl.summary import summarize
+from pipeline.pretrain import main
 from tests.conftest import ROOT, profile
 from tests.env.conftest import tiny_buffer, tiny_checkpoint
 

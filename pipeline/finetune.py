@@ -1,0 +1,125 @@
+"""Stage finetune: BMI, Algorithm 1, from pretrain@scae and train_latent@scae.
+
+K = ``finetune.iterations`` outer iterations, each: ``finetune.ppo_iterations`` PPO
+iterations (M1) whose rollouts fill the buffer D with (latent sample, robot state) pairs,
+then ``decoder_epochs x decoder_minibatches`` decoder updates (M2) on D (see
+``bmi.rl.bmi_decoder``). The environment's references come from the updated decoder from
+then on. PPO keeps the pretraining hyperparameters and continues from its optimiser state.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from pathlib import Path
+
+import torch
+
+from bmi.config import EnvConfig, FinetuneConfig, PretrainConfig, load_section, to_dict
+from bmi.env.tracking_env import TrackingEnv
+from bmi.io import sha256, write_json, write_yaml
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import load_latent_model, save_latent_model
+from bmi.perf import tune_allocator
+from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.bmi_decoder import (
+    PairBuffer,
+    decoder_parameters,
+    decoding_distance,
+    freeze_all_but_decoder,
+    parameters_equal,
+    update_decoder,
+)
+from bmi.rl.episodes import EpisodeTracker
+from bmi.rl.loop import ppo_iteration
+from bmi.rl.ppo import make_ppo
+from bmi.rl.summary import summarize
+from bmi.rl.writer import MetricsWriter
+from bmi.stage import parser, run
+
+DISTANCE_SAMPLES = 2048
+"""Buffer rows (with their own phases) on which the decodings are compared."""
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = parser(__doc__)
+    p.add_argument("--policy", required=True, type=Path, help="pretrain@scae's policy.pt")
+    p.add_argument("--model", required=True, type=Path, help="train_latent@scae's model.pt")
+    p.add_argument("--buffer", required=True, type=Path, help="build_buffer@scae's buffer.pt")
+    p.add_argument("--out", required=True, type=Path, help="output folder")
+    args = p.parse_args(argv)
+    env_cfg = load_section(EnvConfig, args.params, "env")
+    pre = load_section(PretrainConfig, args.params, "pretrain")
+    cfg = load_section(FinetuneConfig, args.params, "finetune")
+    latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+    policy = ckpt_io.load_policy(args.policy)
+    tune_allocator()
+
+    original = copy.deepcopy(latent)
+    torch.manual_seed(cfg.seed)
+    generator = torch.Generator().manual_seed(cfg.seed)
+    env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
+    alg = make_ppo(env, pre, pre.device)
+    ckpt_io.restore(alg, policy, args.policy)
+    freeze_all_but_decoder(latent.model)
+    optimizer = torch.optim.Adam(decoder_parameters(latent.model), lr=cfg.decoder_learning_rate)
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    tracker = EpisodeTracker(env.num_envs)
+    obs = env.get_observations().to(pre.device)
+    alg.train_mode()
+    history: list[dict[str, float]] = []
+    start = time.perf_counter()
+    with MetricsWriter(args.out) as writer:
+        for k in range(cfg.iterations):
+            # ---------------------------------------------- policy learning (M1)
+            pairs = PairBuffer.empty()
+            for m in range(cfg.ppo_iterations):
+                it = k * cfg.ppo_iterations + m
+                obs, metrics = ppo_iteration(env, alg, obs, pre.num_steps_per_env, tracker, it,
+                                             on_step=pairs.add_from)
+            # ---------------------------------------------- decoder update (M2)
+            losses = update_decoder(latent, optimizer, pairs, cfg.decoder_epochs,
+                                    cfg.decoder_minibatches, cfg.beta, generator)
+            metrics |= losses | {"decoder/pairs": float(len(pairs))}
+            history.append(metrics)
+            writer.log(k, metrics)
+            left = (time.perf_counter() - start) / (k + 1) * (cfg.iterations - k - 1)
+            print(f"[bmi] it {k + 1}/{cfg.iterations}  {metrics['env_steps_per_s']:.0f} steps/s  "
+                  f"reward {metrics['mean_reward']:.3f}  "
+                  f"decoder motion {losses['decoder/motion']:.4f} "
+                  f"latent {losses['decoder/latent']:.4f}  ~{left:.0f}s left", flush=True)
+    env.close()
+
+    rows = torch.randperm(len(buffer.motion_id), generator=generator)[:DISTANCE_SAMPLES]
+    samples = tuple(x[rows] for x in buffer.params)
+    distance = decoding_distance(original, latent, samples)
+    encoder = [t for n, t in latent.model.state_dict().items() if not n.startswith("decoder_")]
+    encoder0 = [t for n, t in original.model.state_dict().items() if not n.startswith("decoder_")]
+    summary = summarize(history, "bmi", 0) | {
+        "decoder_changed": not parameters_equal(decoder_parameters(latent.model),
+                                                decoder_parameters(original.model)),
+        "encoder_changed": not parameters_equal(encoder, encoder0),
+        "latent_distance": distance["latent"], "motion_distance": distance["motion"],
+        "decoder_motion_loss_first": history[0]["decoder/motion"],
+        "decoder_motion_loss_last": history[-1]["decoder/motion"],
+        "decoder_latent_loss_first": history[0]["decoder/latent"],
+        "decoder_latent_loss_last": history[-1]["decoder/latent"],
+    }
+    resolved = {"env": to_dict(env_cfg), "pretrain": to_dict(pre), "finetune": to_dict(cfg)}
+    write_yaml(args.out / "config.yaml", resolved)
+    write_json(args.out / "summary.json", summary)
+    save_latent_model(args.out / "model.pt", latent.model, latent.mean, latent.std, "bmi",
+                      latent.beta, latent.config | {"finetune": to_dict(cfg),
+                                                    "finetuned_from": sha256(args.model)})
+    meta = {"variant": "bmi", "model_sha256": sha256(args.out / "model.pt"),
+            "buffer_sha256": sha256(args.buffer), "pretrained_from": sha256(args.policy)}
+    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history,
+                        ckpt_io.fingerprint(meta), meta | resolved)
+    print(f"[bmi] done in {time.perf_counter() - start:.0f}s: decoder changed "
+          f"{summary['decoder_changed']}, encoder changed {summary['encoder_changed']}, "
+          f"latent distance {distance['latent']:.4g}")
+
+
+if __name__ == "__main__":
+    run(main)

@@ -1,0 +1,102 @@
+"""BMI fine-tuning: the decoder learns, the encoder is bit-identical, the model stays usable."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+
+from bmi.env.tracking_env import TrackedStep
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import load_latent_model, save_latent_model
+from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.bmi_decoder import (
+    PairBuffer,
+    decoder_loss,
+    decoder_parameters,
+    freeze_all_but_decoder,
+    update_decoder,
+)
+from pipeline import finetune, pretrain
+from tests.conftest import profile
+from tests.env.conftest import tiny_buffer, tiny_checkpoint
+
+
+@pytest.fixture(scope="module")
+def stage_outputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    tmp = tmp_path_factory.mktemp("bmi")
+    ckpt = tiny_checkpoint()
+    save_latent_model(tmp / "model.pt", ckpt.model, ckpt.mean, ckpt.std, "scae", 1.0, {})
+    tiny_buffer(ckpt).save(tmp / "buffer.pt")
+    data = profile("smoke")
+    data["finetune"]["decoder_learning_rate"] = 1e-3  # visible change in two iterations
+    (tmp / "params.yaml").write_text(yaml.safe_dump(data))
+    common = ["--params", str(tmp / "params.yaml"), "--model", str(tmp / "model.pt"),
+              "--buffer", str(tmp / "buffer.pt")]
+    pretrain.main([*common, "--variant", "scae", "--out", str(tmp / "pre"),
+                   "--checkpoints", str(tmp / "ckpt")])
+    finetune.main([*common, "--policy", str(tmp / "pre/policy.pt"), "--out", str(tmp / "ft")])
+    return {"tmp": tmp, "model": tmp / "model.pt", "buffer": tmp / "buffer.pt",
+            "ft": tmp / "ft"}
+
+
+def test_encoder_bit_identical_decoder_changed(stage_outputs: dict[str, Path]) -> None:
+    before = torch.load(stage_outputs["model"], weights_only=True)["state_dict"]
+    after = torch.load(stage_outputs["ft"] / "model.pt", weights_only=True)["state_dict"]
+    assert before.keys() == after.keys()
+    encoder = [k for k in before if not k.startswith("decoder_")]
+    decoder = [k for k in before if k.startswith("decoder_")]
+    assert encoder and decoder
+    for k in encoder:
+        assert torch.equal(before[k], after[k]), k  # includes every batch-norm statistic
+    assert any(not torch.equal(before[k], after[k]) for k in decoder)
+    summary = json.loads((stage_outputs["ft"] / "summary.json").read_text())
+    assert summary["encoder_changed"] is False and summary["decoder_changed"] is True
+    assert summary["latent_distance"] > 0 and summary["motion_distance"] > 0
+    for key in ("decoder_motion_loss_first", "decoder_latent_loss_last", "mean_reward_last"):
+        assert key in summary
+
+
+def test_outputs_load_like_any_other(stage_outputs: dict[str, Path]) -> None:
+    tuned = load_latent_model(stage_outputs["ft"] / "model.pt")
+    buffer = LatentBuffer.load(stage_outputs["buffer"])
+    assert tuned.variant == "bmi"
+    assert tuned.model.encoder_digest() == buffer.encoder_digest  # the SCAE buffer still fits
+    policy = ckpt_io.load_policy(stage_outputs["ft"] / "policy.pt")
+    assert policy["iteration"] == profile("smoke")["finetune"]["iterations"]
+    for term in ("motion", "latent"):
+        assert (stage_outputs["ft"] / f"live/plots/metrics/decoder/{term}.tsv").is_file()
+
+
+def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
+    ckpt = tiny_checkpoint()
+    freeze_all_but_decoder(ckpt.model)
+    g = torch.Generator().manual_seed(0)
+    n, c = 16, ckpt.model.latent_channels
+    params = [torch.rand(n, c, generator=g) - 0.5, 1 + torch.rand(n, c, generator=g),
+              torch.rand(n, c, generator=g), torch.zeros(n, c)]
+    with torch.no_grad():
+        s_hat = ckpt.denormalize(ckpt.model.decode_last(*params))
+    state = s_hat + 0.1  # every dimension 0.1 off: motion term = 27 * 0.01
+    total, motion, latent = decoder_loss(ckpt, *params, state, beta=0.0)
+    assert motion.item() == pytest.approx(0.27, rel=1e-4) and total.item() == motion.item()
+    _, _, latent_b = decoder_loss(ckpt, *params, state, beta=5.0)
+    assert latent_b.item() == pytest.approx(latent.item())
+    pairs = PairBuffer.empty()
+    pairs.add(TrackedStep(*params, state, torch.ones(n, dtype=torch.bool)))
+    pairs.add(TrackedStep(*params, state, torch.arange(n) < 4))  # 4 valid of 16
+    assert len(pairs) == 20
+    encoder = {k: v.clone() for k, v in ckpt.model.state_dict().items()
+               if not k.startswith("decoder_")}
+    decoder = [p.clone() for p in decoder_parameters(ckpt.model)]
+    opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-3)
+    losses = update_decoder(ckpt, opt, pairs, epochs=1, minibatches=2, beta=1.0, generator=g)
+    assert set(losses) == {"decoder/loss", "decoder/motion", "decoder/latent"}
+    for k, v in ckpt.model.state_dict().items():
+        if k in encoder:
+            assert torch.equal(v, encoder[k]), k
+    assert any(not torch.equal(a, b) for a, b in zip(decoder, decoder_parameters(ckpt.model),
+                                                      strict=True))
