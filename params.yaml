@@ -85,7 +85,7 @@ env:
 pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
   seed: 0
   device: cpu
-  iterations: 300
+  iterations: 500
   num_steps_per_env: 24
   checkpoint_interval: 25       # iterations between resumable checkpoints
   policy:
@@ -110,7 +110,7 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
 
 finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   seed: 0
-  iterations: 20                # K outer iterations
+  iterations: 100               # K outer iterations
   ppo_iterations: 1             # M1 PPO iterations per outer iteration, filling D
   decoder_epochs: 1             # M2 = decoder_epochs x decoder_minibatches decoder updates
   decoder_minibatches: 2
