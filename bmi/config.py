@@ -443,6 +443,29 @@ class FinetuneConfig:
         _require(self.beta >= 0, "params key 'finetune.beta' must be >= 0")
 
 
+@dataclass(frozen=True)
+class EvaluateConfig:
+    """Section ``evaluate``: episodes, the robustness variant, metric thresholds, outputs."""
+
+    seed: int
+    episodes_per_motion: int
+    episode_length_s: float
+    added_base_mass: float
+    observation_noise: bool
+    kick_height: float
+    jump_height: float
+    saturation: float
+    video: bool
+
+    def __post_init__(self) -> None:
+        _require(self.episodes_per_motion >= 1,
+                 "params key 'evaluate.episodes_per_motion' must be >= 1")
+        _require(self.episode_length_s > 0, "params key 'evaluate.episode_length_s' must be > 0")
+        _require(self.kick_height > 0, "params key 'evaluate.kick_height' must be > 0")
+        _require(self.jump_height > 0, "params key 'evaluate.jump_height' must be > 0")
+        _require(0 < self.saturation <= 1, "params key 'evaluate.saturation' must be in (0, 1]")
+
+
 SECTIONS: dict[str, type] = {
     "fetch": FetchConfig,
     "prepare": PrepareConfig,
@@ -451,6 +474,7 @@ SECTIONS: dict[str, type] = {
     "env": EnvConfig,
     "pretrain": PretrainConfig,
     "finetune": FinetuneConfig,
+    "evaluate": EvaluateConfig,
 }
 """Every params section and its config class."""
 

@@ -115,3 +115,14 @@ finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   decoder_minibatches: 2
   decoder_learning_rate: 1.0e-5
   beta: 200.0
+
+evaluate:                       # every motion, deterministic policy (bmi/eval/metrics.py)
+  seed: 0
+  episodes_per_motion: 32
+  episode_length_s: 20.0
+  added_base_mass: 5.0          # kg on the base: the robustness variant
+  observation_noise: false
+  kick_height: 0.05             # m: kicking foot's sole above this = kicking
+  jump_height: 0.02             # m: both soles above this = airborne
+  saturation: 0.99              # |torque| >= this fraction of the limit = saturated
+  video: false                  # a GIF per motion per policy (needs EGL or OSMesa)

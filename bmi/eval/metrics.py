@@ -1,0 +1,90 @@
+"""Motion metrics of one episode, from arrays (pure functions).
+
+Foot height is the height of the lowest corner of a foot's sole box above the floor.
+Thresholds come from the ``evaluate`` params section:
+
+- kicking: the kicking foot's height above ``kick_height``; kick time % is the share
+  of the episode's steps spent so; a kick is a maximal run of such steps and its
+  height is the foot's peak height during it; standing-foot height is the other
+  foot's mean height during kicks (lower = steadier);
+- jumping: both feet above ``jump_height`` at once; jump time % is the share of steps.
+
+The kicking foot of a motion is the foot that is higher on average in the dataset's
+own frames of that motion (``kicking_foot``), the same for every policy.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from bmi.robot.constants import FOOT_GEOMS
+
+_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+
+
+def foot_heights(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
+    """Sole height of both feet for every pose. ``(T, nq) -> (T, 2)``, m."""
+    data = mujoco.MjData(model)
+    ids = [model.geom(g).id for g in FOOT_GEOMS]
+    out = np.empty((len(qpos), 2))
+    for t, pose in enumerate(qpos):
+        data.qpos[:] = pose
+        mujoco.mj_kinematics(model, data)
+        for k, g in enumerate(ids):
+            corners = data.geom_xpos[g] + (_CORNERS * model.geom_size[g]) @ data.geom_xmat[
+                g].reshape(3, 3).T
+            out[t, k] = corners[:, 2].min()
+    return out
+
+
+def kicking_foot(heights: np.ndarray) -> int:
+    """0 (left) or 1 (right): the foot that is higher on average."""
+    return int(np.argmax(heights.mean(axis=0)))
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of every maximal run of True."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True))
+
+
+def kick_metrics(heights: np.ndarray, foot: int, threshold: float) -> dict[str, float]:
+    """Kick time %, mean peak height per kick (m), standing-foot height during kicks (m).
+
+    Heights ``(T, 2)`` of the steps the robot was alive. With no kick, the height figures
+    are NaN.
+    """
+    kicking = heights[:, foot] > threshold
+    runs = _runs(kicking)
+    peaks = [float(heights[a:b, foot].max()) for a, b in runs]
+    return {"kick_time_pct": 100.0 * float(kicking.mean()) if len(heights) else float("nan"),
+            "kick_height": float(np.mean(peaks)) if peaks else float("nan"),
+            "kick_count": float(len(peaks)),
+            "standing_foot_height": float(heights[kicking, 1 - foot].mean())
+            if kicking.any() else float("nan")}
+
+
+def jump_time_pct(heights: np.ndarray, threshold: float) -> float:
+    """Share of steps (%) with both feet above ``threshold``."""
+    if not len(heights):
+        return float("nan")
+    return 100.0 * float((heights > threshold).all(axis=1).mean())
+
+
+def tracking_errors(actual: np.ndarray, target: np.ndarray) -> dict[str, float]:
+    """27-d state MSE, joint RMSE (rad) and base linear velocity error (m/s, mean norm).
+
+    ``actual`` and ``target``: ``(T, 27)`` latent states (v, w, g, q).
+    """
+    err = actual - target
+    return {"state_mse": float(np.mean(err ** 2)),
+            "joint_rmse": float(np.sqrt(np.mean(err[:, 9:] ** 2))),
+            "base_vel_error": float(np.mean(np.linalg.norm(err[:, :3], axis=1)))}
+
+
+def saturation_pct(torque: np.ndarray, limits: np.ndarray, fraction: float) -> float:
+    """Share (%) of joint-steps whose |torque| is at least ``fraction`` of the limit."""
+    if not len(torque):
+        return float("nan")
+    return 100.0 * float((np.abs(torque) >= fraction * limits).mean())

@@ -1,0 +1,102 @@
+"""Evaluation rollouts: every motion's episodes at once, one environment per episode.
+
+Episode e of motion m tracks the reference decoded from one of m's buffer windows
+(``pick_rows``: evenly spaced over that motion's windows), starting at the window's own
+encoded phase, so the reference starts where the dataset window ends and the robot can
+also be compared with the dataset frames that follow (``dataset_targets``). The policy is
+deterministic (the actor's mean). An episode ends at its first termination (a fall, or a
+diverged simulation) or at the time limit; its environment is not restarted.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from bmi.data.prepared import PreparedDataset
+from bmi.env.tracking_env import TrackingEnv
+from bmi.eval.mcap_log import EpisodeArrays
+from bmi.latent.buffer import LatentBuffer
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One evaluated episode: its arrays (the steps it was alive) and how it ended."""
+
+    motion: str
+    row: int
+    arrays: EpisodeArrays
+    fell: bool
+
+
+def pick_rows(buffer: LatentBuffer, motion: str, count: int) -> list[int]:
+    """``count`` buffer rows of ``motion``, evenly spaced over its windows."""
+    rows = (buffer.motion_id == buffer.motion_names.index(motion)).nonzero().flatten()
+    picks = np.linspace(0, len(rows) - 1, count).round().astype(int)
+    return [int(rows[i]) for i in picks]
+
+
+def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
+                 motions: list[str], added_mass: float) -> list[Episode]:
+    """Roll out one episode per environment (``len(rows) == env.num_envs``)."""
+    n, steps = env.num_envs, int(env.max_episode_length)
+    buffer = env.references.buffer
+    env.set_added_base_mass(torch.full((n,), float(added_mass), dtype=torch.float64))
+    rows_t = torch.tensor(rows)
+    env.restart(torch.arange(n), rows_t, buffer.params.phase[rows_t])
+    obs = env.get_observations()
+    record: dict[str, list[np.ndarray]] = {k: [] for k in (
+        "qpos", "qvel", "torque", "state", "target", "action", "pd_target", "contacts",
+        "latent", "reward", "terms")}
+    alive = np.ones(n, dtype=bool)
+    length = np.full(n, steps)
+    fell = np.zeros(n, dtype=bool)
+    for t in range(steps):
+        target = env.target.numpy().copy()
+        with torch.inference_mode():
+            action = policy(obs)
+        obs, reward, dones, extras = env.step(action)
+        phys, tracked = env.post_physics, env.tracked
+        record["qpos"].append(phys.qpos)
+        record["qvel"].append(phys.qvel)
+        record["torque"].append(phys.torque)
+        record["contacts"].append(phys.contacts)
+        record["pd_target"].append(phys.pd_target)
+        record["state"].append(tracked.state.numpy())
+        record["target"].append(target)
+        record["action"].append(env.action.numpy().copy())
+        record["latent"].append(torch.stack([tracked.phase, tracked.frequency,
+                                             tracked.amplitude, tracked.offset], 1).numpy())
+        record["reward"].append(reward.numpy())
+        record["terms"].append(env.last_terms.numpy())
+        ended = dones.numpy() & alive
+        fell |= ended & ~extras["time_outs"].numpy()
+        length[ended] = t + 1
+        alive &= ~ended
+        if not alive.any():
+            break
+    stacked = {k: np.stack(v, axis=1) for k, v in record.items()}  # (N, T, ...)
+    names = tuple(term.name for term in env.terms)
+    return [Episode(motions[i], rows[i], EpisodeArrays(
+        **{k: stacked[k][i, :length[i]] for k in stacked}, term_names=names, dt=env.dt),
+        bool(fell[i])) for i in range(n)]
+
+
+def dataset_targets(data: PreparedDataset, buffer: LatentBuffer, row: int, window: int,
+                    steps: int) -> np.ndarray:
+    """The dataset's latent states that follow window ``row``: ``(<= steps, 27)``.
+
+    Step t of an episode is compared with frame ``start + H - 1 + t`` of the window's
+    trajectory (the frame whose reference the policy tracked), while that trajectory lasts.
+    """
+    start = int(buffer.start_frame[row])
+    frames = data.frames
+    first = start + window - 1
+    same = ((frames["trajectory"].to_numpy() == frames["trajectory"].iloc[start])
+            & (frames["motion_id"].to_numpy() == frames["motion_id"].iloc[start]))
+    stop = first
+    while stop < len(frames) and stop - first < steps and same[stop]:
+        stop += 1
+    return data.latent[first:stop]

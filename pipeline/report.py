@@ -1,0 +1,169 @@
+"""Stage report: the paper's Table 1 beside ours, per-motion survival and tracking, figures.
+
+Rows ``reference`` (the dataset motions replayed kinematically, measured the same way),
+``fld``, ``scae``, ``bmi``; the paper's published values beside ours. A second table
+gives every motion's survival rate and tracking error per policy. Figures: the kicking
+foot's and the standing foot's height over the kick episodes (the paper's Figure 6) and
+the pretraining curves of both variants.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import pandas as pd
+
+from bmi.config import EvaluateConfig, load_section
+from bmi.data.prepared import PreparedDataset
+from bmi.errors import BmiError
+from bmi.eval.reference import reference_metrics
+from bmi.io import atomic_dir, write_json
+from bmi.robot.kinematics import load_model
+from bmi.stage import parser, run
+
+POLICIES = ("fld", "scae", "bmi")
+PAPER_TABLE1 = {  # Zhao et al., CoRL 2024, Table 1
+    "fld": {"kick_time_pct": 64.4, "kick_height_m": 0.157, "jump_time_pct": 32.5},
+    "scae": {"kick_time_pct": 61.2, "kick_height_m": 0.152, "jump_time_pct": 36.2},
+    "bmi": {"kick_time_pct": 71.3, "kick_height_m": 0.164, "jump_time_pct": 35.2},
+}
+
+
+def _load(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise BmiError(f"{path}: evaluation metrics not found") from None
+    except json.JSONDecodeError as exc:
+        raise BmiError(f"{path}: not valid JSON ({exc})") from None
+
+
+def table1(reference: dict[str, dict[str, float]], results: dict[str, dict]) -> pd.DataFrame:
+    rows = [{"policy": "reference", "kick_time_pct": reference["kick"]["kick_time_pct"],
+             "kick_height_m": reference["kick"]["kick_height"],
+             "jump_time_pct": reference["jump"]["jump_time_pct"]}]
+    for name in POLICIES:
+        m = results[name]["motions"]
+        rows.append({"policy": name, "kick_time_pct": m["kick"]["kick_time_pct"],
+                     "kick_height_m": m["kick"]["kick_height"],
+                     "jump_time_pct": m["jump"]["jump_time_pct"]})
+    table = pd.DataFrame(rows)
+    for key in ("kick_time_pct", "kick_height_m", "jump_time_pct"):
+        table[f"paper_{key}"] = [PAPER_TABLE1.get(p, {}).get(key) for p in table["policy"]]
+    return table
+
+
+def motion_table(results: dict[str, dict]) -> pd.DataFrame:
+    motions = list(results[POLICIES[0]]["motions"])
+    rows = []
+    for motion in motions:
+        row: dict[str, object] = {"motion": motion}
+        for name in POLICIES:
+            m = results[name]["motions"][motion]
+            row[f"{name}_survival"] = m["survival_rate"]
+            row[f"{name}_robust_survival"] = m["robust_survival_rate"]
+            row[f"{name}_ref_state_mse"] = m["ref_state_mse"]
+            row[f"{name}_data_joint_rmse"] = m["data_joint_rmse"]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _markdown(table: pd.DataFrame, title: str, note: str) -> str:
+    cols = list(table.columns)
+    lines = [f"# {title}", "", note, "", "| " + " | ".join(cols) + " |",
+             "|" + "---|" * len(cols)]
+    for _, row in table.iterrows():
+        cells = []
+        for c in cols:
+            v = row[c]
+            cells.append("" if v is None or (isinstance(v, float) and pd.isna(v))
+                         else f"{v:.3f}" if isinstance(v, float) else str(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int],
+                seconds: float = 4.0) -> None:
+    foot = feet["kick"]
+    names = ("left_foot", "right_foot")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharex=True)
+    for color, (name, df) in zip(("tab:gray", "tab:blue", "tab:green"), curves.items(),
+                                 strict=False):
+        kick = df[(df["motion"] == "kick") & (df["time_s"] <= seconds)]
+        for k, (_, ep) in enumerate(kick.groupby("episode")):
+            for ax, col in zip(axes, (names[foot], names[1 - foot]), strict=True):
+                ax.plot(ep["time_s"], ep[col], color=color, alpha=0.5, lw=1,
+                        label=name if k == 0 else None)
+    axes[0].set_title("kicking foot height when kicking")
+    axes[1].set_title("standing foot height when kicking")
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("sole height (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def training_figure(path: Path, pretrain: Path) -> None:
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for name in ("fld", "scae"):
+        for ax, metric in zip(axes, ("mean_reward", "mean_episode_length"), strict=True):
+            tsv = pretrain / name / "live/plots/metrics" / f"{metric}.tsv"
+            if tsv.is_file():
+                df = pd.read_csv(tsv, sep="\t")
+                ax.plot(df["step"], df[metric], label=name)
+            ax.set_title(metric.replace("_", " "))
+            ax.set_xlabel("iteration")
+            ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = parser(__doc__)
+    p.add_argument("--evaluations", required=True, type=Path, help="artifacts/evaluate")
+    p.add_argument("--pretrain", required=True, type=Path, help="artifacts/pretrain")
+    p.add_argument("--prepared", required=True, type=Path)
+    p.add_argument("--out", required=True, type=Path)
+    args = p.parse_args(argv)
+    cfg = load_section(EvaluateConfig, args.params, "evaluate")
+    results = {name: _load(args.evaluations / name / "metrics.json") for name in POLICIES}
+    data = PreparedDataset.load(args.prepared)
+    reference, feet = reference_metrics(load_model(), data, cfg.kick_height, cfg.jump_height)
+    curves = {name: pd.read_csv(args.evaluations / name / "csv/foot_heights.csv")
+              for name in POLICIES}
+
+    t1 = table1(reference, results)
+    motions = motion_table(results)
+    note1 = ("Kick time %: share of the kick episodes' steps with the kicking foot's sole "
+             f"above {cfg.kick_height} m; kick height: mean peak height per kick; jump time "
+             f"%: share of the jump episodes' steps with both soles above {cfg.jump_height} "
+             "m. `reference`: the dataset motions replayed kinematically. `paper_*`: "
+             "Zhao et al. (CoRL 2024), Table 1 (Isaac Gym, 4096 envs, 3000 iterations).")
+    note2 = ("Survival: share of episodes without a fall (nominal, and with "
+             f"{cfg.added_base_mass} kg on the base); ref_state_mse: 27-d state MSE against "
+             "the decoded reference; data_joint_rmse: joint RMSE (rad) against the dataset "
+             "frames that follow the reference's window.")
+    with atomic_dir(args.out) as out:
+        t1.to_csv(out / "table1.csv", index=False, float_format="%.4g")
+        (out / "table1.md").write_text(_markdown(t1, "Table 1: kick and jump", note1))
+        motions.to_csv(out / "motions.csv", index=False, float_format="%.4g")
+        (out / "motions.md").write_text(_markdown(motions, "Survival and tracking per motion",
+                                                  note2))
+        write_json(out / "reference_metrics.json", reference)
+        kick_figure(out / "kick_foot_heights.png", curves, feet)
+        training_figure(out / "training_curves.png", args.pretrain)
+    print(_markdown(t1, "Table 1: kick and jump", note1))
+
+
+if __name__ == "__main__":
+    run(main)
