@@ -1,0 +1,88 @@
+"""MCAP episodes read back: summary, CRCs, Foxglove schema names, counts, values."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from bmi.eval.mcap_log import TOPICS, EpisodeArrays, write_episode
+from bmi.robot.constants import JOINT_NAMES
+from bmi.robot.kinematics import default_joint_pos, load_model
+
+
+def _episode(steps: int = 7) -> EpisodeArrays:
+    rng = np.random.default_rng(0)
+    qpos = np.zeros((steps, 25))
+    qpos[:, 2] = 0.65 + 0.01 * np.arange(steps)
+    qpos[:, 3] = 1.0
+    qpos[:, 7:] = default_joint_pos() + 0.01 * rng.standard_normal((steps, 18))
+    latent = rng.standard_normal((steps, 4, 8))
+    return EpisodeArrays(qpos=qpos, qvel=rng.standard_normal((steps, 24)),
+                         torque=rng.standard_normal((steps, 18)),
+                         state=rng.standard_normal((steps, 27)),
+                         target=rng.standard_normal((steps, 27)),
+                         action=rng.standard_normal((steps, 18)),
+                         pd_target=rng.standard_normal((steps, 18)),
+                         contacts=rng.random((steps, 3)) > 0.5, latent=latent,
+                         reward=rng.random(steps), terms=rng.random((steps, 2)),
+                         term_names=("track_lin_vel", "torque"), dt=0.02)
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, EpisodeArrays]:
+    path = tmp_path_factory.mktemp("mcap") / "kick.mcap"
+    ep = _episode()
+    write_episode(path, load_model(), ep, {"policy": "bmi", "motion": "kick"})
+    return path, ep
+
+
+def test_file_is_complete_and_crc_valid(written: tuple[Path, EpisodeArrays]) -> None:
+    path, ep = written
+    assert not list(path.parent.glob(".*.part"))
+    with open(path, "rb") as f:
+        reader = make_reader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        assert summary is not None
+        schemas = {s.name for s in summary.schemas.values()}
+        assert {"foxglove.FrameTransforms", "foxglove.SceneUpdate"} <= schemas
+        counts = {summary.channels[c].topic: n
+                  for c, n in summary.statistics.channel_message_counts.items()}
+        assert set(counts) == set(TOPICS)
+        for topic, n in counts.items():
+            assert n == (1 if topic == "/scene" else len(ep.qpos)), topic
+        messages = list(reader.iter_messages())  # reads every chunk, checking its CRC
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert metadata["bmi"]["motion"] == "kick"
+    assert len(messages) == 8 * len(ep.qpos) + 1
+
+
+def test_decoded_values_equal_the_rollout(written: tuple[Path, EpisodeArrays]) -> None:
+    path, ep = written
+    by_topic: dict[str, list[tuple[int, dict]]] = {}
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            by_topic.setdefault(channel.topic, []).append(
+                (message.log_time, json.loads(message.data)))
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+    times = [t for t, _ in by_topic["/robot/state"]]
+    assert times == [round((k + 1) * 0.02 * 1e9) for k in range(len(ep.qpos))]
+    for k, (_, msg) in enumerate(by_topic["/robot/state"]):
+        assert msg["base_position"]["z"] == pytest.approx(ep.qpos[k, 2])
+        assert [msg["joint_positions"][n] for n in JOINT_NAMES] == pytest.approx(ep.qpos[k, 7:])
+        assert [msg["joint_torques"][n] for n in JOINT_NAMES] == pytest.approx(ep.torque[k])
+    ref = by_topic["/reference/state"][3][1]
+    assert [ref["joint_positions"][n] for n in JOINT_NAMES] == pytest.approx(ep.target[3, 9:])
+    assert by_topic["/latent"][2][1]["amplitude"] == pytest.approx(ep.latent[2, 2])
+    assert by_topic["/reward"][5][1]["terms"]["torque"] == pytest.approx(ep.terms[5, 1])
+    assert by_topic["/contacts"][1][1]["left_foot"] == bool(ep.contacts[1, 1])
+    tf = by_topic["/tf"][4][1]["transforms"]
+    base = next(x for x in tf if x["child_frame_id"] == "base")
+    assert base["translation"]["z"] == pytest.approx(ep.qpos[4, 2])
+    assert base["rotation"]["w"] == pytest.approx(1.0)  # x, y, z, w order
+    scene = by_topic["/scene"][0][1]
+    frames = {e["frame_id"] for e in scene["entities"]}
+    assert {"base", "left_foot", "right_foot"} <= frames
