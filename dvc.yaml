@@ -53,11 +53,9 @@ stages:
       - artifacts/train_latent/${item.variant}/model.pt
       - artifacts/train_latent/${item.variant}/config.yaml
     metrics:
-      - artifacts/train_latent/${item.variant}/metrics.json:
-          cache: false
+      - artifacts/train_latent/${item.variant}/metrics.json
     plots:
-      - artifacts/train_latent/${item.variant}/live/plots:
-          cache: false
+      - artifacts/train_latent/${item.variant}/live/plots
 
   build_buffer:
     matrix:
@@ -99,14 +97,11 @@ stages:
     outs:
       - artifacts/pretrain/${item.variant}/policy.pt
       - artifacts/pretrain/${item.variant}/config.yaml
-      - artifacts/pretrain/${item.variant}/tensorboard:
-          cache: false
+      - artifacts/pretrain/${item.variant}/tensorboard
     metrics:
-      - artifacts/pretrain/${item.variant}/summary.json:
-          cache: false
+      - artifacts/pretrain/${item.variant}/summary.json
     plots:
-      - artifacts/pretrain/${item.variant}/live/plots:
-          cache: false
+      - artifacts/pretrain/${item.variant}/live/plots
 
   finetune:
     cmd: >-
@@ -131,14 +126,74 @@ stages:
       - artifacts/finetune/policy.pt
       - artifacts/finetune/model.pt
       - artifacts/finetune/config.yaml
-      - artifacts/finetune/tensorboard:
-          cache: false
+      - artifacts/finetune/tensorboard
     metrics:
-      - artifacts/finetune/summary.json:
-          cache: false
+      - artifacts/finetune/summary.json
     plots:
-      - artifacts/finetune/live/plots:
-          cache: false
+      - artifacts/finetune/live/plots
+
+  evaluate:
+    foreach:
+      fld:
+        policy: artifacts/pretrain/fld/policy.pt
+        model: artifacts/train_latent/fld/model.pt
+        buffer: artifacts/build_buffer/fld/buffer.pt
+      scae:
+        policy: artifacts/pretrain/scae/policy.pt
+        model: artifacts/train_latent/scae/model.pt
+        buffer: artifacts/build_buffer/scae/buffer.pt
+      bmi:
+        policy: artifacts/finetune/policy.pt
+        model: artifacts/finetune/model.pt
+        buffer: artifacts/build_buffer/scae/buffer.pt
+    do:
+      cmd: >-
+        python pipeline/evaluate.py --name ${key} --policy ${item.policy}
+        --model ${item.model} --buffer ${item.buffer} --prepared artifacts/prepare
+        --out artifacts/evaluate/${key}
+      deps:
+        - pipeline/evaluate.py
+        - bmi/eval
+        - bmi/env
+        - bmi/rl
+        - bmi/sim
+        - bmi/robot
+        - bmi/latent
+        - artifacts/prepare
+        - ${item.policy}
+        - ${item.model}
+        - ${item.buffer}
+      params:
+        - env
+        - pretrain
+        - evaluate
+      outs:
+        - artifacts/evaluate/${key}/mcap
+        - artifacts/evaluate/${key}/csv
+        - artifacts/evaluate/${key}/video
+      metrics:
+        - artifacts/evaluate/${key}/metrics.json
+
+  report:
+    cmd: >-
+      python pipeline/report.py --evaluations artifacts/evaluate --pretrain artifacts/pretrain
+      --prepared artifacts/prepare --out artifacts/report
+    deps:
+      - pipeline/report.py
+      - bmi/eval
+      - artifacts/prepare
+      - artifacts/evaluate/fld/metrics.json
+      - artifacts/evaluate/scae/metrics.json
+      - artifacts/evaluate/bmi/metrics.json
+      - artifacts/evaluate/fld/csv
+      - artifacts/evaluate/scae/csv
+      - artifacts/evaluate/bmi/csv
+      - artifacts/pretrain/fld/live/plots
+      - artifacts/pretrain/scae/live/plots
+    params:
+      - evaluate
+    outs:
+      - artifacts/report
 
 plots:
   - motion_reconstruction_error:
@@ -175,3 +230,5 @@ plots:
       y:
         artifacts/finetune/live/plots/metrics/decoder/motion.tsv: motion
         artifacts/finetune/live/plots/metrics/decoder/latent.tsv: latent
+  - artifacts/report/kick_foot_heights.png
+  - artifacts/report/training_curves.png

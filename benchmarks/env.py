@@ -8,7 +8,10 @@ Prints one JSON object:
 - ``env_steps_per_s``: policy steps per second of the full ``TrackingEnv`` with random
   actions: PD targets, physics, state, rewards, terminations and resets, one batched
   decode of every reference, observations with noise;
-- ``ratio``: env / physics.
+- ``ratio``: env / physics;
+- with ``--pretrain-iterations N``: ``pretrain_steps_per_s``, env steps per second of N
+  PPO iterations of the ``pretrain`` params (collection and update together, after one
+  warm-up iteration), and ``pretrain_ratio`` = that / ``physics_steps_per_s``.
 
 Rounds of the two alternate (physics, env, physics, env, ...) and each figure is the
 median over rounds, so a noisy machine slows both alike. The decoder's weights come from
@@ -18,6 +21,7 @@ the decoding cost depends on the architecture, not on the weights.
 
     python benchmarks/env.py --num-envs 256 --json
     python benchmarks/env.py --num-envs 256 --json --check   # exit 1 unless ratio >= 0.3
+    python benchmarks/env.py --num-envs 256 --json --pretrain-iterations 20
 """
 
 from __future__ import annotations
@@ -109,6 +113,28 @@ def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds
             "ratio": round(e / p, 3), "diverged": diverged}
 
 
+def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
+                     buffer: LatentBuffer, iterations: int) -> float:
+    """Median env steps/s of PPO iterations (collection + update), one warm-up first."""
+    from bmi.config import PretrainConfig
+    from bmi.rl.episodes import EpisodeTracker
+    from bmi.rl.loop import ppo_iteration
+    from bmi.rl.ppo import make_ppo
+
+    pre = load_section(PretrainConfig, params, "pretrain")
+    torch.manual_seed(0)
+    env = TrackingEnv(cfg, ckpt, buffer, seed=0)
+    alg = make_ppo(env, pre, "cpu")
+    alg.train_mode()
+    obs, tracker, rates = env.get_observations(), EpisodeTracker(env.num_envs), []
+    for it in range(iterations + 1):
+        obs, metrics = ppo_iteration(env, alg, obs, pre.num_steps_per_env, tracker, it)
+        if it:
+            rates.append(metrics["env_steps_per_s"])
+    env.close()
+    return statistics.median(rates)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--num-envs", type=int, default=256)
@@ -117,6 +143,8 @@ def main() -> None:
     parser.add_argument("--buffer", type=Path, help="its latent buffer (buffer.pt)")
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
+    parser.add_argument("--pretrain-iterations", type=int, default=0,
+                        help="also time this many PPO iterations (pretrain params)")
     parser.add_argument("--json", action="store_true", help="print only the JSON object")
     parser.add_argument("--check", action="store_true",
                         help=f"exit 1 unless ratio >= {TARGET_RATIO}")
@@ -131,6 +159,11 @@ def main() -> None:
     else:
         ckpt, buffer = _random_latent(args.params)
     result = measure(cfg, ckpt, buffer, args.rounds, args.steps)
+    if args.pretrain_iterations:
+        rate = measure_pretrain(cfg, args.params, ckpt, buffer, args.pretrain_iterations)
+        result["pretrain_iterations"] = args.pretrain_iterations
+        result["pretrain_steps_per_s"] = round(rate, 1)
+        result["pretrain_ratio"] = round(rate / result["physics_steps_per_s"], 3)
     result["decoder"] = str(args.model) if args.model else "random weights"
     print(json.dumps(result) if args.json else json.dumps(result, indent=2))
     if args.check and result["ratio"] < TARGET_RATIO:

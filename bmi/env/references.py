@@ -74,6 +74,17 @@ class LatentReferences:
         self.offset[env_ids] = theta[:, 2 * c:]
         self.phase[env_ids] = torch.rand(n, c, generator=generator, device=self.device) - 0.5
 
+    def assign(self, env_ids: torch.Tensor, rows: torch.Tensor, phase: torch.Tensor) -> None:
+        """Set ``env_ids`` to buffer ``rows``' (f, a, b) and ``phase (n, c)`` (wrapped)."""
+        c = self.channels
+        rows = rows.to(self.device)
+        theta = self._theta[rows]
+        self.row[env_ids] = rows
+        self.frequency[env_ids] = theta[:, :c]
+        self.amplitude[env_ids] = theta[:, c:2 * c]
+        self.offset[env_ids] = theta[:, 2 * c:]
+        self.phase[env_ids] = torch.remainder(phase.to(self.device) + 0.5, 1.0) - 0.5
+
     def advance(self) -> None:
         """phase += f dt, wrapped to [-0.5, 0.5)."""
         self.phase = torch.remainder(self.phase + self.frequency * self.dt + 0.5, 1.0) - 0.5

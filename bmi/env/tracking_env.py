@@ -69,6 +69,16 @@ _RESET_CLEARANCE = 0.002
 """m between the lowest foot corner and the floor at reset."""
 
 
+class PhysicsRecord(NamedTuple):
+    """The robots right after a step's physics, before any restart. NumPy, ``(N, ...)``."""
+
+    qpos: np.ndarray  # (N, 25)
+    qvel: np.ndarray  # (N, 24)
+    torque: np.ndarray  # (N, 18), applied in the last physics step
+    contacts: np.ndarray  # (N, 3) bool: torso, left foot, right foot
+    pd_target: np.ndarray  # (N, 18)
+
+
 class TrackedStep(NamedTuple):
     """What one step tracked: the latent sample behind its target and the state reached.
 
@@ -143,6 +153,8 @@ class TrackingEnv(VecEnv):
         self.episode_sums = {t.name: torch.zeros(n) for t in self.terms}
         self.diverged_total = 0
         self.tracked: TrackedStep | None = None
+        self.post_physics: PhysicsRecord | None = None
+        self.last_terms = torch.zeros(self.num_envs, len(self.terms))
 
         low, high = cfg.domain_rand.added_base_mass
         self.added_base_mass = low + (high - low) * torch.rand(n, generator=self.generator,
@@ -190,11 +202,14 @@ class TrackingEnv(VecEnv):
         step = StepData(self.state, self.target, self.action, self.last_action,
                         self.joint_vel, last_joint_vel, self.torque, self.dt)
         reward = torch.zeros(self.num_envs)
-        for term in self.terms:
+        terms = torch.empty(self.num_envs, len(self.terms))
+        for k, term in enumerate(self.terms):
             value = torch.nan_to_num(term(step), nan=0.0, posinf=0.0, neginf=0.0) * self.dt
             value = torch.where(diverged, 0.0, value)
             self.episode_sums[term.name] += value
+            terms[:, k] = value
             reward += value
+        self.last_terms = terms
         if cfg.only_positive_rewards:
             reward = reward.clamp_min(0.0)
         # 6. terminations
@@ -204,6 +219,9 @@ class TrackingEnv(VecEnv):
         done_ids = dones.nonzero().flatten()
         extras = {"time_outs": time_outs.to(self.device),
                   "log": self._episode_log(done_ids, terminated, time_outs, diverged)}
+        self.post_physics = PhysicsRecord(
+            self.sim.qpos.copy(), self.sim.qvel.copy(), self.torque.numpy().copy(),
+            self.contacts.numpy().copy(), targets.numpy().copy())
         refs = self.references
         self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
                                    refs.offset.clone(), self.state.clone(), ~diverged)
@@ -220,6 +238,21 @@ class TrackingEnv(VecEnv):
         self.obs = self._observations()
         return (self.obs.to(self.device), reward.to(self.device), dones.to(self.device),
                 extras)
+
+    def restart(self, env_ids: torch.Tensor, rows: torch.Tensor, phase: torch.Tensor) -> None:
+        """Start new episodes in ``env_ids`` on buffer ``rows`` at ``phase (n, c)``.
+
+        The robots restart from the reference state (as at any reset); observations are
+        refreshed. Evaluation uses this to choose each episode's motion window.
+        """
+        self.references.assign(env_ids, rows, phase)
+        self.target = self.references.decode().float()
+        self._reset_robots(env_ids)
+        self._read_state(env_ids)
+        self.joint_vel[env_ids] = 0.0
+        for sums in self.episode_sums.values():
+            sums[env_ids] = 0.0
+        self.obs = self._observations()
 
     def close(self) -> None:
         self.sim.close()

@@ -6,11 +6,14 @@ parameters stop a stage with one clear line and no artifact.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -21,7 +24,9 @@ from tests.conftest import ROOT
 pytestmark = pytest.mark.slow
 
 ALL_STAGES = {"fetch", "prepare", "train_latent@fld", "train_latent@scae", "build_buffer@fld",
-              "build_buffer@scae", "pretrain@fld", "pretrain@scae", "finetune"}
+              "build_buffer@scae", "pretrain@fld", "pretrain@scae", "finetune",
+              "evaluate@fld", "evaluate@scae", "evaluate@bmi", "report"}
+EVALUATION = {"evaluate@fld", "evaluate@scae", "evaluate@bmi", "report"}
 
 
 def _env() -> dict[str, str]:
@@ -82,6 +87,15 @@ def test_full_dag_then_noop(repo: Path) -> None:
             assert (repo / f"artifacts/pretrain/{variant}" / name).is_file()
     for name in ("policy.pt", "model.pt", "summary.json", "live/plots/metrics/decoder/motion.tsv"):
         assert (repo / "artifacts/finetune" / name).is_file()
+    for policy in ("fld", "scae", "bmi"):
+        folder = repo / "artifacts/evaluate" / policy
+        metrics = json.loads((folder / "metrics.json").read_text())
+        assert len(metrics["motions"]) == 13 and "table1" in metrics
+        assert len(list((folder / "mcap").glob("*.mcap"))) == 13
+        assert (folder / "csv/per_motion.csv").is_file()
+    table = (repo / "artifacts/report/table1.csv").read_text().splitlines()
+    assert table[0].startswith("policy,") and [r.split(",")[0] for r in table[1:]] == [
+        "reference", "fld", "scae", "bmi"]
     assert _repro(repo) == set()
     status = _sh(repo, "dvc", "status").stdout
     assert "up to date" in status
@@ -91,19 +105,25 @@ def test_scae_beta_reruns_only_the_scae_branch(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "train_latent", "variants.scae.beta", 0.5)
     assert _repro(repo) == {"train_latent@scae", "build_buffer@scae", "pretrain@scae",
-                            "finetune"}
+                            "finetune", "evaluate@scae", "evaluate@bmi", "report"}
 
 
 def test_pretrain_key_reruns_both_policies_and_finetune(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "pretrain", "ppo.entropy_coef", 0.005)
-    assert _repro(repo) == {"pretrain@fld", "pretrain@scae", "finetune"}
+    assert _repro(repo) == {"pretrain@fld", "pretrain@scae", "finetune"} | EVALUATION
 
 
-def test_finetune_key_reruns_finetune_only(repo: Path) -> None:
+def test_evaluate_key_reruns_the_evaluations_and_report(repo: Path) -> None:
+    _repro(repo)
+    _edit(repo, "evaluate", "episodes_per_motion", 3)
+    assert _repro(repo) == EVALUATION
+
+
+def test_finetune_key_reruns_finetune_its_evaluation_and_report(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "finetune", "beta", 100.0)
-    assert _repro(repo) == {"finetune"}
+    assert _repro(repo) == {"finetune", "evaluate@bmi", "report"}
     summary = yaml.safe_load((repo / "artifacts/finetune/summary.json").read_text())
     assert summary["decoder_changed"] is True and summary["encoder_changed"] is False
 
@@ -158,3 +178,55 @@ def test_missing_params_key_fails_the_repro(repo: Path) -> None:
         assert "Traceback" not in proc.stdout + proc.stderr
     finally:
         (repo / "params.yaml").write_text(saved)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_interrupted_pretrain_then_repro_completes(repo: Path, sig: signal.Signals) -> None:
+    """Kill `dvc repro` mid-pretrain (the whole process group): no output is taken as
+    done, and a plain `dvc repro` afterwards resumes from the checkpoint and finishes."""
+    _repro(repo)
+    saved = (repo / "params.yaml").read_text()
+    checkpoints = repo / "artifacts/checkpoints/pretrain_scae"
+    try:
+        _edit(repo, "pretrain", "iterations", 400)
+        _edit(repo, "pretrain", "checkpoint_interval", 2)
+        before = {p.name for p in checkpoints.glob("iter_*.pt")}
+        proc = subprocess.Popen(["dvc", "repro", "pretrain@scae"], cwd=repo, env=_env(),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                start_new_session=True)
+        end = time.monotonic() + 120
+        while not {p.name for p in checkpoints.glob("iter_*.pt")} - before:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < end, "no new checkpoint"
+            time.sleep(0.1)
+        os.killpg(proc.pid, sig)
+        proc.communicate(timeout=60)
+        assert not (repo / "artifacts/pretrain/scae/policy.pt").exists()
+        assert "pretrain@scae" in _sh(repo, "dvc", "status").stdout
+        _edit(repo, "pretrain", "iterations", 12)  # finish soon, from the checkpoint
+        out = _sh(repo, "dvc", "repro", "pretrain@scae").stdout
+        assert "resuming from" in out
+        assert (repo / "artifacts/pretrain/scae/policy.pt").is_file()
+        assert "pretrain@scae" not in _sh(repo, "dvc", "status", "pretrain@scae").stdout
+    finally:
+        (repo / "params.yaml").write_text(saved)
+
+
+def test_push_then_pull_in_a_second_clone_gives_identical_files(repo: Path,
+                                                                tmp_path: Path) -> None:
+    _repro(repo)
+    remote = tmp_path / "remote"
+    _sh(repo, "dvc", "remote", "add", "--local", "-f", "-d", "local", str(remote))
+    _sh(repo, "git", "add", "-A")
+    _sh(repo, "git", "commit", "-qm", "lock", check=False)
+    _sh(repo, "dvc", "push")
+    clone = tmp_path / "clone"
+    _sh(tmp_path, "git", "clone", "-q", str(repo), str(clone))
+    _sh(clone, "dvc", "remote", "add", "--local", "-f", "-d", "local", str(remote))
+    _sh(clone, "dvc", "pull", "report", "evaluate@bmi")
+    for rel in ("artifacts/report/table1.csv", "artifacts/report/table1.md",
+                "artifacts/evaluate/bmi/mcap/kick.mcap"):
+        assert (clone / rel).read_bytes() == (repo / rel).read_bytes(), rel
+    assert not (clone / "artifacts/pretrain").exists()  # nothing else came, nothing ran
+    status = _sh(clone, "dvc", "status", "report").stdout
+    assert "report" not in status or "up to date" in status
