@@ -203,9 +203,10 @@ def test_interrupted_pretrain_then_repro_completes(repo: Path, sig: signal.Signa
         proc.communicate(timeout=60)
         assert not (repo / "artifacts/pretrain/scae/policy.pt").exists()
         assert "pretrain@scae" in _sh(repo, "dvc", "status").stdout
-        _edit(repo, "pretrain", "iterations", 12)  # finish soon, from the checkpoint
+        last = max(int(p.stem.split("_")[1]) for p in checkpoints.glob("iter_*.pt"))
+        _edit(repo, "pretrain", "iterations", last + 2)  # finish soon, from the checkpoint
         out = _sh(repo, "dvc", "repro", "pretrain@scae").stdout
-        assert "resuming from" in out
+        assert "resuming from" in out, out
         assert (repo / "artifacts/pretrain/scae/policy.pt").is_file()
         assert "pretrain@scae" not in _sh(repo, "dvc", "status", "pretrain@scae").stdout
     finally:
@@ -228,5 +229,5 @@ def test_push_then_pull_in_a_second_clone_gives_identical_files(repo: Path,
                 "artifacts/evaluate/bmi/mcap/kick.mcap"):
         assert (clone / rel).read_bytes() == (repo / rel).read_bytes(), rel
     assert not (clone / "artifacts/pretrain").exists()  # nothing else came, nothing ran
-    status = _sh(clone, "dvc", "status", "report").stdout
-    assert "report" not in status or "up to date" in status
+    metrics = _sh(clone, "dvc", "metrics", "show", "artifacts/evaluate/bmi/metrics.json").stdout
+    assert "survival_rate" in metrics
