@@ -140,7 +140,8 @@ def main(argv: list[str] | None = None) -> None:
             first = next(e for e in nominal if e.motion == motion)
             write_episode(folder / f"{motion}.mcap", model, first.arrays, {
                 "policy": args.name, "motion": motion, "buffer_row": str(first.row),
-                "fell": str(first.fell), "policy_sha256": sha256(args.policy)})
+                "steps": str(len(first.arrays.qpos)), "fell": str(first.fell),
+                "policy_sha256": sha256(args.policy)})
     with atomic_dir(args.out / "video") as folder:
         _videos(folder, cfg, motions, nominal)
     with atomic_dir(args.out / "csv") as folder:

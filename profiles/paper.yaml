@@ -122,7 +122,7 @@ evaluate:                       # every motion, deterministic policy (bmi/eval/m
   episode_length_s: 20.0
   added_base_mass: 5.0          # kg on the base: the robustness variant
   observation_noise: false
-  kick_height: 0.05             # m: kicking foot's sole above this = kicking
+  kick_height: 0.10             # m: kicking foot's sole above this = kicking (steps stay below)
   jump_height: 0.05             # m: both soles above this = airborne (step: 0 %, jump: 32 %)
   saturation: 0.99              # |torque| >= this fraction of the limit = saturated
   video: false                  # a GIF per motion per policy (needs EGL or OSMesa)

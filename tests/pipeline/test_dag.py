@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from mcap.reader import make_reader
 
 from tests.conftest import ROOT
 
@@ -91,7 +92,19 @@ def test_full_dag_then_noop(repo: Path) -> None:
         folder = repo / "artifacts/evaluate" / policy
         metrics = json.loads((folder / "metrics.json").read_text())
         assert len(metrics["motions"]) == 13 and "table1" in metrics
-        assert len(list((folder / "mcap").glob("*.mcap"))) == 13
+        files = sorted((folder / "mcap").glob("*.mcap"))
+        assert len(files) == 13
+        for path in files:
+            with open(path, "rb") as f:
+                reader = make_reader(f, validate_crcs=True)
+                summary = reader.get_summary()
+                counts = {summary.channels[c].topic: n for c, n in
+                          summary.statistics.channel_message_counts.items()}
+                steps = int(next(m.metadata for m in reader.iter_metadata())["steps"])
+                assert sum(1 for _ in reader.iter_messages(topics=["/tf"])) == steps
+            assert counts["/robot/state"] == counts["/tf"] == steps and counts["/scene"] == 1
+            assert {"foxglove.FrameTransforms", "foxglove.SceneUpdate"} <= {
+                s.name for s in summary.schemas.values()}
         assert (folder / "csv/per_motion.csv").is_file()
     table = (repo / "artifacts/report/table1.csv").read_text().splitlines()
     assert table[0].startswith("policy,") and [r.split(",")[0] for r in table[1:]] == [
