@@ -86,3 +86,25 @@ def test_decoded_values_equal_the_rollout(written: tuple[Path, EpisodeArrays]) -
     scene = by_topic["/scene"][0][1]
     frames = {e["frame_id"] for e in scene["entities"]}
     assert {"base", "left_foot", "right_foot"} <= frames
+
+
+def test_video_switch_writes_a_gif_per_motion_or_says_why(tmp_path: Path) -> None:
+    from bmi.config import EvaluateConfig, from_dict
+    from bmi.eval.rollout import Episode
+    from pipeline.evaluate import _videos
+    from tests.conftest import profile
+
+    on = from_dict(EvaluateConfig, profile("smoke")["evaluate"] | {"video": True}, "evaluate")
+    off = from_dict(EvaluateConfig, profile("smoke")["evaluate"], "evaluate")
+    episodes = [Episode("kick", 0, _episode(4), False), Episode("jump", 1, _episode(4), True)]
+    (tmp_path / "off").mkdir()
+    _videos(tmp_path / "off", off, ["kick", "jump"], episodes)
+    assert (tmp_path / "off/SKIPPED.txt").read_text().startswith("videos are off")
+    (tmp_path / "on").mkdir()
+    _videos(tmp_path / "on", on, ["kick", "jump"], episodes)
+    skipped = tmp_path / "on/SKIPPED.txt"
+    if skipped.exists():  # no GL library here: the reason is recorded
+        assert "no OpenGL backend" in skipped.read_text()
+    else:
+        assert sorted(p.name for p in (tmp_path / "on").glob("*.gif")) == ["jump.gif",
+                                                                          "kick.gif"]

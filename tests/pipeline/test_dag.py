@@ -244,3 +244,29 @@ def test_push_then_pull_in_a_second_clone_gives_identical_files(repo: Path,
     assert not (clone / "artifacts/pretrain").exists()  # nothing else came, nothing ran
     metrics = _sh(clone, "dvc", "metrics", "show", "artifacts/evaluate/bmi/metrics.json").stdout
     assert "survival_rate" in metrics
+
+
+def test_queued_sweep_runs_in_workers_and_compares(repo: Path) -> None:
+    """The README's sweep: queue two values, run them with a worker, compare."""
+    _repro(repo)
+    _sh(repo, "git", "add", "-A")
+    _sh(repo, "git", "commit", "-qm", "before the sweep", check=False)
+    _sh(repo, "dvc", "exp", "run", "--queue", "-S", "evaluate.episodes_per_motion=1,3")
+    _sh(repo, "dvc", "queue", "start", "-j", "1")
+    end = time.monotonic() + 600
+    while True:
+        status = _sh(repo, "dvc", "queue", "status").stdout
+        if "Queued" not in status and "Running" not in status:
+            break
+        assert time.monotonic() < end, status
+        time.sleep(2)
+    assert status.count("Success") == 2, status
+    shown = json.loads(_sh(repo, "dvc", "exp", "show", "--json").stdout)
+    values = set()
+    for commit in shown:
+        for exp in commit.get("experiments") or []:
+            for run in exp.get("revs", []):
+                params = run["data"]["params"]["params.yaml"]["data"]
+                values.add(params["evaluate"]["episodes_per_motion"])
+    assert {1, 3} <= values
+    _sh(repo, "dvc", "queue", "stop")
