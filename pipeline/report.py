@@ -16,12 +16,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 
 from bmi.config import EvaluateConfig, load_section
 from bmi.data.prepared import PreparedDataset
 from bmi.errors import BmiError
-from bmi.eval.reference import reference_metrics
+from bmi.eval.metrics import foot_heights
+from bmi.eval.reference import dataset_qpos, reference_metrics
 from bmi.io import atomic_dir, write_json
 from bmi.robot.kinematics import load_model
 from bmi.stage import parser, run
@@ -88,10 +90,15 @@ def _markdown(table: pd.DataFrame, title: str, note: str) -> str:
 
 
 def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int],
-                seconds: float = 4.0) -> None:
+                reference: np.ndarray, dt: float, seconds: float = 4.0) -> None:
+    """``reference``: ``(T, 2)`` sole heights of the dataset's first kick trajectory."""
     foot = feet["kick"]
     names = ("left_foot", "right_foot")
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharex=True)
+    time = (np.arange(len(reference)) + 1) * dt
+    keep = time <= seconds
+    for ax, col in zip(axes, (foot, 1 - foot), strict=True):
+        ax.plot(time[keep], reference[keep, col], color="black", lw=1.5, label="reference")
     for color, (name, df) in zip(("tab:gray", "tab:blue", "tab:green"), curves.items(),
                                  strict=False):
         kick = df[(df["motion"] == "kick") & (df["time_s"] <= seconds)]
@@ -138,7 +145,8 @@ def main(argv: list[str] | None = None) -> None:
     cfg = load_section(EvaluateConfig, args.params, "evaluate")
     results = {name: _load(args.evaluations / name / "metrics.json") for name in POLICIES}
     data = PreparedDataset.load(args.prepared)
-    reference, feet = reference_metrics(load_model(), data, cfg.kick_height, cfg.jump_height)
+    model = load_model()
+    reference, feet = reference_metrics(model, data, cfg.kick_height, cfg.jump_height)
     curves = {name: pd.read_csv(args.evaluations / name / "csv/foot_heights.csv")
               for name in POLICIES}
 
@@ -160,7 +168,9 @@ def main(argv: list[str] | None = None) -> None:
         (out / "motions.md").write_text(_markdown(motions, "Survival and tracking per motion",
                                                   note2))
         write_json(out / "reference_metrics.json", reference)
-        kick_figure(out / "kick_foot_heights.png", curves, feet)
+        first = ((data.frames["motion"] == "kick") & (data.frames["trajectory"] == 0)).to_numpy()
+        heights = foot_heights(model, dataset_qpos(data)[first])
+        kick_figure(out / "kick_foot_heights.png", curves, feet, heights, data.dt)
         training_figure(out / "training_curves.png", args.pretrain)
     print(_markdown(t1, "Table 1: kick and jump", note1))
 
