@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -38,6 +39,16 @@ def tiny_buffer(ckpt: LatentCheckpoint, rows: int = 64, seed: int = 0) -> Latent
     ids = torch.arange(rows)
     return LatentBuffer(params, ids % 2, ids % 3, ids, ["run", "jog"], "0" * 64,
                         ckpt.model.encoder_digest())
+
+
+def write_latent_files(folder: Path) -> dict[str, Path]:
+    """``model.pt`` and ``buffer.pt`` of the tiny model, as the pipeline writes them."""
+    from bmi.latent.checkpoint import save_latent_model
+
+    ckpt = tiny_checkpoint()
+    save_latent_model(folder / "model.pt", ckpt.model, ckpt.mean, ckpt.std, "scae", 1.0, {})
+    tiny_buffer(ckpt).save(folder / "buffer.pt")
+    return {"model": folder / "model.pt", "buffer": folder / "buffer.pt"}
 
 
 def env_params(**overrides: Any) -> dict[str, Any]:

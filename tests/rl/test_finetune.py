@@ -11,7 +11,7 @@ import yaml
 
 from bmi.env.tracking_env import TrackedStep
 from bmi.latent.buffer import LatentBuffer
-from bmi.latent.checkpoint import load_latent_model, save_latent_model
+from bmi.latent.checkpoint import load_latent_model
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.bmi_decoder import (
     PairBuffer,
@@ -22,15 +22,13 @@ from bmi.rl.bmi_decoder import (
 )
 from pipeline import finetune, pretrain
 from tests.conftest import profile
-from tests.env.conftest import tiny_buffer, tiny_checkpoint
+from tests.env.conftest import tiny_checkpoint, write_latent_files
 
 
 @pytest.fixture(scope="module")
 def stage_outputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("bmi")
-    ckpt = tiny_checkpoint()
-    save_latent_model(tmp / "model.pt", ckpt.model, ckpt.mean, ckpt.std, "scae", 1.0, {})
-    tiny_buffer(ckpt).save(tmp / "buffer.pt")
+    write_latent_files(tmp)
     data = profile("smoke")
     data["finetune"]["decoder_learning_rate"] = 1e-3  # visible change in two iterations
     (tmp / "params.yaml").write_text(yaml.safe_dump(data))

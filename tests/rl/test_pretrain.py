@@ -17,7 +17,6 @@ import yaml
 from bmi.config import EnvConfig, PretrainConfig, from_dict
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
-from bmi.latent.checkpoint import save_latent_model
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
@@ -25,16 +24,12 @@ from bmi.rl.ppo import make_ppo
 from bmi.rl.summary import summarize
 from pipeline.pretrain import main
 from tests.conftest import ROOT, profile
-from tests.env.conftest import tiny_buffer, tiny_checkpoint
+from tests.env.conftest import write_latent_files
 
 
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    folder = tmp_path_factory.mktemp("latent")
-    ckpt = tiny_checkpoint()
-    save_latent_model(folder / "model.pt", ckpt.model, ckpt.mean, ckpt.std, "scae", 1.0, {})
-    tiny_buffer(ckpt).save(folder / "buffer.pt")
-    return {"model": folder / "model.pt", "buffer": folder / "buffer.pt"}
+    return write_latent_files(tmp_path_factory.mktemp("latent"))
 
 
 def _params(tmp: Path, **pretrain: object) -> Path:
