@@ -157,9 +157,8 @@ class TrackingEnv(VecEnv):
         self.last_terms = torch.zeros(self.num_envs, len(self.terms))
 
         low, high = cfg.domain_rand.added_base_mass
-        self.added_base_mass = low + (high - low) * torch.rand(n, generator=self.generator,
-                                                               dtype=torch.float64)
-        self.set_added_base_mass(self.added_base_mass)
+        self.set_added_base_mass(low + (high - low) * torch.rand(
+            n, generator=self.generator, dtype=torch.float64))
 
         everyone = torch.arange(n)
         self.references.sample(everyone, self.generator)

@@ -18,23 +18,17 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from bmi.robot.constants import FOOT_GEOMS
-
-_CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+from bmi.robot.kinematics import sole_heights
 
 
 def foot_heights(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
     """Sole height of both feet for every pose. ``(T, nq) -> (T, 2)``, m."""
     data = mujoco.MjData(model)
-    ids = [model.geom(g).id for g in FOOT_GEOMS]
     out = np.empty((len(qpos), 2))
     for t, pose in enumerate(qpos):
         data.qpos[:] = pose
         mujoco.mj_kinematics(model, data)
-        for k, g in enumerate(ids):
-            corners = data.geom_xpos[g] + (_CORNERS * model.geom_size[g]) @ data.geom_xmat[
-                g].reshape(3, 3).T
-            out[t, k] = corners[:, 2].min()
+        out[t] = sole_heights(model, data)
     return out
 
 

@@ -33,15 +33,22 @@ def default_joint_pos() -> np.ndarray:
     return np.array([DEFAULT_POSE[n] for n in JOINT_NAMES])
 
 
-def lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
-    """Height of the lowest corner of the two foot boxes (after ``mj_kinematics``), m."""
-    low = np.inf
-    for name in FOOT_GEOMS:
+def sole_heights(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Height of each foot box's lowest corner, left and right (after ``mj_kinematics``).
+
+    Shape ``(2,)``, m.
+    """
+    out = np.empty(len(FOOT_GEOMS))
+    for k, name in enumerate(FOOT_GEOMS):
         g = model.geom(name).id
         rot = data.geom_xmat[g].reshape(3, 3)
-        corners = data.geom_xpos[g] + (_CORNERS * model.geom_size[g]) @ rot.T
-        low = min(low, float(corners[:, 2].min()))
-    return low
+        out[k] = (data.geom_xpos[g] + (_CORNERS * model.geom_size[g]) @ rot.T)[:, 2].min()
+    return out
+
+
+def lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """Height of the lowest corner of the two foot boxes (after ``mj_kinematics``), m."""
+    return float(sole_heights(model, data).min())
 
 
 def floor_height(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray,
