@@ -34,6 +34,7 @@ import sys
 import time
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import torch
 
@@ -93,7 +94,7 @@ def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds
     sim = MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation, cfg.nthread)
     qpos = model.qpos0.copy()
     qpos[7:] = default_joint_pos()
-    qpos[2] = floor_height(model, env._scratch, qpos, 0.002)
+    qpos[2] = floor_height(model, mujoco.MjData(model), qpos, 0.002)
     start = (np.tile(qpos, (cfg.num_envs, 1)), np.zeros((cfg.num_envs, model.nv)))
     targets = np.tile(default_joint_pos(), (cfg.num_envs, 1))
     generator = torch.Generator().manual_seed(0)

@@ -94,12 +94,10 @@ def main(argv: list[str] | None = None) -> None:
     rows = torch.randperm(len(buffer.motion_id), generator=generator)[:DISTANCE_SAMPLES]
     samples = tuple(x[rows] for x in buffer.params)
     distance = decoding_distance(original, latent, samples)
-    encoder = [t for n, t in latent.model.state_dict().items() if not n.startswith("decoder_")]
-    encoder0 = [t for n, t in original.model.state_dict().items() if not n.startswith("decoder_")]
     summary = summarize(history, "bmi", 0) | {
         "decoder_changed": not parameters_equal(decoder_parameters(latent.model),
                                                 decoder_parameters(original.model)),
-        "encoder_changed": not parameters_equal(encoder, encoder0),
+        "encoder_changed": latent.model.encoder_digest() != original.model.encoder_digest(),
         "latent_distance": distance["latent"], "motion_distance": distance["motion"],
         "decoder_motion_loss_first": history[0]["decoder/motion"],
         "decoder_motion_loss_last": history[-1]["decoder/motion"],

@@ -263,10 +263,11 @@ class TrackingEnv(VecEnv):
         return self._torque_buf
 
     def _read_state(self, env_ids: torch.Tensor | None = None) -> None:
-        """Robot state from the simulator (all robots, or refresh ``env_ids``)."""
-        qpos = torch.from_numpy(self.sim.qpos)
-        qvel = torch.from_numpy(self.sim.qvel)
-        sensors = torch.from_numpy(self.sim.sensordata)
+        """Robot state from the simulator (all robots, or refresh only ``env_ids``)."""
+        rows = slice(None) if env_ids is None else env_ids.numpy()
+        qpos = torch.from_numpy(self.sim.qpos[rows])
+        qvel = torch.from_numpy(self.sim.qvel[rows])
+        sensors = torch.from_numpy(self.sim.sensordata[rows])
         state = torch.nan_to_num(robot_state(qpos, qvel).float(), nan=0.0, posinf=0.0,
                                  neginf=0.0)
         joint_vel = torch.nan_to_num(qvel[:, 6:].float(), nan=0.0, posinf=0.0, neginf=0.0)
@@ -278,11 +279,11 @@ class TrackingEnv(VecEnv):
             self.state, self.joint_vel, self._torque_buf = state, joint_vel, torque
             self.base_height, self.contacts = base_height, contacts
         else:
-            self.state[env_ids] = state[env_ids]
-            self.joint_vel[env_ids] = joint_vel[env_ids]
-            self._torque_buf[env_ids] = torque[env_ids]
-            self.base_height[env_ids] = base_height[env_ids]
-            self.contacts[env_ids] = contacts[env_ids]
+            self.state[env_ids] = state
+            self.joint_vel[env_ids] = joint_vel
+            self._torque_buf[env_ids] = torque
+            self.base_height[env_ids] = base_height
+            self.contacts[env_ids] = contacts
 
     def _terminated(self) -> torch.Tensor:
         term = self.cfg.termination

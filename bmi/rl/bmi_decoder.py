@@ -125,8 +125,6 @@ def decoding_distance(original: LatentCheckpoint, tuned: LatentCheckpoint,
     return out
 
 
-def parameters_equal(a: torch.nn.Module | list, b: torch.nn.Module | list) -> bool:
-    """Bit-identical parameter and buffer values (modules, or lists of tensors)."""
-    ta = list(a.state_dict().values()) if isinstance(a, torch.nn.Module) else a
-    tb = list(b.state_dict().values()) if isinstance(b, torch.nn.Module) else b
-    return len(ta) == len(tb) and all(torch.equal(x, y) for x, y in zip(ta, tb, strict=True))
+def parameters_equal(a: list[torch.Tensor], b: list[torch.Tensor]) -> bool:
+    """Bit-identical tensors, pairwise."""
+    return len(a) == len(b) and all(torch.equal(x, y) for x, y in zip(a, b, strict=True))

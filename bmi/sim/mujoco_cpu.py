@@ -79,11 +79,6 @@ class MujocoCpuSimulator:
 
     # ----------------------------------------------------------------------- reading
     @property
-    def model(self) -> mujoco.MjModel:
-        """The unrandomised model."""
-        return self._base
-
-    @property
     def qpos(self) -> np.ndarray:
         """``(N, nq)`` view: base position, base quaternion w, x, y, z, joints."""
         return self._state[:, 1:1 + self.nq]
