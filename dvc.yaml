@@ -1,12 +1,21 @@
 # The BMI pipeline. Paths live here only; each stage script takes them as arguments.
-# Each stage depends on exactly the params keys and bmi/ folders it uses.
+# Each stage depends on exactly the params keys and the project files it uses: every file
+# its script imports, directly or transitively (tests/pipeline/test_deps.py checks this).
 stages:
   fetch:
     cmd: python pipeline/fetch.py --out data/raw/fld_mit_humanoid
     deps:
       - pipeline/fetch.py
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
       - bmi/data/fetch.py
       - bmi/data/synthetic.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
     params:
       - fetch
     outs:
@@ -16,7 +25,19 @@ stages:
     cmd: python pipeline/prepare.py --dataset data/raw/fld_mit_humanoid --out artifacts/prepare
     deps:
       - pipeline/prepare.py
-      - bmi/data
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/fetch.py
+      - bmi/data/format.py
+      - bmi/data/motion_file.py
+      - bmi/data/prepare.py
+      - bmi/data/prepared.py
+      - bmi/robot/__init__.py
       - bmi/robot/constants.py
       - data/raw/fld_mit_humanoid
       - data/raw/extra
@@ -33,7 +54,33 @@ stages:
       --prepared artifacts/prepare --out artifacts/train_latent/${item.variant}
     deps:
       - pipeline/train_latent.py
-      - bmi/latent
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/perf.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/format.py
+      - bmi/data/prepared.py
+      - bmi/env/__init__.py
+      - bmi/env/layout.py
+      - bmi/env/rotations.py
+      - bmi/eval/__init__.py
+      - bmi/eval/fidelity.py
+      - bmi/eval/metrics.py
+      - bmi/eval/reference.py
+      - bmi/eval/replay.py
+      - bmi/latent/__init__.py
+      - bmi/latent/buffer.py
+      - bmi/latent/checkpoint.py
+      - bmi/latent/dft_conv.py
+      - bmi/latent/losses.py
+      - bmi/latent/model.py
+      - bmi/latent/sequence.py
+      - bmi/latent/trainer.py
+      - bmi/robot
       - artifacts/prepare
     params:
       - train_latent.seed
@@ -48,7 +95,11 @@ stages:
       - train_latent.minibatches
       - train_latent.samples_per_iteration
       - train_latent.eval_stride
+      - train_latent.fidelity
       - train_latent.variants.${item.variant}
+      - env.decimation              # the decoded-reference metrics: the policy step
+      - evaluate.kick_height        # and the evaluation's thresholds
+      - evaluate.jump_height
     outs:
       - artifacts/train_latent/${item.variant}/model.pt
       - artifacts/train_latent/${item.variant}/config.yaml
@@ -65,7 +116,25 @@ stages:
       --prepared artifacts/prepare --out artifacts/build_buffer/${item.variant}
     deps:
       - pipeline/build_buffer.py
-      - bmi/latent
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/format.py
+      - bmi/data/prepared.py
+      - bmi/latent/__init__.py
+      - bmi/latent/buffer.py
+      - bmi/latent/checkpoint.py
+      - bmi/latent/dft_conv.py
+      - bmi/latent/losses.py
+      - bmi/latent/model.py
+      - bmi/latent/plots.py
+      - bmi/latent/trainer.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
       - artifacts/prepare
       - artifacts/train_latent/${item.variant}/model.pt
     params:
@@ -84,11 +153,34 @@ stages:
       --checkpoints artifacts/checkpoints/pretrain_${item.variant}
     deps:
       - pipeline/pretrain.py
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/perf.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/format.py
+      - bmi/data/prepared.py
       - bmi/env
-      - bmi/rl
-      - bmi/sim
+      - bmi/latent/__init__.py
+      - bmi/latent/buffer.py
+      - bmi/latent/checkpoint.py
+      - bmi/latent/dft_conv.py
+      - bmi/latent/losses.py
+      - bmi/latent/model.py
+      - bmi/latent/sequence.py
+      - bmi/latent/trainer.py
+      - bmi/rl/__init__.py
+      - bmi/rl/checkpoint.py
+      - bmi/rl/episodes.py
+      - bmi/rl/loop.py
+      - bmi/rl/ppo.py
+      - bmi/rl/summary.py
+      - bmi/rl/writer.py
       - bmi/robot
-      - bmi/latent
+      - bmi/sim
       - artifacts/train_latent/${item.variant}/model.pt
       - artifacts/build_buffer/${item.variant}/buffer.pt
     params:
@@ -110,11 +202,28 @@ stages:
       --buffer artifacts/build_buffer/scae/buffer.pt --out artifacts/finetune
     deps:
       - pipeline/finetune.py
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/perf.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/format.py
+      - bmi/data/prepared.py
       - bmi/env
+      - bmi/latent/__init__.py
+      - bmi/latent/buffer.py
+      - bmi/latent/checkpoint.py
+      - bmi/latent/dft_conv.py
+      - bmi/latent/losses.py
+      - bmi/latent/model.py
+      - bmi/latent/sequence.py
+      - bmi/latent/trainer.py
       - bmi/rl
-      - bmi/sim
       - bmi/robot
-      - bmi/latent
+      - bmi/sim
       - artifacts/pretrain/scae/policy.pt
       - artifacts/train_latent/scae/model.pt
       - artifacts/build_buffer/scae/buffer.pt
@@ -153,12 +262,33 @@ stages:
         --out artifacts/evaluate/${key}
       deps:
         - pipeline/evaluate.py
-        - bmi/eval
+        - bmi/__init__.py
+        - bmi/config.py
+        - bmi/errors.py
+        - bmi/io.py
+        - bmi/perf.py
+        - bmi/stage.py
+        - bmi/data/__init__.py
+        - bmi/data/convert.py
+        - bmi/data/format.py
+        - bmi/data/prepared.py
         - bmi/env
-        - bmi/rl
-        - bmi/sim
+        - bmi/eval
+        - bmi/latent/__init__.py
+        - bmi/latent/buffer.py
+        - bmi/latent/checkpoint.py
+        - bmi/latent/dft_conv.py
+        - bmi/latent/losses.py
+        - bmi/latent/model.py
+        - bmi/latent/sequence.py
+        - bmi/latent/trainer.py
+        - bmi/rl/__init__.py
+        - bmi/rl/checkpoint.py
+        - bmi/rl/ppo.py
         - bmi/robot
-        - bmi/latent
+        - bmi/sim
+        - bmi/view/__init__.py
+        - bmi/view/show.py
         - artifacts/prepare
         - ${item.policy}
         - ${item.model}
@@ -180,7 +310,32 @@ stages:
       --prepared artifacts/prepare --out artifacts/report
     deps:
       - pipeline/report.py
-      - bmi/eval
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/format.py
+      - bmi/data/prepared.py
+      - bmi/env/__init__.py
+      - bmi/env/layout.py
+      - bmi/env/rotations.py
+      - bmi/eval/__init__.py
+      - bmi/eval/fidelity.py
+      - bmi/eval/metrics.py
+      - bmi/eval/reference.py
+      - bmi/eval/replay.py
+      - bmi/latent/__init__.py
+      - bmi/latent/buffer.py
+      - bmi/latent/checkpoint.py
+      - bmi/latent/dft_conv.py
+      - bmi/latent/losses.py
+      - bmi/latent/model.py
+      - bmi/latent/sequence.py
+      - bmi/latent/trainer.py
+      - bmi/robot
       - artifacts/prepare
       - artifacts/evaluate/fld/metrics.json
       - artifacts/evaluate/scae/metrics.json

@@ -59,15 +59,15 @@ def _time_train(models: list[torch.nn.Module], groups: torch.Tensor, horizon: in
 @torch.no_grad()
 def _time_decode(models: list[torch.nn.Module], params: list[torch.Tensor],
                  repeats: int) -> list[float]:
-    """Median seconds of one ``decode_last`` call of each model, interleaved."""
+    """Median seconds of one ``decode_target`` call of each model, interleaved."""
     for model in models:
         model.eval()
-        model.decode_last(*params)
+        model.decode_target(*params)
     times: list[list[float]] = [[] for _ in models]
     for _ in range(repeats):
         for model, log in zip(models, times, strict=True):
             start = time.perf_counter()
-            model.decode_last(*params)
+            model.decode_target(*params)
             log.append(time.perf_counter() - start)
     return [statistics.median(t) for t in times]
 
@@ -91,7 +91,7 @@ def run(batch: int, horizon: int, train_steps: int, decode_repeats: int) -> dict
     fast.eval()
     plain.eval()
     with torch.no_grad():
-        diffs["decode"] = _rel(fast.decode_last(*latent), plain.decode_last(*latent))
+        diffs["decode"] = _rel(fast.decode_target(*latent), plain.decode_target(*latent))
     # ---- speed
     decode_fast, decode_plain = _time_decode([fast, plain], latent, decode_repeats)
     fast.train()

@@ -195,10 +195,13 @@ class LatentModelConfig:
     latent_channels: int
     encoder_channels: list[int]
     decoder_channels: list[int]
+    target_frame: int
 
     def __post_init__(self) -> None:
         _require(self.window >= 3 and self.window % 2 == 1,
                  "params key 'train_latent.model.window' must be odd and >= 3")
+        _require(0 <= self.target_frame < self.window,
+                 "params key 'train_latent.model.target_frame' must be in [0, window)")
         _require(self.latent_channels >= 1,
                  "params key 'train_latent.model.latent_channels' must be >= 1")
         _require(len(self.encoder_channels) >= 1 and min(self.encoder_channels) >= 1,
@@ -218,6 +221,24 @@ class VariantConfig:
 
 
 @dataclass(frozen=True)
+class FidelityConfig:
+    """The decoded references ``train_latent`` measures: episodes per motion and length.
+
+    With ``evaluate``'s values (and ``build_buffer.stride`` 1) they are exactly the
+    references the evaluation episodes track.
+    """
+
+    episodes_per_motion: int
+    episode_length_s: float
+
+    def __post_init__(self) -> None:
+        _require(self.episodes_per_motion >= 1,
+                 "params key 'train_latent.fidelity.episodes_per_motion' must be >= 1")
+        _require(self.episode_length_s > 0,
+                 "params key 'train_latent.fidelity.episode_length_s' must be > 0")
+
+
+@dataclass(frozen=True)
 class TrainLatentConfig:
     """Section ``train_latent``: model, multi-step loss, optimiser and schedule."""
 
@@ -233,6 +254,7 @@ class TrainLatentConfig:
     minibatches: int
     samples_per_iteration: int
     eval_stride: int
+    fidelity: FidelityConfig
     variants: dict[str, VariantConfig]
 
     def __post_init__(self) -> None:
@@ -314,16 +336,76 @@ class DomainRandConfig:
 
 
 @dataclass(frozen=True)
+class TrackingTerminationConfig:
+    """Tracking terminations: the robot stopped following its reference (mjlab, ASAP).
+
+    The body-height threshold follows a curriculum over the mean episode length
+    (``bmi.env.terminations.HeightCurriculum``).
+    """
+
+    enabled: bool
+    gravity_z_error: float
+    height_error_start: float
+    height_error_end: float
+    curriculum_from: float
+    curriculum_to: float
+    length_ema: float
+
+    def __post_init__(self) -> None:
+        key = "params key 'env.termination.tracking"
+        _require(self.gravity_z_error > 0, f"{key}.gravity_z_error' must be > 0")
+        _require(self.height_error_start >= self.height_error_end > 0,
+                 f"{key}.height_error_start' must be >= 'height_error_end' > 0")
+        _require(0 <= self.curriculum_from <= self.curriculum_to <= 1,
+                 f"{key}.curriculum_from' and 'curriculum_to' must satisfy "
+                 "0 <= from <= to <= 1")
+        _require(0 < self.length_ema <= 1, f"{key}.length_ema' must be in (0, 1]")
+
+
+@dataclass(frozen=True)
 class TerminationConfig:
     """When an episode ends before its time limit."""
 
     base_contact: bool
     min_base_height: float
     max_tilt: float
+    tracking: TrackingTerminationConfig
 
     def __post_init__(self) -> None:
         _require(0 < self.max_tilt <= math.pi,
                  "params key 'env.termination.max_tilt' must be in (0, pi]")
+
+
+@dataclass(frozen=True)
+class SamplingConfig:
+    """How references are drawn at reset: ``uniform`` (the paper's) or ``adaptive``.
+
+    ``adaptive``: over (motion, phase bin) cells, with weights from an EMA of each
+    cell's failure rate plus a uniform floor (``bmi.env.sampling``).
+    """
+
+    mode: Literal["uniform", "adaptive"]
+    phase_bins: int
+    failure_ema: float
+    uniform_floor: float
+
+    def __post_init__(self) -> None:
+        key = "params key 'env.sampling"
+        _require(self.phase_bins >= 1, f"{key}.phase_bins' must be >= 1")
+        _require(0 < self.failure_ema <= 1, f"{key}.failure_ema' must be in (0, 1]")
+        _require(0 <= self.uniform_floor <= 1, f"{key}.uniform_floor' must be in [0, 1]")
+
+
+@dataclass(frozen=True)
+class AdaptiveSigmaConfig:
+    """Adaptive tracking tolerance (KungfuBot/PBHC): each tracking term's sigma follows
+    the EMA of its batch mean squared error and only ever tightens."""
+
+    enabled: bool
+    ema: float
+
+    def __post_init__(self) -> None:
+        _require(0 < self.ema <= 1, "params key 'env.adaptive_sigma.ema' must be in (0, 1]")
 
 
 @dataclass(frozen=True)
@@ -340,6 +422,9 @@ class EnvConfig:
     observation: ObservationConfig
     domain_rand: DomainRandConfig
     termination: TerminationConfig
+    sampling: SamplingConfig
+    adaptive_sigma: AdaptiveSigmaConfig
+    critic_target: bool
     rewards: dict[str, RewardTermConfig]
 
     def __post_init__(self) -> None:
@@ -431,9 +516,12 @@ class FinetuneConfig:
     decoder_minibatches: int
     decoder_learning_rate: float
     beta: float
+    decoder_stop_loss: float
 
     def __post_init__(self) -> None:
         _require(self.iterations >= 1, "params key 'finetune.iterations' must be >= 1")
+        _require(self.decoder_stop_loss >= 0,
+                 "params key 'finetune.decoder_stop_loss' must be >= 0 (0 = never stop)")
         _require(self.ppo_iterations >= 1, "params key 'finetune.ppo_iterations' must be >= 1")
         _require(self.decoder_epochs >= 1, "params key 'finetune.decoder_epochs' must be >= 1")
         _require(self.decoder_minibatches >= 1,

@@ -3,9 +3,13 @@
 For each of the motions, ``evaluate.episodes_per_motion`` episodes track references
 decoded from that motion's windows of the policy's buffer (``bmi.eval.rollout``), once
 as trained (no observation noise, no pushes, nominal mass) and once with
-``evaluate.added_base_mass`` kg on the base (robustness). Outputs: ``metrics.json``
-(per motion and averaged; the paper's Table 1 entries), ``per_motion.csv``, one MCAP file
-per motion (its first nominal episode) and, with ``evaluate.video``, a GIF per motion.
+``evaluate.added_base_mass`` kg on the base (robustness). Episodes end on falls; tracking
+failures (the training's tracking terminations, at the trained threshold) are counted.
+The same metrics are computed for the decoded references those episodes tracked, by
+kinematic replay (``bmi.eval.fidelity``): what the policy was asked to do. Outputs:
+``metrics.json`` (per motion and averaged, policy and decoded reference; the paper's
+Table 1 entries), ``per_motion.csv``, one MCAP file per motion (its first nominal
+episode) and, with ``evaluate.video``, a GIF per motion.
 """
 
 from __future__ import annotations
@@ -24,11 +28,12 @@ from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
 from bmi.data.prepared import PreparedDataset
 from bmi.env.tracking_env import TrackingEnv
 from bmi.eval import metrics as M
+from bmi.eval.fidelity import decoded_metrics
 from bmi.eval.mcap_log import write_episode
 from bmi.eval.reference import reference_metrics
-from bmi.eval.rollout import Episode, dataset_targets, pick_rows, run_episodes
+from bmi.eval.rollout import Episode, dataset_targets, run_episodes
 from bmi.io import atomic_dir, sha256, write_json
-from bmi.latent.buffer import LatentBuffer
+from bmi.latent.buffer import LatentBuffer, pick_rows
 from bmi.latent.checkpoint import load_latent_model
 from bmi.perf import tune_allocator
 from bmi.rl import checkpoint as ckpt_io
@@ -58,8 +63,10 @@ def episode_metrics(ep: Episode, heights: np.ndarray, cfg: EvaluateConfig, foot:
     out |= {f"data_{k}": v for k, v in data_err.items()}
     limits = np.array([EFFORT_LIMIT[j] for j in JOINT_NAMES])
     out["torque_saturation_pct"] = M.saturation_pct(a.torque, limits, cfg.saturation)
-    out |= M.kick_metrics(heights, foot, cfg.kick_height)
-    out["jump_time_pct"] = M.jump_time_pct(heights, cfg.jump_height)
+    out |= M.motion_metrics(heights, foot, cfg.kick_height, cfg.jump_height)
+    out["leg_amplitude"] = M.leg_amplitude(a.state)
+    out["tracking_failure"] = float(ep.tracking_failed.any())
+    out["tracking_failure_pct"] = 100.0 * float(ep.tracking_failed.mean())
     return out
 
 
@@ -93,9 +100,11 @@ def main(argv: list[str] | None = None) -> None:
         rows += picked
         labels += [motion] * len(picked)
     torch.manual_seed(cfg.seed)
-    env = TrackingEnv(eval_env_config(env_cfg, cfg, len(rows)), latent, buffer, seed=cfg.seed)
+    env = TrackingEnv(eval_env_config(env_cfg, cfg, len(rows)), latent, buffer, seed=cfg.seed,
+                      end_on_tracking=False)
     alg = make_ppo(env, pre, "cpu")
-    ckpt_io.restore(alg, policy_data, args.policy, optimizer=False)
+    ckpt_io.restore(alg, policy_data, args.policy, optimizer=False, env=env)
+    env.sigmas.freeze()  # the trained sigmas and curriculum threshold, held fixed
     policy = alg.get_policy().eval()
     nominal = run_episodes(env, policy, rows, labels, 0.0)
     robust = run_episodes(env, policy, rows, labels, cfg.added_base_mass)
@@ -103,6 +112,9 @@ def main(argv: list[str] | None = None) -> None:
 
     model = load_model()
     _, feet = reference_metrics(model, data, cfg.kick_height, cfg.jump_height)
+    decoded = decoded_metrics(model, latent, buffer, {m: feet[m] for m in motions},
+                              cfg.episodes_per_motion, int(env.max_episode_length), env.dt,
+                              cfg.kick_height, cfg.jump_height)
     per_motion: dict[str, dict[str, float]] = {}
     curves = []
     for motion in motions:
@@ -110,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
         rows_m = []
         for k, e in enumerate(eps):
             heights = M.foot_heights(model, e.arrays.qpos)
-            target = dataset_targets(data, buffer, e.row, latent.model.window,
+            target = dataset_targets(data, buffer, e.row, latent.model.target_frame,
                                      len(e.arrays.qpos))
             rows_m.append(episode_metrics(e, heights, cfg, feet[motion], target))
             curves.append(pd.DataFrame({"motion": motion, "episode": k,
@@ -120,6 +132,7 @@ def main(argv: list[str] | None = None) -> None:
         summary = {k: _mean(rows_m, k) for k in rows_m[0]}
         summary["survival_rate"] = summary.pop("survived")
         summary["mean_time_alive_s"] = summary.pop("alive_s")
+        summary["tracking_failure_rate"] = summary.pop("tracking_failure")
         hard = [e for e in robust if e.motion == motion]
         summary["robust_survival_rate"] = float(np.mean([not e.fell for e in hard]))
         summary["robust_mean_time_alive_s"] = float(np.mean([len(e.arrays.qpos) * e.arrays.dt
@@ -131,10 +144,9 @@ def main(argv: list[str] | None = None) -> None:
     table.index.name = "motion"
     overall = {k: float(table[k].mean()) for k in table.columns if k != "kicking_foot"}
     result = {"policy": args.name, "episodes_per_motion": cfg.episodes_per_motion,
-              "table1": {"kick_time_pct": per_motion.get("kick", {}).get("kick_time_pct"),
-                         "kick_height": per_motion.get("kick", {}).get("kick_height"),
-                         "jump_time_pct": per_motion.get("jump", {}).get("jump_time_pct")},
-              "mean": overall, "motions": per_motion}
+              "table1": _table1(per_motion), "table1_decoded": _table1(decoded),
+              "tracking_height_threshold": env.curriculum.threshold,
+              "mean": overall, "motions": per_motion, "decoded": decoded}
     with atomic_dir(args.out / "mcap") as folder:
         for motion in motions:
             first = next(e for e in nominal if e.motion == motion)
@@ -149,9 +161,17 @@ def main(argv: list[str] | None = None) -> None:
         pd.concat(curves).to_csv(folder / "foot_heights.csv", index=False,
                                  float_format="%.5g")
     write_json(args.out / "metrics.json", _finite(result))
+    t1, t1d = result["table1"], result["table1_decoded"]
     print(f"[{args.name}] {len(rows)} episodes x 2 in {time.perf_counter() - start:.0f}s: "
-          f"survival {overall['survival_rate']:.2f}, kick time "
-          f"{result['table1']['kick_time_pct']}, jump time {result['table1']['jump_time_pct']}")
+          f"survival {overall['survival_rate']:.2f}, kick time {t1['kick_time_pct']} "
+          f"(decoded reference {t1d['kick_time_pct']}), jump time {t1['jump_time_pct']} "
+          f"(decoded reference {t1d['jump_time_pct']})")
+
+
+def _table1(per_motion: dict[str, dict[str, float]]) -> dict[str, float | None]:
+    return {"kick_time_pct": per_motion.get("kick", {}).get("kick_time_pct"),
+            "kick_height": per_motion.get("kick", {}).get("kick_height"),
+            "jump_time_pct": per_motion.get("jump", {}).get("jump_time_pct")}
 
 
 def _videos(folder: Path, cfg: EvaluateConfig, motions: list[str],

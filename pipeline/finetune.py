@@ -4,7 +4,12 @@ K = ``finetune.iterations`` outer iterations, each: ``finetune.ppo_iterations`` 
 iterations (M1) whose rollouts fill the buffer D with (latent sample, robot state) pairs,
 then ``decoder_epochs x decoder_minibatches`` decoder updates (M2) on D (see
 ``bmi.rl.bmi_decoder``). The environment's references come from the updated decoder from
-then on. PPO keeps the pretraining hyperparameters and continues from its optimiser state.
+then on. Once an update's mean robot-state loss falls below ``finetune.decoder_stop_loss``
+the decoder is frozen for the rest of the run, as BMI's official runner does (its loss is
+the same mean over the batch of the squared error summed over the 27 de-normalised
+dimensions); the outer iteration at which it stopped goes into ``summary.json``. PPO keeps
+the pretraining hyperparameters and continues from its optimiser state (and the
+environment from its adaptive sigmas, curriculum and sampler).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from bmi.perf import tune_allocator
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.bmi_decoder import (
     PairBuffer,
+    decoder_losses,
     decoder_parameters,
     decoding_distance,
     freeze_all_but_decoder,
@@ -60,7 +66,7 @@ def main(argv: list[str] | None = None) -> None:
     generator = torch.Generator().manual_seed(cfg.seed)
     env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
     alg = make_ppo(env, pre, pre.device)
-    ckpt_io.restore(alg, policy, args.policy)
+    ckpt_io.restore(alg, policy, args.policy, env=env)
     freeze_all_but_decoder(latent.model)
     optimizer = torch.optim.Adam(decoder_parameters(latent.model), lr=cfg.decoder_learning_rate)
 
@@ -69,6 +75,7 @@ def main(argv: list[str] | None = None) -> None:
     obs = env.get_observations().to(pre.device)
     alg.train_mode()
     history: list[dict[str, float]] = []
+    stopped_at: int | None = None
     start = time.perf_counter()
     with MetricsWriter(args.out) as writer:
         for k in range(cfg.iterations):
@@ -79,9 +86,19 @@ def main(argv: list[str] | None = None) -> None:
                 obs, metrics = ppo_iteration(env, alg, obs, pre.num_steps_per_env, tracker, it,
                                              on_step=pairs.add_from)
             # ---------------------------------------------- decoder update (M2)
-            losses = update_decoder(latent, optimizer, pairs, cfg.decoder_epochs,
-                                    cfg.decoder_minibatches, cfg.beta, generator)
-            metrics |= losses | {"decoder/pairs": float(len(pairs))}
+            if stopped_at is None:
+                losses = update_decoder(latent, optimizer, pairs, cfg.decoder_epochs,
+                                        cfg.decoder_minibatches, cfg.beta, generator)
+                if losses["decoder/motion"] < cfg.decoder_stop_loss:
+                    stopped_at = k + 1
+                    print(f"[bmi] decoder loss {losses['decoder/motion']:.3f} < "
+                          f"{cfg.decoder_stop_loss}: decoder frozen after outer iteration "
+                          f"{stopped_at}", flush=True)
+            else:  # frozen: D's loss is still measured, nothing learns
+                losses = decoder_losses(latent, pairs, cfg.beta)
+            frozen = stopped_at is not None and stopped_at <= k
+            metrics |= losses | {"decoder/pairs": float(len(pairs)),
+                                 "decoder/frozen": float(frozen)}
             history.append(metrics)
             writer.log(k, metrics)
             left = (time.perf_counter() - start) / (k + 1) * (cfg.iterations - k - 1)
@@ -103,6 +120,7 @@ def main(argv: list[str] | None = None) -> None:
         "decoder_motion_loss_last": history[-1]["decoder/motion"],
         "decoder_latent_loss_first": history[0]["decoder/latent"],
         "decoder_latent_loss_last": history[-1]["decoder/latent"],
+        "decoder_stopped_at": stopped_at,
     }
     resolved = {"env": to_dict(env_cfg), "pretrain": to_dict(pre), "finetune": to_dict(cfg)}
     write_yaml(args.out / "config.yaml", resolved)
@@ -113,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
     meta = {"variant": "bmi", "model_sha256": sha256(args.out / "model.pt"),
             "buffer_sha256": sha256(args.buffer), "pretrained_from": sha256(args.policy)}
     ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history,
-                        ckpt_io.fingerprint(meta), meta | resolved)
+                        ckpt_io.fingerprint(meta), meta | resolved, env.learning_state())
     print(f"[bmi] done in {time.perf_counter() - start:.0f}s: decoder changed "
           f"{summary['decoder_changed']}, encoder changed {summary['encoder_changed']}, "
           f"latent distance {distance['latent']:.4g}")

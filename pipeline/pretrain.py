@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
     found = ckpt_io.latest(args.checkpoints, run_id, cfg.iterations)
     if found is not None:
         path, data = found
-        ckpt_io.restore(alg, data, path)
+        ckpt_io.restore(alg, data, path, env=env)
         history = list(data["history"])
         if "rng" in data["meta"]:
             torch.set_rng_state(data["meta"]["rng"])
@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
             if done < cfg.iterations and (done % cfg.checkpoint_interval == 0 or stop.requested):
                 path = args.checkpoints / f"iter_{done}.pt"
                 ckpt_io.save_policy(path, alg, done, history, run_id,
-                                    meta | {"rng": torch.get_rng_state()})
+                                    meta | {"rng": torch.get_rng_state()}, env.learning_state())
                 ckpt_io.prune(args.checkpoints, keep=path)
             if stop.requested:
                 raise BmiError(f"stopped by SIGTERM after iteration {done}; a checkpoint is in "
@@ -111,13 +111,14 @@ def main(argv: list[str] | None = None) -> None:
     env.close()
     final = args.checkpoints / f"iter_{cfg.iterations}.pt"  # a longer run continues from here
     ckpt_io.save_policy(final, alg, cfg.iterations, history, run_id,
-                        meta | {"rng": torch.get_rng_state()})
+                        meta | {"rng": torch.get_rng_state()}, env.learning_state())
     ckpt_io.prune(args.checkpoints, keep=final)
 
     summary = summarize(history, args.variant, resumed_from)
     write_yaml(args.out / "config.yaml", {"env": to_dict(env_cfg), "pretrain": to_dict(cfg)})
     write_json(args.out / "summary.json", summary)
-    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history, run_id, meta)
+    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history, run_id, meta,
+                        env.learning_state())
     print(f"[{args.variant}] done in {time.perf_counter() - start:.0f}s: reward "
           f"{summary['mean_reward_first']} -> {summary['mean_reward_last']}, episode length "
           f"{summary['mean_episode_length_first']} -> {summary['mean_episode_length_last']}")

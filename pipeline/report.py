@@ -1,10 +1,15 @@
-"""Stage report: the paper's Table 1 beside ours, per-motion survival and tracking, figures.
+"""Stage report: the paper's Table 1 beside ours, reference fidelity, per-motion survival.
 
-Rows ``reference`` (the dataset motions replayed kinematically, measured the same way),
-``fld``, ``scae``, ``bmi``; the paper's published values beside ours. A second table
-gives every motion's survival rate and tracking error per policy. Figures: the kicking
-foot's and the standing foot's height over the kick episodes (the paper's Figure 6) and
-the pretraining curves of both variants.
+Table 1 rows: ``reference`` (the dataset motions replayed kinematically with their
+recorded base positions, measured the same way), ``decoded_fld``, ``decoded_scae``,
+``decoded_bmi`` (the decoded references that each policy's evaluation episodes tracked,
+replayed kinematically: what the policy was asked to do), ``fld``, ``scae``, ``bmi``; the
+paper's published values beside ours. The fidelity table puts, per motion, the
+dataset's own figures (from its positions, and replayed from its 27-d states alone, the
+decoded references' yardstick) beside each decoder's and each policy's. A third table
+gives every motion's survival, tracking failures and tracking error per policy.
+Figures: the kicking foot's and the standing foot's height over the kick episodes (the
+paper's Figure 6) and the pretraining curves of both variants.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import pandas as pd
 from bmi.config import EvaluateConfig, load_section
 from bmi.data.prepared import PreparedDataset
 from bmi.errors import BmiError
+from bmi.eval.fidelity import sequence_fidelity
 from bmi.eval.metrics import foot_heights
 from bmi.eval.reference import dataset_qpos, reference_metrics
 from bmi.io import atomic_dir, write_json
@@ -45,15 +51,17 @@ def _load(path: Path) -> dict:
         raise BmiError(f"{path}: not valid JSON ({exc})") from None
 
 
+def _row(name: str, motions: dict[str, dict[str, float]]) -> dict[str, object]:
+    return {"policy": name, "kick_time_pct": motions["kick"]["kick_time_pct"],
+            "kick_height_m": motions["kick"]["kick_height"],
+            "jump_time_pct": motions["jump"]["jump_time_pct"]}
+
+
 def table1(reference: dict[str, dict[str, float]], results: dict[str, dict]) -> pd.DataFrame:
-    rows = [{"policy": "reference", "kick_time_pct": reference["kick"]["kick_time_pct"],
-             "kick_height_m": reference["kick"]["kick_height"],
-             "jump_time_pct": reference["jump"]["jump_time_pct"]}]
-    for name in POLICIES:
-        m = results[name]["motions"]
-        rows.append({"policy": name, "kick_time_pct": m["kick"]["kick_time_pct"],
-                     "kick_height_m": m["kick"]["kick_height"],
-                     "jump_time_pct": m["jump"]["jump_time_pct"]})
+    """Rows reference, decoded_<policy> for each policy, then the policies."""
+    rows = [_row("reference", reference)]
+    rows += [_row(f"decoded_{name}", results[name]["decoded"]) for name in POLICIES]
+    rows += [_row(name, results[name]["motions"]) for name in POLICIES]
     table = pd.DataFrame(rows)
     for key in ("kick_time_pct", "kick_height_m", "jump_time_pct"):
         table[f"paper_{key}"] = [PAPER_TABLE1.get(p, {}).get(key) for p in table["policy"]]
@@ -69,9 +77,33 @@ def motion_table(results: dict[str, dict]) -> pd.DataFrame:
             m = results[name]["motions"][motion]
             row[f"{name}_survival"] = m["survival_rate"]
             row[f"{name}_robust_survival"] = m["robust_survival_rate"]
+            row[f"{name}_tracking_failure"] = m["tracking_failure_rate"]
             row[f"{name}_ref_state_mse"] = m["ref_state_mse"]
             row[f"{name}_data_joint_rmse"] = m["data_joint_rmse"]
         rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def fidelity_table(reference: dict[str, dict[str, float]],
+                   replayed: dict[str, dict[str, float]], results: dict[str, dict]
+                   ) -> pd.DataFrame:
+    """Per motion and source: leg amplitude (and its ratio to the dataset's), kicking-foot
+    peak, kick time and jump time. Sources: ``dataset`` (recorded positions),
+    ``dataset_replayed`` (its 27-d states replayed like a decoded reference), each
+    ``decoded_<policy>`` and each policy."""
+    rows = []
+    for motion in results[POLICIES[0]]["motions"]:
+        sources = [("dataset", reference[motion]), ("dataset_replayed", replayed[motion])]
+        sources += [(f"decoded_{n}", results[n]["decoded"][motion]) for n in POLICIES]
+        sources += [(n, results[n]["motions"][motion]) for n in POLICIES]
+        base = reference[motion]["leg_amplitude"]
+        for source, m in sources:
+            rows.append({"motion": motion, "source": source,
+                         "leg_amplitude": m["leg_amplitude"],
+                         "leg_amplitude_ratio": m["leg_amplitude"] / base if base else None,
+                         "kick_foot_peak_m": m["kick_foot_peak"],
+                         "kick_time_pct": m["kick_time_pct"],
+                         "jump_time_pct": m["jump_time_pct"]})
     return pd.DataFrame(rows)
 
 
@@ -135,6 +167,20 @@ def training_figure(path: Path, pretrain: Path) -> None:
     plt.close(fig)
 
 
+def replayed_dataset(model: object, data: PreparedDataset, feet: dict[str, int],
+                     kick_height: float, jump_height: float) -> dict[str, dict[str, float]]:
+    """Per motion: fidelity figures of its trajectories' 27-d states, replayed kinematically."""
+    frames, out = data.frames, {}
+    for motion in data.motion_names:
+        rows = (frames["motion"] == motion).to_numpy()
+        figures = [sequence_fidelity(model, data.latent[rows & (frames["trajectory"] == t)
+                                                        .to_numpy()][None], feet[motion],
+                                     data.dt, kick_height, jump_height)
+                   for t in sorted(frames.loc[rows, "trajectory"].unique())]
+        out[motion] = {k: float(np.nanmean([f[k] for f in figures])) for k in figures[0]}
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     p = parser(__doc__)
     p.add_argument("--evaluations", required=True, type=Path, help="artifacts/evaluate")
@@ -150,21 +196,37 @@ def main(argv: list[str] | None = None) -> None:
     curves = {name: pd.read_csv(args.evaluations / name / "csv/foot_heights.csv")
               for name in POLICIES}
 
+    replayed = replayed_dataset(model, data, feet, cfg.kick_height, cfg.jump_height)
     t1 = table1(reference, results)
     motions = motion_table(results)
+    fidelity = fidelity_table(reference, replayed, results)
     note1 = ("Kick time %: share of the kick episodes' steps with the kicking foot's sole "
              f"above {cfg.kick_height} m; kick height: mean peak height per kick; jump time "
              f"%: share of the jump episodes' steps with both soles above {cfg.jump_height} "
-             "m. `reference`: the dataset motions replayed kinematically. `paper_*`: "
+             "m. `reference`: the dataset motions replayed kinematically. `decoded_<policy>`: "
+             "the decoded references that policy's evaluation episodes tracked, replayed "
+             "kinematically (contact or ballistic flight, bmi/eval/replay.py). `paper_*`: "
              "Zhao et al. (CoRL 2024), Table 1 (Isaac Gym, 4096 envs, 3000 iterations).")
+    note3 = ("Per motion and source. `dataset`: recorded base positions; `dataset_replayed`: "
+             "its 27-d states alone, replayed as the decoded references are (the yardstick's "
+             "own error); `decoded_<policy>`: the references that policy tracked; then the "
+             "policies. leg_amplitude: mean over the leg joints of each joint's standard "
+             "deviation over time (rad), ratio to the dataset's; kick_foot_peak_m: the "
+             "kicking foot's highest sole point (mean over episodes); kick and jump time % "
+             "as in Table 1.")
     note2 = ("Survival: share of episodes without a fall (nominal, and with "
-             f"{cfg.added_base_mass} kg on the base); ref_state_mse: 27-d state MSE against "
+             f"{cfg.added_base_mass} kg on the base); tracking_failure: share of episodes in "
+             "which a tracking termination fired at the trained threshold (evaluation "
+             "episodes end on falls only); ref_state_mse: 27-d state MSE against "
              "the decoded reference; data_joint_rmse: joint RMSE (rad) against the dataset "
              "frames that follow the reference's window.")
     with atomic_dir(args.out) as out:
         t1.to_csv(out / "table1.csv", index=False, float_format="%.4g")
         (out / "table1.md").write_text(_markdown(t1, "Table 1: kick and jump", note1))
         motions.to_csv(out / "motions.csv", index=False, float_format="%.4g")
+        fidelity.to_csv(out / "fidelity.csv", index=False, float_format="%.4g")
+        (out / "fidelity.md").write_text(_markdown(fidelity, "Reference fidelity per motion",
+                                                   note3))
         (out / "motions.md").write_text(_markdown(motions, "Survival and tracking per motion",
                                                   note2))
         write_json(out / "reference_metrics.json", reference)

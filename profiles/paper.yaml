@@ -26,6 +26,8 @@ train_latent:
     latent_channels: 8          # c
     encoder_channels: [64, 64]
     decoder_channels: [64, 64]
+    target_frame: 50            # the window frame that is the reference state: the last (the
+                                # paper's); the cpu profile takes the middle (bmi/latent/model.py)
   horizon: 50                   # N, multi-step prediction length
   decay: 1.0                    # alpha
   learning_rate: 1.0e-4
@@ -35,6 +37,9 @@ train_latent:
   minibatches: 4
   samples_per_iteration: 0     # all groups, every iteration
   eval_stride: 1
+  fidelity:                     # decoded references measured after training (bmi/eval/fidelity.py);
+    episodes_per_motion: 32        # evaluate's episodes and length: the same references
+    episode_length_s: 20.0
   variants:
     fld: {beta: 0.0}
     scae: {beta: 1.0}
@@ -60,7 +65,9 @@ env:
     ang_vel_noise: 0.05
     gravity_noise: 0.05
     joint_pos_noise: 0.01
-    joint_vel_noise: 0.75
+    joint_vel_noise: 0.075        # the paper's table prints 0.75, but FLD's and BMI's code apply
+                                  # legged_gym's 1.5 x 0.05 = 0.075, and the table's other four
+                                  # levels equal that code's; 0.75 (+-15 rad/s) drowns the signal
     clip: 100.0
   domain_rand:                  # FLD's MIT Humanoid settings
     observation_noise: true
@@ -71,6 +78,23 @@ env:
     base_contact: true          # the torso touches anything
     min_base_height: 0.3        # m
     max_tilt: 1.0               # rad between the base z axis and the vertical
+    tracking:                   # the robot stopped following its reference (mjlab, ASAP)
+      enabled: false            # the paper ends episodes on falls only
+      gravity_z_error: 0.8      # |g_z - g_z ref| above this ends an episode (mjlab's)
+      height_error_start: 0.5   # m: |z - z ref| of base, feet or hands, loosest ...
+      height_error_end: 0.25    # ... and tightest (0.25 from the start stalls training)
+      curriculum_from: 0.3      # tighten while the mean episode length goes from 30 % ...
+      curriculum_to: 0.8        # ... to 80 % of its maximum
+      length_ema: 0.01          # weight of each finished episode in that mean
+  sampling:                     # which references new episodes get (bmi/env/sampling.py)
+    mode: uniform               # the paper's; adaptive: failure-driven (motion, phase bin)
+    phase_bins: 4
+    failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
+    uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
+  adaptive_sigma:               # PBHC's adaptive tracking tolerance (off: the paper's sigmas)
+    enabled: false
+    ema: 0.001                  # per step
+  critic_target: false          # the decoded target state in the critic's observation
   rewards:                      # paper appendix: weights and temperatures (sigma)
     track_lin_vel: {weight: 1.0, params: {sigma: 0.2}}
     track_ang_vel: {weight: 1.0, params: {sigma: 0.2}}
@@ -115,6 +139,9 @@ finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   decoder_minibatches: 2
   decoder_learning_rate: 1.0e-5
   beta: 200.0
+  decoder_stop_loss: 5.0        # the decoder freezes for good once its robot-state loss (the
+                                # first term of eq. 5, de-normalised units) falls below this:
+                                # BMI's official runner, on the same scale; 0 = never
 
 evaluate:                       # every motion, deterministic policy (bmi/eval/metrics.py)
   seed: 0

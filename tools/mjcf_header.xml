@@ -22,8 +22,9 @@
   - dt 0.005 s with the implicitfast integrator (the env applies 4 physics steps per
     50 Hz policy step); flat ground.
   - Sensors: IMU at the base origin (orientation, gyro, velocimeter, accelerometer), touch
-    on each foot's sole box and on the torso box (the base-contact termination), and the
-    force of every actuator (the applied, clamped joint torque) in actuator order.
+    on each foot's sole box and on the torso box (the base-contact termination), the
+    world positions of the feet and hands (the tracking terminations), and the force of
+    every actuator (the applied, clamped joint torque) in actuator order.
 -->
 <mujoco model="mit_humanoid">
   <compiler angle="radian" autolimits="true"/>
@@ -74,6 +75,10 @@
     <touch name="left_foot_touch" site="left_foot"/>
     <touch name="right_foot_touch" site="right_foot"/>
     <touch name="base_touch" site="torso"/>
+    <framepos name="left_foot_pos" objtype="xbody" objname="left_foot"/>
+    <framepos name="right_foot_pos" objtype="xbody" objname="right_foot"/>
+    <framepos name="left_hand_pos" objtype="xbody" objname="left_hand"/>
+    <framepos name="right_hand_pos" objtype="xbody" objname="right_hand"/>
 {TORQUES}
   </sensor>
 </mujoco>

@@ -24,6 +24,10 @@ STATE_DIM = 9 + NUM_JOINTS
 
 LEG_INDEX: tuple[int, ...] = tuple(JOINT_NAMES.index(n) for n in LEG_JOINTS)
 ARM_INDEX: tuple[int, ...] = tuple(JOINT_NAMES.index(n) for n in ARM_JOINTS)
+LEG_L_INDEX: tuple[int, ...] = tuple(i for i in LEG_INDEX if JOINT_NAMES[i].startswith("left_"))
+LEG_R_INDEX: tuple[int, ...] = tuple(i for i in LEG_INDEX if JOINT_NAMES[i].startswith("right_"))
+ARM_L_INDEX: tuple[int, ...] = tuple(i for i in ARM_INDEX if JOINT_NAMES[i].startswith("left_"))
+ARM_R_INDEX: tuple[int, ...] = tuple(i for i in ARM_INDEX if JOINT_NAMES[i].startswith("right_"))
 
 
 # ------------------------------------------------------------------ observation (103)

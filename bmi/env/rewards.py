@@ -6,7 +6,9 @@ convention, which FLD and BMI inherit: the tables' weights are per second) and s
 ``TERMS`` is the registry the ``env.rewards`` params section names terms from.
 
 Tracking terms are ``exp(-sigma * |target - actual|^2)`` over one part of the 27-d latent
-state; the target is the decoded reference state (see ``bmi.env.references``).
+state; the target is the decoded reference state (see ``bmi.env.references``). Their
+squared errors are functions of their own (``TRACKING_ERRORS``), so that an adaptive
+sigma (``bmi.env.adaptive_sigma``) can follow them.
 """
 
 from __future__ import annotations
@@ -40,38 +42,118 @@ class StepData:
     dt: float  # policy step, s
 
 
-def _track(actual: torch.Tensor, target: torch.Tensor, sigma: float) -> torch.Tensor:
-    return torch.exp(-sigma * (target - actual).square().sum(-1))
+def _sq(actual: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    return (target - actual).square().sum(-1)
+
+
+def _joints(d: StepData, index: tuple[int, ...]) -> torch.Tensor:
+    q, q_hat = d.state[:, layout.JOINT_POS], d.target[:, layout.JOINT_POS]
+    idx = list(index)
+    return _sq(q[:, idx], q_hat[:, idx])
+
+
+# ---------------------------------------------------------------- tracking errors
+def lin_vel_error(d: StepData) -> torch.Tensor:
+    """``|v_hat - v|^2``, base linear velocity, base frame."""
+    return _sq(d.state[:, layout.LIN_VEL], d.target[:, layout.LIN_VEL])
+
+
+def ang_vel_error(d: StepData) -> torch.Tensor:
+    """``|w_hat - w|^2``, base angular velocity, base frame."""
+    return _sq(d.state[:, layout.ANG_VEL], d.target[:, layout.ANG_VEL])
+
+
+def gravity_error(d: StepData) -> torch.Tensor:
+    """``|g_hat - g|^2``, projected gravity."""
+    return _sq(d.state[:, layout.GRAVITY], d.target[:, layout.GRAVITY])
+
+
+def joint_pos_leg_error(d: StepData) -> torch.Tensor:
+    """``|q_hat - q|^2`` over the 10 leg joints."""
+    return _joints(d, layout.LEG_INDEX)
+
+
+def joint_pos_arm_error(d: StepData) -> torch.Tensor:
+    """``|q_hat - q|^2`` over the 8 arm joints."""
+    return _joints(d, layout.ARM_INDEX)
+
+
+def joint_pos_leg_l_error(d: StepData) -> torch.Tensor:
+    """``|q_hat - q|^2`` over the 5 left leg joints (FLD's split)."""
+    return _joints(d, layout.LEG_L_INDEX)
+
+
+def joint_pos_leg_r_error(d: StepData) -> torch.Tensor:
+    """``|q_hat - q|^2`` over the 5 right leg joints."""
+    return _joints(d, layout.LEG_R_INDEX)
+
+
+def joint_pos_arm_l_error(d: StepData) -> torch.Tensor:
+    """``|q_hat - q|^2`` over the 4 left arm joints."""
+    return _joints(d, layout.ARM_L_INDEX)
+
+
+def joint_pos_arm_r_error(d: StepData) -> torch.Tensor:
+    """``|q_hat - q|^2`` over the 4 right arm joints."""
+    return _joints(d, layout.ARM_R_INDEX)
+
+
+TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
+    "track_lin_vel": lin_vel_error, "track_ang_vel": ang_vel_error,
+    "track_gravity": gravity_error,
+    "track_joint_pos_leg": joint_pos_leg_error, "track_joint_pos_arm": joint_pos_arm_error,
+    "track_joint_pos_leg_l": joint_pos_leg_l_error,
+    "track_joint_pos_leg_r": joint_pos_leg_r_error,
+    "track_joint_pos_arm_l": joint_pos_arm_l_error,
+    "track_joint_pos_arm_r": joint_pos_arm_r_error,
+}
+"""Tracking term name -> its squared error ``(N,)``; the term is ``exp(-sigma * error)``."""
 
 
 # ---------------------------------------------------------------- tracking (r^T)
 def track_lin_vel(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma |v_hat - v|^2)``, base linear velocity, base frame."""
-    return _track(d.state[:, layout.LIN_VEL], d.target[:, layout.LIN_VEL], sigma)
+    """``exp(-sigma * lin_vel_error(d))``."""
+    return torch.exp(-sigma * lin_vel_error(d))
 
 
 def track_ang_vel(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma |w_hat - w|^2)``, base angular velocity, base frame."""
-    return _track(d.state[:, layout.ANG_VEL], d.target[:, layout.ANG_VEL], sigma)
+    """``exp(-sigma * ang_vel_error(d))``."""
+    return torch.exp(-sigma * ang_vel_error(d))
 
 
 def track_gravity(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma |g_hat - g|^2)``, projected gravity."""
-    return _track(d.state[:, layout.GRAVITY], d.target[:, layout.GRAVITY], sigma)
+    """``exp(-sigma * gravity_error(d))``."""
+    return torch.exp(-sigma * gravity_error(d))
 
 
 def track_joint_pos_leg(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma |q_hat - q|^2)`` over the 10 leg joints."""
-    q, q_hat = d.state[:, layout.JOINT_POS], d.target[:, layout.JOINT_POS]
-    idx = list(layout.LEG_INDEX)
-    return _track(q[:, idx], q_hat[:, idx], sigma)
+    """``exp(-sigma * joint_pos_leg_error(d))``."""
+    return torch.exp(-sigma * joint_pos_leg_error(d))
 
 
 def track_joint_pos_arm(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma |q_hat - q|^2)`` over the 8 arm joints."""
-    q, q_hat = d.state[:, layout.JOINT_POS], d.target[:, layout.JOINT_POS]
-    idx = list(layout.ARM_INDEX)
-    return _track(q[:, idx], q_hat[:, idx], sigma)
+    """``exp(-sigma * joint_pos_arm_error(d))``."""
+    return torch.exp(-sigma * joint_pos_arm_error(d))
+
+
+def track_joint_pos_leg_l(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma * joint_pos_leg_l_error(d))``."""
+    return torch.exp(-sigma * joint_pos_leg_l_error(d))
+
+
+def track_joint_pos_leg_r(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma * joint_pos_leg_r_error(d))``."""
+    return torch.exp(-sigma * joint_pos_leg_r_error(d))
+
+
+def track_joint_pos_arm_l(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma * joint_pos_arm_l_error(d))``."""
+    return torch.exp(-sigma * joint_pos_arm_l_error(d))
+
+
+def track_joint_pos_arm_r(d: StepData, sigma: float) -> torch.Tensor:
+    """``exp(-sigma * joint_pos_arm_r_error(d))``."""
+    return torch.exp(-sigma * joint_pos_arm_r_error(d))
 
 
 # ---------------------------------------------------------------- regularisation (r^R)
@@ -93,8 +175,10 @@ def torque(d: StepData) -> torch.Tensor:
 TermFn = Callable[..., torch.Tensor]
 TERMS: dict[str, TermFn] = {f.__name__: f for f in (
     track_lin_vel, track_ang_vel, track_gravity, track_joint_pos_leg, track_joint_pos_arm,
+    track_joint_pos_leg_l, track_joint_pos_leg_r, track_joint_pos_arm_l, track_joint_pos_arm_r,
     action_rate, joint_acc, torque)}
-"""Every reward term by its params name."""
+"""Every reward term by its params name. The paper's layout tracks the joints in two
+terms (legs, arms); FLD's and BMI's code in four (left/right leg, left/right arm)."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +189,15 @@ class RewardTerm:
     fn: TermFn
     weight: float
     params: Mapping[str, float]
+
+    @property
+    def tracking(self) -> bool:
+        """Whether this is a tracking term ``exp(-sigma * error)``."""
+        return self.name in TRACKING_ERRORS
+
+    def error(self, d: StepData) -> torch.Tensor:
+        """A tracking term's squared error ``(N,)``."""
+        return TRACKING_ERRORS[self.name](d)
 
     def __call__(self, d: StepData) -> torch.Tensor:
         return self.weight * self.fn(d, **self.params)

@@ -10,14 +10,19 @@ One policy step (``step``), in this order:
 4. the robot's 27-d latent state (base-frame velocities, projected gravity, joints);
 5. rewards against the current target, the decoded reference at the phase the policy
    observed (FLD's order); each term times its weight times ``dt``, summed, clipped at 0
-   when ``only_positive_rewards``; diverged robots get 0;
-6. terminations: torso contact, base below ``min_base_height``, tilt above
-   ``max_tilt``, divergence; time-outs at ``episode_length_s`` (reported as
-   ``extras["time_outs"]``, so PPO bootstraps them);
-7. phases advance by ``f dt``; finished environments draw new latent parameters;
-8. one batched decode gives every environment its next target;
+   when ``only_positive_rewards``; diverged robots get 0; adaptive sigmas follow the
+   step's tracking errors (``bmi.env.adaptive_sigma``);
+6. terminations (``bmi.env.terminations``): falls (torso contact, base below
+   ``min_base_height``, tilt above ``max_tilt``), tracking (gravity-z and body-height
+   errors against the current target's pose, ``bmi.env.reference_bodies``), divergence;
+   time-outs at ``episode_length_s`` (reported as ``extras["time_outs"]``, so PPO
+   bootstraps them); finished episodes update the height curriculum and the sampler;
+7. phases advance by ``f dt``; finished environments draw new references
+   (``bmi.env.sampling``);
+8. one batched decode gives every environment its next target; the reference bodies
+   follow it;
 9. finished environments restart from their new reference state (below);
-10. observations.
+10. observations (``bmi.env.observations``).
 
 Reset state (reference-state initialisation, as in DeepMimic and FLD's tracking):
 joints at the decoded joint positions (clipped to their ranges) with zero velocity;
@@ -26,18 +31,14 @@ and angular velocity the decoded ones (the linear one rotated to the world frame
 MuJoCo's free joint wants); base height such that the lowest foot corner is
 ``_RESET_CLEARANCE`` above the floor.
 
-Observations (``policy``, 103-d, the paper's table): ``v * 2``, ``w * 0.25``, ``g``,
-``q - q_default``, ``qdot * 0.05`` (scales from params, legged_gym's), last action,
-``sin 2 pi phase``, ``cos 2 pi phase``, (f, a, b) standardised with the buffer's
-statistics; uniform noise of the table's levels on the first five entries when
-``observation_noise``; clipped to ``+-observation.clip``. ``critic``: the same without
-noise, plus base height, the base mass offset and both feet's contact flags.
+Evaluation builds the environment with ``end_on_tracking=False``: tracking failures are
+then recorded (``tracking_failed``) but end no episode, so episodes end on falls only.
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -47,15 +48,21 @@ from tensordict import TensorDict
 
 from bmi.config import EnvConfig
 from bmi.env import layout
+from bmi.env import terminations as T
+from bmi.env.adaptive_sigma import TrackingSigmas
+from bmi.env.observations import ObservationData, noise_vector, observations
+from bmi.env.reference_bodies import ReferenceBodies
 from bmi.env.references import LatentReferences
 from bmi.env.rewards import StepData, build_terms
 from bmi.env.rotations import quat_from_gravity, quat_rotate
+from bmi.env.sampling import ReferenceSampler
 from bmi.env.state import robot_state
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.robot.constants import BASE_BODY
 from bmi.robot.kinematics import (
+    TRACKED_BODIES,
     actuator_order_ok,
     default_joint_pos,
     floor_height,
@@ -106,10 +113,13 @@ class TrackingEnv(VecEnv):
         seed: seeds every random draw of the environment.
         device: where observations, rewards and dones are returned.
         simulator: a ready simulator (default: the CPU backend from ``cfg``).
+        end_on_tracking: whether tracking failures end episodes (training) or are only
+            recorded (evaluation).
     """
 
     def __init__(self, cfg: EnvConfig, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
-                 seed: int, device: str = "cpu", simulator: Simulator | None = None) -> None:
+                 seed: int, device: str = "cpu", simulator: Simulator | None = None,
+                 end_on_tracking: bool = True) -> None:
         model = load_model()
         if not actuator_order_ok(model) or not np.array_equal(
                 joint_qpos_index(model), np.arange(7, model.nq)):
@@ -122,6 +132,7 @@ class TrackingEnv(VecEnv):
         self.num_envs = cfg.num_envs
         self.num_actions = model.nu
         self.terms = build_terms(cfg.rewards)
+        self.sigmas = TrackingSigmas(self.terms, cfg.adaptive_sigma)
         self.sim = simulator or MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation,
                                                    cfg.nthread)
         self._model, self._scratch = model, mujoco.MjData(model)
@@ -131,6 +142,10 @@ class TrackingEnv(VecEnv):
                               if cfg.domain_rand.push_interval_s > 0 else 0)
         self.generator = torch.Generator().manual_seed(seed)
         self.references = LatentReferences(checkpoint, buffer, self.num_envs, self.dt)
+        self.sampler = ReferenceSampler(cfg.sampling, buffer)
+        self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, _RESET_CLEARANCE)
+        self.curriculum = T.HeightCurriculum(cfg.termination.tracking)
+        self.end_on_tracking = end_on_tracking
 
         n, j = self.num_envs, self.num_actions
         self.default_joint_pos = torch.from_numpy(default_joint_pos())
@@ -139,9 +154,10 @@ class TrackingEnv(VecEnv):
                        for name in ("base", "left_foot", "right_foot")}
         self._torque = slice(self.sim.sensor(f"{model.actuator(0).name}_torque").start,
                              self.sim.sensor(f"{model.actuator(j - 1).name}_torque").stop)
+        self._limb_z = [self.sim.sensor(f"{name}_pos").start + 2 for name in TRACKED_BODIES[1:]]
         self.obs_layout = layout.observation_layout(self.references.channels)
         self.num_obs = max(s.stop for s in self.obs_layout.values())
-        self._noise = self._noise_vector()
+        self._noise = noise_vector(cfg, self.obs_layout, self.num_obs)
 
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
         self.common_step_counter = 0
@@ -150,19 +166,22 @@ class TrackingEnv(VecEnv):
         self.joint_vel = torch.zeros(n, j)
         self.state = torch.zeros(n, layout.STATE_DIM)
         self.target = torch.zeros(n, layout.STATE_DIM)
+        self.cell = torch.zeros(n, dtype=torch.long)
         self.episode_sums = {t.name: torch.zeros(n) for t in self.terms}
         self.diverged_total = 0
         self.tracked: TrackedStep | None = None
         self.post_physics: PhysicsRecord | None = None
         self.last_terms = torch.zeros(self.num_envs, len(self.terms))
+        self.tracking_failed = torch.zeros(n, dtype=torch.bool)
 
         low, high = cfg.domain_rand.added_base_mass
         self.set_added_base_mass(low + (high - low) * torch.rand(
             n, generator=self.generator, dtype=torch.float64))
 
         everyone = torch.arange(n)
-        self.references.sample(everyone, self.generator)
+        self._draw(everyone)
         self.target = self.references.decode().float()
+        self.reference_bodies.restart(everyone, self.target)
         self._reset_robots(everyone)
         self._read_state()
         self.obs = self._observations()
@@ -198,39 +217,34 @@ class TrackingEnv(VecEnv):
         self._read_state()
         self.episode_length_buf += 1
         # 5. rewards
-        step = StepData(self.state, self.target, self.action, self.last_action,
-                        self.joint_vel, last_joint_vel, self.torque, self.dt)
-        reward = torch.zeros(self.num_envs)
-        terms = torch.empty(self.num_envs, len(self.terms))
-        for k, term in enumerate(self.terms):
-            value = torch.nan_to_num(term(step), nan=0.0, posinf=0.0, neginf=0.0) * self.dt
-            value = torch.where(diverged, 0.0, value)
-            self.episode_sums[term.name] += value
-            terms[:, k] = value
-            reward += value
-        self.last_terms = terms
-        if cfg.only_positive_rewards:
-            reward = reward.clamp_min(0.0)
+        reward = self._rewards(StepData(self.state, self.target, self.action,
+                                        self.last_action, self.joint_vel, last_joint_vel,
+                                        self.torque, self.dt), diverged)
         # 6. terminations
-        terminated = self._terminated() | diverged
+        fell, self.tracking_failed = self._terminations()
+        terminated = fell | diverged
+        if self.end_on_tracking:
+            terminated |= self.tracking_failed
         time_outs = (self.episode_length_buf >= self.max_episode_length) & ~terminated
         dones = terminated | time_outs
         done_ids = dones.nonzero().flatten()
         extras = {"time_outs": time_outs.to(self.device),
-                  "log": self._episode_log(done_ids, terminated, time_outs, diverged)}
+                  "log": self._episode_log(done_ids, fell, terminated, time_outs, diverged)}
         self.post_physics = PhysicsRecord(
             self.sim.qpos.copy(), self.sim.qvel.copy(), self.torque.numpy().copy(),
             self.contacts.numpy().copy(), targets.numpy().copy())
         refs = self.references
         self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
                                    refs.offset.clone(), self.state.clone(), ~diverged)
-        # 7. phases and new latent parameters
+        # 7. phases and new references
         self.references.advance()
-        self.references.sample(done_ids, self.generator)
+        self._draw(done_ids)
         # 8. next targets
         self.target = self.references.decode().float()
+        self.reference_bodies.advance(self.target)
         # 9. restarts
         if len(done_ids):
+            self.reference_bodies.restart(done_ids, self.target[done_ids])
             self._reset_robots(done_ids)
             self._read_state(done_ids)
         # 10. observations
@@ -245,13 +259,25 @@ class TrackingEnv(VecEnv):
         refreshed. Evaluation uses this to choose each episode's motion window.
         """
         self.references.assign(env_ids, rows, phase)
+        self.cell[env_ids] = self.sampler.cell(rows, self.references.phase[env_ids])
         self.target = self.references.decode().float()
+        self.reference_bodies.restart(env_ids, self.target[env_ids])
         self._reset_robots(env_ids)
         self._read_state(env_ids)
         self.joint_vel[env_ids] = 0.0
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
         self.obs = self._observations()
+
+    def learning_state(self) -> dict[str, Any]:
+        """What the environment learns during training (resumed with a checkpoint)."""
+        return {"sigmas": self.sigmas.state_dict(), "curriculum": self.curriculum.state_dict(),
+                "sampler": self.sampler.state_dict()}
+
+    def load_learning_state(self, state: dict[str, Any]) -> None:
+        self.sigmas.load_state_dict(state["sigmas"])
+        self.curriculum.load_state_dict(state["curriculum"])
+        self.sampler.load_state_dict(state["sampler"])
 
     def close(self) -> None:
         self.sim.close()
@@ -261,6 +287,14 @@ class TrackingEnv(VecEnv):
     def torque(self) -> torch.Tensor:
         """``(N, 18)`` joint torques applied in the last physics step, N m."""
         return self._torque_buf
+
+    def _draw(self, env_ids: torch.Tensor) -> None:
+        """New references for ``env_ids`` from the sampler."""
+        if len(env_ids) == 0:
+            return
+        rows, phase = self.sampler.draw(len(env_ids), self.generator)
+        self.references.assign(env_ids, rows, phase)
+        self.cell[env_ids] = self.sampler.cell(rows, self.references.phase[env_ids])
 
     def _read_state(self, env_ids: torch.Tensor | None = None) -> None:
         """Robot state from the simulator (all robots, or refresh only ``env_ids``)."""
@@ -272,26 +306,61 @@ class TrackingEnv(VecEnv):
                                  neginf=0.0)
         joint_vel = torch.nan_to_num(qvel[:, 6:].float(), nan=0.0, posinf=0.0, neginf=0.0)
         torque = torch.nan_to_num(sensors[:, self._torque].float())
-        base_height = torch.nan_to_num(qpos[:, 2].float())
+        heights = torch.nan_to_num(torch.cat([qpos[:, 2:3], sensors[:, self._limb_z]],
+                                             dim=1).float())
         contacts = sensors[:, [self._touch[k].start for k in ("base", "left_foot",
                                                                "right_foot")]] > 0
         if env_ids is None:
             self.state, self.joint_vel, self._torque_buf = state, joint_vel, torque
-            self.base_height, self.contacts = base_height, contacts
+            self.body_heights, self.contacts = heights, contacts
         else:
             self.state[env_ids] = state
             self.joint_vel[env_ids] = joint_vel
             self._torque_buf[env_ids] = torque
-            self.base_height[env_ids] = base_height
+            self.body_heights[env_ids] = heights
             self.contacts[env_ids] = contacts
 
-    def _terminated(self) -> torch.Tensor:
+    @property
+    def base_height(self) -> torch.Tensor:
+        """``(N,)`` m."""
+        return self.body_heights[:, 0]
+
+    def _rewards(self, step: StepData, diverged: torch.Tensor) -> torch.Tensor:
+        """Every term times ``dt`` (0 for diverged robots), summed; episode sums kept."""
+        reward = torch.zeros(self.num_envs)
+        terms = torch.empty(self.num_envs, len(self.terms))
+        sigma, errors = self.sigmas.sigma, {}
+        for k, term in enumerate(self.terms):
+            if term.tracking:
+                errors[term.name] = term.error(step)
+                value = term.weight * torch.exp(-sigma[term.name] * errors[term.name])
+            else:
+                value = term(step)
+            value = torch.nan_to_num(value, nan=0.0, posinf=0.0, neginf=0.0) * self.dt
+            value = torch.where(diverged, 0.0, value)
+            self.episode_sums[term.name] += value
+            terms[:, k] = value
+            reward += value
+        self.last_terms = terms
+        self.sigmas.update(errors, ~diverged)
+        if self.cfg.only_positive_rewards:
+            reward = reward.clamp_min(0.0)
+        return reward
+
+    def _terminations(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(fell, tracking_failed)``, each ``(N,)`` bool, against the current target."""
         term = self.cfg.termination
-        out = self.base_height < term.min_base_height
-        out |= self.state[:, layout.GRAVITY][:, 2] > -math.cos(term.max_tilt)
+        d = T.TerminationData(self.contacts[:, 0], self.state[:, layout.GRAVITY],
+                              self.target[:, layout.GRAVITY], self.body_heights,
+                              self.reference_bodies.heights)
+        fell = T.base_too_low(d, term.min_base_height) | T.tilted(d, term.max_tilt)
         if term.base_contact:
-            out |= self.contacts[:, 0]
-        return out
+            fell |= T.base_contact(d)
+        tracking = torch.zeros_like(fell)
+        if term.tracking.enabled:
+            tracking = (T.gravity_z_error(d, term.tracking.gravity_z_error)
+                        | T.body_height_error(d, self.curriculum.threshold))
+        return fell, tracking
 
     def _push(self) -> None:
         v = self.cfg.domain_rand.max_push_vel
@@ -317,39 +386,16 @@ class TrackingEnv(VecEnv):
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
 
-    def _noise_vector(self) -> torch.Tensor:
-        obs, lay = self.cfg.observation, self.obs_layout
-        noise = torch.zeros(self.num_obs)
-        if self.cfg.domain_rand.observation_noise:
-            for name, level in (("lin_vel", obs.lin_vel_noise), ("ang_vel", obs.ang_vel_noise),
-                                ("gravity", obs.gravity_noise),
-                                ("joint_pos", obs.joint_pos_noise),
-                                ("joint_vel", obs.joint_vel_noise)):
-                noise[lay[name]] = level
-        return noise
-
     def _observations(self) -> TensorDict:
-        o, s, refs = self.cfg.observation, self.state, self.references
-        clean = torch.cat([
-            s[:, layout.LIN_VEL] * o.lin_vel_scale,
-            s[:, layout.ANG_VEL] * o.ang_vel_scale,
-            s[:, layout.GRAVITY],
-            s[:, layout.JOINT_POS] - self.default_joint_pos.float(),
-            self.joint_vel * o.joint_vel_scale,
-            self.action,
-            torch.sin(2 * math.pi * refs.phase),
-            torch.cos(2 * math.pi * refs.phase),
-            refs.normalized_theta(),
-        ], dim=1)
-        noise = (2 * torch.rand(clean.shape, generator=self.generator) - 1) * self._noise
-        policy = (clean + noise).clamp(-o.clip, o.clip)
-        critic = torch.cat([clean, self.base_height[:, None],
-                            self.added_base_mass[:, None].float(),
-                            self.contacts[:, 1:].float()], dim=1).clamp(-o.clip, o.clip)
-        return TensorDict({"policy": policy, "critic": critic}, batch_size=[self.num_envs])
+        refs = self.references
+        return observations(self.cfg, ObservationData(
+            self.state, self.joint_vel, self.action, refs.phase, refs.normalized_theta(),
+            self.base_height, self.added_base_mass.float(), self.contacts[:, 1:], self.target),
+            self.default_joint_pos.float(), self._noise, self.generator)
 
-    def _episode_log(self, done_ids: torch.Tensor, terminated: torch.Tensor,
-                     time_outs: torch.Tensor, diverged: torch.Tensor) -> dict[str, float]:
+    def _episode_log(self, done_ids: torch.Tensor, fell: torch.Tensor,
+                     terminated: torch.Tensor, time_outs: torch.Tensor,
+                     diverged: torch.Tensor) -> dict[str, float]:
         n_div = int(diverged.sum())
         self.diverged_total += n_div
         log: dict[str, float] = {"Sim/diverged": float(n_div),
@@ -360,7 +406,16 @@ class TrackingEnv(VecEnv):
             log[f"Episode_Reward/{name}"] = float(sums[done_ids].mean()) / \
                 self.cfg.episode_length_s
             sums[done_ids] = 0.0
-        log["Episode_Termination/fall"] = float((terminated & ~diverged).sum())
+        fall = fell & ~diverged
+        tracking = terminated & ~fell & ~diverged
+        log["Episode_Termination/fall"] = float(fall.sum())
+        log["Episode_Termination/tracking"] = float(tracking.sum())
         log["Episode_Termination/time_out"] = float(time_outs.sum())
         log["Episode_Termination/diverged"] = float(n_div)
-        return log
+        # learning state: curriculum and sampler see every finished episode
+        lengths = self.episode_length_buf[done_ids].float() / self.max_episode_length
+        self.curriculum.update(lengths)
+        self.sampler.record(self.cell[done_ids], terminated[done_ids])
+        log["Curriculum/height_error"] = self.curriculum.threshold
+        log["Curriculum/mean_length"] = self.curriculum.mean_length
+        return log | self.sigmas.log() | self.sampler.motion_log()

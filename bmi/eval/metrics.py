@@ -18,6 +18,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from bmi.env.layout import LEG_INDEX
 from bmi.robot.kinematics import sole_heights
 
 
@@ -64,6 +65,25 @@ def jump_time_pct(heights: np.ndarray, threshold: float) -> float:
     if not len(heights):
         return float("nan")
     return 100.0 * float((heights > threshold).all(axis=1).mean())
+
+
+def motion_metrics(heights: np.ndarray, foot: int, kick_height: float,
+                   jump_height: float) -> dict[str, float]:
+    """Kick and jump metrics of one sequence of sole heights ``(T, 2)`` (policy, dataset or
+    decoded reference alike), plus the kicking foot's highest point ``kick_foot_peak``."""
+    return (kick_metrics(heights, foot, kick_height)
+            | {"jump_time_pct": jump_time_pct(heights, jump_height),
+               "kick_foot_peak": float(heights[:, foot].max()) if len(heights)
+               else float("nan")})
+
+
+def leg_amplitude(states: np.ndarray) -> float:
+    """Mean over the 10 leg joints of each joint's standard deviation over time, rad.
+
+    ``states``: ``(T, 27)`` latent states.
+    """
+    legs = states[:, 9:][:, list(LEG_INDEX)]
+    return float(legs.std(axis=0).mean())
 
 
 def tracking_errors(actual: np.ndarray, target: np.ndarray) -> dict[str, float]:

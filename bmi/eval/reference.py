@@ -33,9 +33,9 @@ def reference_metrics(model: object, data: PreparedDataset, kick_height: float,
         for traj in sorted(frames.loc[rows, "trajectory"].unique()):
             sel = rows & (frames["trajectory"] == traj).to_numpy()
             h = heights[sel]
-            per_traj.append(M.kick_metrics(h, foot, kick_height)
-                            | {"jump_time_pct": M.jump_time_pct(h, jump_height),
-                               "max_foot_height": float(h.max())})
+            per_traj.append(M.motion_metrics(h, foot, kick_height, jump_height)
+                            | {"max_foot_height": float(h.max()),
+                               "leg_amplitude": M.leg_amplitude(data.latent[sel])})
         out[motion] = {k: float(np.nanmean([r[k] for r in per_traj])) for k in per_traj[0]}
         out[motion] |= {"survival_rate": 1.0, "kicking_foot": float(foot)}
     return out, feet

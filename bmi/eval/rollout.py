@@ -1,11 +1,14 @@
 """Evaluation rollouts: every motion's episodes at once, one environment per episode.
 
 Episode e of motion m tracks the reference decoded from one of m's buffer windows
-(``pick_rows``: evenly spaced over that motion's windows), starting at the window's own
-encoded phase, so the reference starts where the dataset window ends and the robot can
-also be compared with the dataset frames that follow (``dataset_targets``). The policy is
-deterministic (the actor's mean). An episode ends at its first termination (a fall, or a
-diverged simulation) or at the time limit; its environment is not restarted.
+(``bmi.latent.buffer.pick_rows``: evenly spaced over that motion's windows), starting at
+the window's own encoded phase, so the reference starts at the dataset frame of the
+window's target frame and the robot can also be compared with the dataset frames that
+follow (``dataset_targets``). The policy is deterministic (the actor's mean). An episode ends at
+its first fall (or a diverged simulation) or at the time limit; its environment is not
+restarted. Tracking failures end no evaluation episode (the environment is built with
+``end_on_tracking=False``): each step records whether the tracking terminations would
+have fired.
 """
 
 from __future__ import annotations
@@ -23,19 +26,16 @@ from bmi.latent.buffer import LatentBuffer
 
 @dataclass(frozen=True)
 class Episode:
-    """One evaluated episode: its arrays (the steps it was alive) and how it ended."""
+    """One evaluated episode: its arrays (the steps it was alive) and how it ended.
+
+    ``tracking_failed``: ``(T,)`` bool, the steps at which a tracking termination fired.
+    """
 
     motion: str
     row: int
     arrays: EpisodeArrays
     fell: bool
-
-
-def pick_rows(buffer: LatentBuffer, motion: str, count: int) -> list[int]:
-    """``count`` buffer rows of ``motion``, evenly spaced over its windows."""
-    rows = (buffer.motion_id == buffer.motion_names.index(motion)).nonzero().flatten()
-    picks = np.linspace(0, len(rows) - 1, count).round().astype(int)
-    return [int(rows[i]) for i in picks]
+    tracking_failed: np.ndarray
 
 
 def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
@@ -49,7 +49,7 @@ def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
     obs = env.get_observations()
     record: dict[str, list[np.ndarray]] = {k: [] for k in (
         "qpos", "qvel", "torque", "state", "target", "action", "pd_target", "contacts",
-        "latent", "reward", "terms")}
+        "latent", "reward", "terms", "tracking")}
     alive = np.ones(n, dtype=bool)
     length = np.full(n, steps)
     fell = np.zeros(n, dtype=bool)
@@ -71,6 +71,7 @@ def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
                                              tracked.amplitude, tracked.offset], 1).numpy())
         record["reward"].append(reward.numpy())
         record["terms"].append(env.last_terms.numpy())
+        record["tracking"].append(env.tracking_failed.numpy().copy())
         ended = dones.numpy() & alive
         fell |= ended & ~extras["time_outs"].numpy()
         length[ended] = t + 1
@@ -79,21 +80,23 @@ def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
             break
     stacked = {k: np.stack(v, axis=1) for k, v in record.items()}  # (N, T, ...)
     names = tuple(term.name for term in env.terms)
+    tracking = stacked.pop("tracking")
     return [Episode(motions[i], rows[i], EpisodeArrays(
         **{k: stacked[k][i, :length[i]] for k in stacked}, term_names=names, dt=env.dt),
-        bool(fell[i])) for i in range(n)]
+        bool(fell[i]), tracking[i, :length[i]]) for i in range(n)]
 
 
-def dataset_targets(data: PreparedDataset, buffer: LatentBuffer, row: int, window: int,
+def dataset_targets(data: PreparedDataset, buffer: LatentBuffer, row: int, target_frame: int,
                     steps: int) -> np.ndarray:
-    """The dataset's latent states that follow window ``row``: ``(<= steps, 27)``.
+    """The dataset's latent states from window ``row``'s target frame on: ``(<= steps, 27)``.
 
-    Step t of an episode is compared with frame ``start + H - 1 + t`` of the window's
-    trajectory (the frame whose reference the policy tracked), while that trajectory lasts.
+    Step t of an episode is compared with frame ``start + target_frame + t`` of the
+    window's trajectory (the frame whose reference the policy tracked), while that
+    trajectory lasts.
     """
     start = int(buffer.start_frame[row])
     frames = data.frames
-    first = start + window - 1
+    first = start + target_frame
     same = ((frames["trajectory"].to_numpy() == frames["trajectory"].iloc[start])
             & (frames["motion_id"].to_numpy() == frames["motion_id"].iloc[start]))
     stop = first

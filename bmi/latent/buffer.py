@@ -91,3 +91,10 @@ def build_buffer(model: PeriodicAutoencoder, data: PreparedDataset, stride: int,
                         torch.from_numpy(frames["trajectory"].to_numpy(np.int64).copy()),
                         starts.to(torch.int64), data.motion_names, model_sha256,
                         model.encoder_digest())
+
+
+def pick_rows(buffer: LatentBuffer, motion: str, count: int) -> list[int]:
+    """``count`` buffer rows of ``motion``, evenly spaced over its windows."""
+    rows = (buffer.motion_id == buffer.motion_names.index(motion)).nonzero().flatten()
+    picks = np.linspace(0, len(rows) - 1, count).round().astype(int)
+    return [int(rows[i]) for i in picks]

@@ -17,9 +17,9 @@ from bmi.errors import BmiError
 from bmi.io import load_tensors, save_tensors
 from bmi.latent.model import PeriodicAutoencoder
 
-FORMAT = "bmi.latent_model/1"
+FORMAT = "bmi.latent_model/2"
 _ARCH_KEYS = ("state_dim", "window", "latent_channels", "encoder_channels",
-              "decoder_channels", "dt")
+              "decoder_channels", "dt", "target_frame")
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ def architecture(model: PeriodicAutoencoder) -> dict[str, Any]:
         "latent_channels": model.latent_channels,
         "encoder_channels": [c.out_channels for c in model.encoder_convs][:-1],
         "decoder_channels": [c.out_channels for c in model.decoder_convs][:-1],
-        "dt": model.dt,
+        "dt": model.dt, "target_frame": model.target_frame,
     }
 
 

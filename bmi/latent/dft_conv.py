@@ -89,14 +89,19 @@ def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     return y.view(length, batch, c_out)
 
 
-def conv1d_last(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
-    """Only the last output position of the same-padded convolution, time-major input.
+def conv1d_at(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
+              index: int) -> torch.Tensor:
+    """One output position ``index`` of the same-padded convolution, time-major input.
 
-    Output t = L - 1 sees inputs L - 1 - P .. L - 1 through kernel taps 0 .. P.
-    Shape: ``x (L, B, C_in)``, ``weight (C_out, C_in, K)`` -> ``(B, C_out)``.
+    Output t sees inputs t - P .. t + P that lie in the window, through kernel taps
+    k = P - t + (input index). Shape: ``x (L, B, C_in)``, ``weight (C_out, C_in, K)``
+    -> ``(B, C_out)``.
     """
-    pad = (weight.shape[-1] - 1) // 2
-    tail = x[x.shape[0] - 1 - pad:].permute(1, 0, 2).reshape(x.shape[1], -1)  # (B, (P+1) C_in)
-    taps = weight[..., : pad + 1].permute(2, 1, 0).reshape(-1, weight.shape[0])
-    y = tail @ taps
+    length, pad = x.shape[0], (weight.shape[-1] - 1) // 2
+    if not 0 <= index < length:
+        raise ValueError(f"output position {index} is outside a window of {length}")
+    lo, hi = max(0, index - pad), min(length, index + pad + 1)
+    part = x[lo:hi].permute(1, 0, 2).reshape(x.shape[1], -1)  # (B, (hi - lo) C_in)
+    taps = weight[..., lo - index + pad: hi - index + pad].permute(2, 1, 0)
+    y = part @ taps.reshape(-1, weight.shape[0])
     return y if bias is None else y + bias

@@ -15,8 +15,14 @@ table lists them, but an ELU there would bound every normalised state below by -
 Every convolution is computed in the frequency domain as matrix products
 (``bmi.latent.dft_conv``): the same function as ``nn.Conv1d``, several times faster on
 a CPU. Internally activations are time-major, ``(H, B, C)``; the public methods take and
-return the channels-first shapes of ``nn.Conv1d``. ``decode_last`` decodes only the
-final state of each window, which is all the tracking environment uses.
+return the channels-first shapes of ``nn.Conv1d``. ``decode_target`` decodes only the
+window's target frame (``target_frame``), which is all the tracking environment uses.
+
+Target frame. The paper takes the last state of a decoded window as the reference
+state. With same-padded kernel-51 convolutions the last frame sees only half a window
+of context and is the worst-reconstructed frame of the window (on the trained cpu
+model: leg-joint amplitude 0.64x the data's on jump at the last frame, 0.88x at the
+middle one); ``target_frame`` chooses the frame, the last (the paper's) by default.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from bmi.latent.dft_conv import conv1d_last, dft_conv1d, kernel_spectrum
+from bmi.latent.dft_conv import conv1d_at, dft_conv1d, kernel_spectrum
 
 
 class LatentParams(NamedTuple):
@@ -65,14 +71,19 @@ class PeriodicAutoencoder(nn.Module):
         encoder_channels: hidden sizes of the encoder ([64, 64]).
         decoder_channels: hidden sizes of the decoder ([64, 64]).
         dt: time step between frames in seconds (0.02).
+        target_frame: the window frame that is the reference state (default: the last).
     """
 
     def __init__(self, state_dim: int, window: int, latent_channels: int,
                  encoder_channels: list[int] | tuple[int, ...],
-                 decoder_channels: list[int] | tuple[int, ...], dt: float) -> None:
+                 decoder_channels: list[int] | tuple[int, ...], dt: float,
+                 target_frame: int | None = None) -> None:
         super().__init__()
         self.state_dim, self.window, self.latent_channels, self.dt = (
             state_dim, window, latent_channels, dt)
+        self.target_frame = window - 1 if target_frame is None else target_frame
+        if not 0 <= self.target_frame < window:
+            raise ValueError(f"target frame {target_frame} is outside a window of {window}")
         enc = [state_dim, *encoder_channels, latent_channels]
         dec = [latent_channels, *decoder_channels, state_dim]
         self.encoder_convs = nn.ModuleList(_conv(i, o, window) for i, o in itertools.pairwise(enc))
@@ -148,24 +159,24 @@ class PeriodicAutoencoder(nn.Module):
         """Conv decoder. Shape: ``(B, c, H) -> (B, d, H)``."""
         return self._decode(z.permute(2, 0, 1)).permute(1, 2, 0)
 
-    def decode_last(self, phase: torch.Tensor, frequency: torch.Tensor,
-                    amplitude: torch.Tensor, offset: torch.Tensor) -> torch.Tensor:
-        """Last state of each decoded window, normalised. Shape: ``4 x (B, c) -> (B, d)``.
+    def decode_target(self, phase: torch.Tensor, frequency: torch.Tensor,
+                      amplitude: torch.Tensor, offset: torch.Tensor) -> torch.Tensor:
+        """Target frame of each decoded window, normalised. Shape: ``4 x (B, c) -> (B, d)``.
 
-        In eval mode the decoder's batch norms are folded into the convolutions and only
-        the outputs the last state depends on are computed; without autograd the folded
-        kernel spectra are cached until a parameter changes. In training mode this is
-        ``decode(...)[..., -1]``.
+        In eval mode the decoder's batch norms are folded into the convolutions and the
+        last layer computes the target frame only; without autograd the folded kernel
+        spectra are cached until a parameter changes. In training mode this is
+        ``decode(...)[..., target_frame]``.
         """
         z = self._signal(phase, frequency, amplitude, offset)  # (H, B, c)
         if self.training:
-            return self._decode(z)[-1]
+            return self._decode(z)[self.target_frame]
         layers = self._folded_decoder()
         h = z
         for weight, bias, spectrum in layers[:-1]:
             h = F.elu(dft_conv1d(h, weight, bias, spectrum))
         weight, bias, _ = layers[-1]
-        return conv1d_last(h, weight, bias)
+        return conv1d_at(h, weight, bias, self.target_frame)
 
     def _folded_decoder(self) -> list:
         cacheable = not torch.is_grad_enabled()

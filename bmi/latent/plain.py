@@ -40,9 +40,11 @@ class PlainPeriodicAutoencoder(nn.Module):
     """Same architecture and function as ``PeriodicAutoencoder``, with ``nn.Conv1d``."""
 
     def __init__(self, state_dim: int, window: int, latent_channels: int,
-                 encoder_channels: list[int], decoder_channels: list[int], dt: float) -> None:
+                 encoder_channels: list[int], decoder_channels: list[int], dt: float,
+                 target_frame: int | None = None) -> None:
         super().__init__()
         self.window, self.latent_channels, self.dt = window, latent_channels, dt
+        self.target_frame = window - 1 if target_frame is None else target_frame
         self.encoder = _seq([state_dim, *encoder_channels, latent_channels], window, True)
         self.phase_encoder = nn.ModuleList(
             nn.Sequential(nn.Linear(window, 2), nn.BatchNorm1d(2)) for _ in range(latent_channels)
@@ -81,10 +83,11 @@ class PlainPeriodicAutoencoder(nn.Module):
         pred = self.decoder(signal.flatten(0, 1)).view(horizon + 1, *x.shape)
         return ForwardResult(pred, z, signal, p)
 
-    def decode_last(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
-                    offset: torch.Tensor) -> torch.Tensor:
-        """Decode whole windows and keep the last state. Shape: ``4 x (B, c) -> (B, d)``."""
-        return self.decoder(self._signal(phase, frequency, amplitude, offset))[..., -1]
+    def decode_target(self, phase: torch.Tensor, frequency: torch.Tensor,
+                      amplitude: torch.Tensor, offset: torch.Tensor) -> torch.Tensor:
+        """Decode whole windows and keep the target frame. Shape: ``4 x (B, c) -> (B, d)``."""
+        signal = self._signal(phase, frequency, amplitude, offset)
+        return self.decoder(signal)[..., self.target_frame]
 
     def reencode(self, prediction: torch.Tensor) -> torch.Tensor:
         """Decoded windows encoded again and rebuilt as sinusoids, without updating BN stats.
@@ -102,7 +105,7 @@ class PlainPeriodicAutoencoder(nn.Module):
         enc = [c.out_channels for c in fast.encoder_convs]
         dec = [c.out_channels for c in fast.decoder_convs]
         plain = PlainPeriodicAutoencoder(fast.state_dim, fast.window, fast.latent_channels,
-                                         enc[:-1], dec[:-1], fast.dt)
+                                         enc[:-1], dec[:-1], fast.dt, fast.target_frame)
         convs = [m for m in plain.encoder if isinstance(m, nn.Conv1d)]
         norms = [m for m in plain.encoder if isinstance(m, nn.BatchNorm1d)]
         for dst, src in zip(convs + norms, [*fast.encoder_convs, *fast.encoder_norms], strict=True):

@@ -77,7 +77,7 @@ def train_latent(data: PreparedDataset, cfg: TrainLatentConfig, beta: float,
     eval_starts = torch.from_numpy(group_starts(data, length, cfg.eval_stride)).to(device)
     model = PeriodicAutoencoder(states.shape[1], cfg.model.window, cfg.model.latent_channels,
                                 cfg.model.encoder_channels, cfg.model.decoder_channels,
-                                data.dt).to(device)
+                                data.dt, cfg.model.target_frame).to(device)
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate,
                                  weight_decay=cfg.weight_decay)
     history: list[dict[str, float]] = []

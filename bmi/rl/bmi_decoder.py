@@ -5,7 +5,7 @@ decoded references, the decoder minimises::
 
     |s_hat - s|^2 + beta |z_hat_bar - z_hat|^2
 
-with ``s_hat`` the last state of the window decoded from ``z_hat`` (de-normalised, so the
+with ``s_hat`` the target frame of the window decoded from ``z_hat`` (de-normalised, so the
 first term is in the robot's units, as in the latent training's motion term) and
 ``z_hat_bar`` that window encoded again and rebuilt as a sinusoid (the SCAE latent
 term). Only the decoder's convolutions and its batch-norm scales and shifts learn; the
@@ -76,7 +76,7 @@ def decoder_loss(checkpoint: LatentCheckpoint, phase: torch.Tensor, frequency: t
     model = checkpoint.model
     z = model.signal(phase, frequency, amplitude, offset)  # (B, c, H)
     window = model.decode(z)  # (B, d, H), normalised
-    s_hat = checkpoint.denormalize(window[..., -1])
+    s_hat = checkpoint.denormalize(window[..., model.target_frame])
     motion = (s_hat - state).square().sum(-1).mean()
     rebuilt = model.reencode(window[None])[0]  # (B, c, H)
     latent = (rebuilt - z).square().sum(1).mean()
@@ -105,6 +105,15 @@ def update_decoder(checkpoint: LatentCheckpoint, optimizer: torch.optim.Optimize
 
 
 @torch.no_grad()
+def decoder_losses(checkpoint: LatentCheckpoint, pairs: PairBuffer, beta: float
+                   ) -> dict[str, float]:
+    """The losses of ``update_decoder`` over all of D, without learning."""
+    total, motion, latent = decoder_loss(checkpoint, *pairs.tensors(), beta)
+    return {"decoder/loss": float(total), "decoder/motion": float(motion),
+            "decoder/latent": float(latent)}
+
+
+@torch.no_grad()
 def decoding_distance(original: LatentCheckpoint, tuned: LatentCheckpoint,
                       params: tuple[torch.Tensor, ...]) -> dict[str, float]:
     """How far fine-tuning moved the decodings of latent samples ``params`` (4 x (B, c)).
@@ -119,7 +128,7 @@ def decoding_distance(original: LatentCheckpoint, tuned: LatentCheckpoint,
         z = ckpt.model.signal(*params)
         window = ckpt.model.decode(z)
         windows.append(ckpt.model.reencode(window[None])[0])
-        lasts.append(ckpt.denormalize(window[..., -1]))
+        lasts.append(ckpt.denormalize(window[..., ckpt.model.target_frame]))
     out["latent"] = float((windows[1] - windows[0]).square().sum(1).mean())
     out["motion"] = float((lasts[1] - lasts[0]).square().sum(-1).mean())
     return out

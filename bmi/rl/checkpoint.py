@@ -2,8 +2,10 @@
 
 A checkpoint holds rsl-rl's actor and critic state (the observation normalisers are
 inside them), the optimiser state, the iteration count, the per-iteration metrics so
-far, and a fingerprint of everything the run depends on except its length. It is
-written atomically and read with ``weights_only=True``.
+far, what the environment learned alongside (``TrackingEnv.learning_state``: adaptive
+sigmas, the termination curriculum, the sampler's failure rates), and a fingerprint of
+everything the run depends on except its length. It is written atomically and read with
+``weights_only=True``.
 
 Resuming: intermediate checkpoints live in a folder that is not a DVC output (DVC
 deletes a stage's outputs before rerunning it), named ``iter_<k>.pt``. A run starts from
@@ -21,10 +23,11 @@ from typing import Any
 
 from rsl_rl.algorithms import PPO
 
+from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
 from bmi.io import load_tensors, save_tensors
 
-FORMAT = "bmi.policy/1"
+FORMAT = "bmi.policy/2"
 _KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict")
 
 
@@ -34,12 +37,12 @@ def fingerprint(parts: dict[str, Any]) -> str:
 
 
 def save_policy(path: Path, alg: PPO, iteration: int, history: list[dict[str, float]],
-                run_fingerprint: str, meta: dict[str, Any]) -> None:
+                run_fingerprint: str, meta: dict[str, Any], env_state: dict[str, Any]) -> None:
     """Write ``path`` atomically; ``iteration`` = number of completed iterations."""
     state = alg.save()
     save_tensors(path, {"format": FORMAT, **{k: state[k] for k in _KEYS},
                         "iteration": iteration, "history": history,
-                        "fingerprint": run_fingerprint, "meta": meta})
+                        "fingerprint": run_fingerprint, "meta": meta, "env_state": env_state})
 
 
 def load_policy(path: Path) -> dict[str, Any]:
@@ -47,18 +50,22 @@ def load_policy(path: Path) -> dict[str, Any]:
     data = load_tensors(path, what="policy checkpoint")
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise BmiError(f"{path}: not a policy checkpoint (expected format {FORMAT})")
-    missing = [k for k in (*_KEYS, "iteration", "history", "fingerprint", "meta")
+    missing = [k for k in (*_KEYS, "iteration", "history", "fingerprint", "meta", "env_state")
                if k not in data]
     if missing:
         raise BmiError(f"{path}: malformed policy checkpoint: missing {missing[0]!r}")
     return data
 
 
-def restore(alg: PPO, data: dict[str, Any], path: Path, optimizer: bool = True) -> None:
-    """Load actor, critic (and optimiser) state into ``alg``."""
+def restore(alg: PPO, data: dict[str, Any], path: Path, optimizer: bool = True,
+            env: TrackingEnv | None = None) -> None:
+    """Load actor, critic (and optimiser) state into ``alg``, and the learning state of
+    the environment into ``env``."""
     try:
         alg.load(data, {"actor": True, "critic": True, "optimizer": optimizer}, strict=True)
-    except (RuntimeError, KeyError, ValueError) as exc:
+        if env is not None:
+            env.load_learning_state(data["env_state"])
+    except (RuntimeError, KeyError, ValueError, TypeError, BmiError) as exc:
         first = str(exc).strip().splitlines()[0]
         raise BmiError(f"{path}: policy does not fit this configuration: {first}") from None
 

@@ -12,11 +12,12 @@ from bmi.data.convert import raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.data.motion_file import MotionChecks, load_motion
 from bmi.env import layout
-from bmi.env.references import LatentReferences
 from bmi.env.rotations import quat_from_gravity, quat_rotate
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.model import LatentParams
+from bmi.latent.sequence import decode_sequences
 from bmi.robot.kinematics import floor_height
 
 
@@ -69,15 +70,8 @@ def latent_states(checkpoint: LatentCheckpoint, buffer: LatentBuffer, row: int,
     """Decoded reference states of buffer row ``row``, from its own phase. ``(T, 27)``."""
     if not 0 <= row < len(buffer.motion_id):
         raise BmiError(f"the latent buffer has no row {row} (it has {len(buffer.motion_id)})")
-    refs = LatentReferences(checkpoint, buffer, 1, dt)
-    refs.restrict(torch.tensor([row]))
-    refs.sample(torch.tensor([0]), torch.Generator().manual_seed(0))
-    refs.phase[0] = buffer.params.phase[row]
-    out = []
-    for _ in range(max(1, round(seconds / dt))):
-        out.append(refs.decode()[0])
-        refs.advance()
-    return torch.stack(out)
+    start = LatentParams(*(p[row:row + 1] for p in buffer.params))
+    return decode_sequences(checkpoint, start, max(1, round(seconds / dt)), dt)[0]
 
 
 def motion_rows(buffer: LatentBuffer, motion: str) -> torch.Tensor:

@@ -115,3 +115,38 @@ def test_rotations_match_mujoco() -> None:
     # zero yaw: the base x axis has no world y component
     assert quat_rotate(back, torch.tensor([[1.0, 0, 0]]).double().expand(6, 3))[:, 1].abs(
     ).max() < 1e-12
+
+
+def test_tracking_terms_read_their_own_slice_of_both_sides() -> None:
+    """Non-trivial robot and target; each term's error from its own entries, by name."""
+    g = torch.Generator().manual_seed(3)
+    state = torch.randn(2, 27, generator=g)
+    delta = torch.zeros(2, 27)
+    delta[:, 0:3] = torch.tensor([0.1, 0.2, 0.3])  # base linear velocity: 0.14
+    delta[:, 3:6] = torch.tensor([1.0, 0.0, 0.0])  # angular velocity: 1
+    delta[:, 6:9] = torch.tensor([0.0, 0.5, 0.0])  # gravity: 0.25
+    joint_delta = {name: 0.01 * (k + 1) for k, name in enumerate(JOINT_NAMES)}
+    delta[:, 9:] = torch.tensor([joint_delta[n] for n in JOINT_NAMES])
+    delta[1] *= 2.0  # the second robot is twice as far off: errors x 4
+    d = _step(state=state, target=state + delta)
+
+    def joints(prefix: str, group: tuple[str, ...]) -> float:
+        return sum(joint_delta[n] ** 2 for n in group if n.startswith(prefix))
+
+    expected = {"track_lin_vel": 0.14, "track_ang_vel": 1.0, "track_gravity": 0.25,
+                "track_joint_pos_leg": joints("", LEG_JOINTS),
+                "track_joint_pos_arm": joints("", ARM_JOINTS),
+                "track_joint_pos_leg_l": joints("left_", LEG_JOINTS),
+                "track_joint_pos_leg_r": joints("right_", LEG_JOINTS),
+                "track_joint_pos_arm_l": joints("left_", ARM_JOINTS),
+                "track_joint_pos_arm_r": joints("right_", ARM_JOINTS)}
+    assert set(expected) == set(rewards.TRACKING_ERRORS)
+    for name, err in expected.items():
+        got = rewards.TRACKING_ERRORS[name](d)
+        torch.testing.assert_close(got, torch.tensor([err, 4 * err]), rtol=1e-5, atol=1e-6)
+        value = rewards.TERMS[name](d, sigma=0.7)
+        torch.testing.assert_close(value, torch.exp(-0.7 * torch.tensor([err, 4 * err])),
+                                   rtol=1e-5, atol=1e-6)
+    # FLD's four joint terms split the paper's two
+    leg = expected["track_joint_pos_leg_l"] + expected["track_joint_pos_leg_r"]
+    assert leg == pytest.approx(expected["track_joint_pos_leg"])

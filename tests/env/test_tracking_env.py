@@ -80,7 +80,7 @@ def test_noise_levels_follow_the_table(ckpt: LatentCheckpoint, buffer: LatentBuf
     noise = env.obs["policy"] - env.obs["critic"][:, :103]
     lay = env.obs_layout
     for name, level in (("lin_vel", 0.2), ("ang_vel", 0.05), ("gravity", 0.05),
-                        ("joint_pos", 0.01), ("joint_vel", 0.75)):
+                        ("joint_pos", 0.01), ("joint_vel", 0.075)):
         part = noise[:, lay[name]].abs()
         assert part.max() <= level + 1e-6 and part.max() > 0.8 * level, name
     for name in ("last_action", "phase_sin", "phase_cos", "frequency", "amplitude", "offset"):
@@ -207,9 +207,20 @@ def test_tracked_step_pairs_the_target_latent_with_the_state(ckpt: LatentCheckpo
     assert tracked is not None and tracked.valid.all()
     torch.testing.assert_close(tracked.phase, phase)
     with torch.inference_mode():
-        decoded = ckpt.denormalize(ckpt.model.decode_last(
+        decoded = ckpt.denormalize(ckpt.model.decode_target(
             tracked.phase, tracked.frequency, tracked.amplitude, tracked.offset))
     torch.testing.assert_close(decoded, target)  # the step was rewarded against this target
     assert not torch.equal(env.references.phase, phase)  # and the phase moved on
     torch.testing.assert_close(tracked.state, env.state)
+    env.close()
+
+
+def test_critic_sees_the_decoded_target_when_asked(ckpt: LatentCheckpoint,
+                                                  buffer: LatentBuffer) -> None:
+    env = TrackingEnv(dataclasses.replace(_quiet(num_envs=3), critic_target=True), ckpt,
+                      buffer, seed=11)
+    obs = env.step(torch.zeros(3, 18))[0]
+    assert obs["policy"].shape == (3, 103) and obs["critic"].shape == (3, 107 + 27)
+    torch.testing.assert_close(obs["critic"][:, 107:], env.target)
+    torch.testing.assert_close(obs["critic"][:, 103], torch.from_numpy(env.sim.qpos[:, 2]).float())
     env.close()

@@ -96,7 +96,8 @@ def test_video_switch_writes_a_gif_per_motion_or_says_why(tmp_path: Path) -> Non
 
     on = from_dict(EvaluateConfig, profile("smoke")["evaluate"] | {"video": True}, "evaluate")
     off = from_dict(EvaluateConfig, profile("smoke")["evaluate"], "evaluate")
-    episodes = [Episode("kick", 0, _episode(4), False), Episode("jump", 1, _episode(4), True)]
+    episodes = [Episode("kick", 0, _episode(4), False, np.zeros(4, bool)),
+                Episode("jump", 1, _episode(4), True, np.zeros(4, bool))]
     (tmp_path / "off").mkdir()
     _videos(tmp_path / "off", off, ["kick", "jump"], episodes)
     assert (tmp_path / "off/SKIPPED.txt").read_text().startswith("videos are off")

@@ -4,7 +4,7 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from bmi.latent.dft_conv import conv1d_last, dft_conv1d, dft_size
+from bmi.latent.dft_conv import conv1d_at, dft_conv1d, dft_size
 
 
 def tm(x: torch.Tensor) -> torch.Tensor:
@@ -55,11 +55,14 @@ def test_a_smaller_dft_would_alias(n_fft: int, monkeypatch) -> None:
         dft_conv._matrices.cache_clear()
 
 
-def test_conv1d_last_is_the_last_column() -> None:
+@pytest.mark.parametrize("index", [0, 7, 25, 40, 50])
+def test_conv1d_at_is_that_column(index: int) -> None:
     torch.manual_seed(2)
     x, w, b = torch.randn(5, 6, 51), torch.randn(7, 6, 51), torch.randn(7)
     full = F.conv1d(x, w, b, padding=25)
-    assert torch.allclose(conv1d_last(tm(x), w, b), full[..., -1], atol=1e-4)
+    assert torch.allclose(conv1d_at(tm(x), w, b, index), full[..., index], atol=1e-4)
+    with pytest.raises(ValueError, match="outside a window of 51"):
+        conv1d_at(tm(x), w, b, 51)
 
 
 def test_even_kernel_is_refused() -> None:

@@ -62,23 +62,26 @@ def test_fast_equals_plain(training: bool) -> None:
         assert ((ga - gb).abs().max() / gb.abs().max()) < 1e-4
 
 
-def test_decode_last_equals_last_frame_of_decode() -> None:
-    m = model(64)
+@pytest.mark.parametrize("frame", [None, 25, 0])
+def test_decode_target_equals_that_frame_of_decode(frame: int | None) -> None:
+    torch.manual_seed(0)
+    m = PeriodicAutoencoder(27, 51, 8, [64, 64], [64, 64], 0.02, frame)
     m(torch.randn(64, 27, 51), 2)  # move the BN statistics off their initial values
     m.eval()
+    assert m.target_frame == (50 if frame is None else frame)
     plain = PlainPeriodicAutoencoder.from_fast(m).eval()
     params = [torch.rand(32, 8) for _ in range(4)]
     with torch.no_grad():
-        fast_last = m.decode_last(*params)
-        again = m.decode_last(*params)  # cached spectra
-        full = m.decode(m.signal(*params))[..., -1]
-        ref = plain.decode_last(*params)
+        fast_last = m.decode_target(*params)
+        again = m.decode_target(*params)  # cached spectra
+        full = m.decode(m.signal(*params))[..., m.target_frame]
+        ref = plain.decode_target(*params)
     assert torch.allclose(fast_last, full, atol=1e-4)
     assert torch.equal(fast_last, again)
     assert ((fast_last - ref).abs().max() / ref.abs().max()) < 1e-4
     with torch.no_grad():  # the cache follows parameter updates
         m.decoder_convs[0].weight.mul_(1.1)
-        assert not torch.allclose(m.decode_last(*params), fast_last)
+        assert not torch.allclose(m.decode_target(*params), fast_last)
 
 
 def test_encoder_digest_ignores_the_decoder_only() -> None:

@@ -108,7 +108,16 @@ def test_full_dag_then_noop(repo: Path) -> None:
         assert (folder / "csv/per_motion.csv").is_file()
     table = (repo / "artifacts/report/table1.csv").read_text().splitlines()
     assert table[0].startswith("policy,") and [r.split(",")[0] for r in table[1:]] == [
-        "reference", "fld", "scae", "bmi"]
+        "reference", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae", "bmi"]
+    fidelity = (repo / "artifacts/report/fidelity.csv").read_text().splitlines()
+    assert fidelity[0] == ("motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,"
+                           "kick_time_pct,jump_time_pct")
+    assert len(fidelity) == 1 + 13 * 8  # dataset, replayed, 3 decoded, 3 policies per motion
+    for variant in ("fld", "scae"):
+        metrics = json.loads((repo / f"artifacts/train_latent/{variant}/metrics.json")
+                             .read_text())
+        assert {"decoded_kick_time_ratio", "decoded_kick_height_ratio",
+                "decoded_jump_time_ratio"} <= set(metrics)
     assert _repro(repo) == set()
     status = _sh(repo, "dvc", "status").stdout
     assert "up to date" in status

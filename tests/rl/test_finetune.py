@@ -77,7 +77,7 @@ def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
     params = [torch.rand(n, c, generator=g) - 0.5, 1 + torch.rand(n, c, generator=g),
               torch.rand(n, c, generator=g), torch.zeros(n, c)]
     with torch.no_grad():
-        s_hat = ckpt.denormalize(ckpt.model.decode_last(*params))
+        s_hat = ckpt.denormalize(ckpt.model.decode_target(*params))
     state = s_hat + 0.1  # every dimension 0.1 off: motion term = 27 * 0.01
     total, motion, latent = decoder_loss(ckpt, *params, state, beta=0.0)
     assert motion.item() == pytest.approx(0.27, rel=1e-4) and total.item() == motion.item()
@@ -98,3 +98,30 @@ def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
             assert torch.equal(v, encoder[k]), k
     assert any(not torch.equal(a, b) for a, b in zip(decoder, decoder_parameters(ckpt.model),
                                                       strict=True))
+
+
+def test_decoder_freezes_for_good_below_the_stop_loss(stage_outputs: dict[str, Path]) -> None:
+    """Stop loss huge: the first update is the last. Its decoder equals a one-iteration run's."""
+    tmp = stage_outputs["tmp"]
+    data = yaml.safe_load((tmp / "params.yaml").read_text())
+    common = ["--model", str(tmp / "model.pt"), "--buffer", str(tmp / "buffer.pt"),
+              "--policy", str(tmp / "pre/policy.pt")]
+    runs = {}
+    for name, iterations, stop in (("one", 1, 0.0), ("stopped", 3, 1e9)):
+        data["finetune"] |= {"iterations": iterations, "decoder_stop_loss": stop}
+        params = tmp / f"params_{name}.yaml"
+        params.write_text(yaml.safe_dump(data))
+        finetune.main([*common, "--params", str(params), "--out", str(tmp / name)])
+        runs[name] = json.loads((tmp / name / "summary.json").read_text())
+    assert runs["one"]["decoder_stopped_at"] is None  # 0 = never stops
+    assert runs["stopped"]["decoder_stopped_at"] == 1
+    one = torch.load(tmp / "one/model.pt", weights_only=True)["state_dict"]
+    stopped = torch.load(tmp / "stopped/model.pt", weights_only=True)["state_dict"]
+    original = torch.load(stage_outputs["model"], weights_only=True)["state_dict"]
+    decoder = [k for k in one if k.startswith("decoder_")]
+    assert any(not torch.equal(one[k], original[k]) for k in decoder)  # it did learn once
+    for k in decoder:
+        assert torch.equal(one[k], stopped[k]), k  # and never again
+    frozen = [float(v) for v in (tmp / "stopped/live/plots/metrics/decoder/frozen.tsv")
+              .read_text().split()[3::2]]
+    assert frozen == [0.0, 1.0, 1.0]

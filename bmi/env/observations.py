@@ -1,0 +1,72 @@
+"""Observation groups of the tracking environment, as small functions.
+
+``policy`` (103-d, the paper's table): ``v * 2``, ``w * 0.25``, ``g``, ``q - q_default``,
+``qdot * 0.05`` (scales from params, legged_gym's), last action, ``sin 2 pi phase``,
+``cos 2 pi phase``, (f, a, b) standardised with the buffer's statistics; uniform noise of
+the table's levels on the first five entries (``noise_vector``), clipped to
+``+-observation.clip``. ``critic`` (privileged): the same without noise, plus base
+height, the base mass offset, both feet's contact flags and, with ``env.critic_target``,
+the decoded target state (27-d, the latent model's units).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict
+
+from bmi.config import EnvConfig
+from bmi.env import layout
+
+
+def noise_vector(cfg: EnvConfig, obs_layout: dict[str, slice], num_obs: int) -> torch.Tensor:
+    """Per-column noise level of the policy observation. Shape ``(num_obs,)``."""
+    obs = cfg.observation
+    noise = torch.zeros(num_obs)
+    if cfg.domain_rand.observation_noise:
+        for name, level in (("lin_vel", obs.lin_vel_noise), ("ang_vel", obs.ang_vel_noise),
+                            ("gravity", obs.gravity_noise), ("joint_pos", obs.joint_pos_noise),
+                            ("joint_vel", obs.joint_vel_noise)):
+            noise[obs_layout[name]] = level
+    return noise
+
+
+@dataclass(frozen=True)
+class ObservationData:
+    """What the observations are made of. Shapes ``(N, ...)``."""
+
+    state: torch.Tensor  # (N, 27) the robot's latent state
+    joint_vel: torch.Tensor  # (N, 18)
+    action: torch.Tensor  # (N, 18) the last action
+    phase: torch.Tensor  # (N, c)
+    theta: torch.Tensor  # (N, 3c) standardised (f, a, b)
+    base_height: torch.Tensor  # (N,)
+    added_mass: torch.Tensor  # (N,)
+    foot_contacts: torch.Tensor  # (N, 2) bool
+    target: torch.Tensor  # (N, 27) the decoded target
+
+
+def observations(cfg: EnvConfig, d: ObservationData, default_joint_pos: torch.Tensor,
+                 noise: torch.Tensor, generator: torch.Generator) -> TensorDict:
+    """The ``policy`` and ``critic`` groups (see the module docstring)."""
+    o, s = cfg.observation, d.state
+    clean = torch.cat([
+        s[:, layout.LIN_VEL] * o.lin_vel_scale,
+        s[:, layout.ANG_VEL] * o.ang_vel_scale,
+        s[:, layout.GRAVITY],
+        s[:, layout.JOINT_POS] - default_joint_pos,
+        d.joint_vel * o.joint_vel_scale,
+        d.action,
+        torch.sin(2 * math.pi * d.phase),
+        torch.cos(2 * math.pi * d.phase),
+        d.theta,
+    ], dim=1)
+    policy = (clean + (2 * torch.rand(clean.shape, generator=generator) - 1) * noise)
+    extra = [d.base_height[:, None], d.added_mass[:, None], d.foot_contacts.float()]
+    if cfg.critic_target:
+        extra.append(d.target)
+    critic = torch.cat([clean, *extra], dim=1)
+    return TensorDict({"policy": policy.clamp(-o.clip, o.clip),
+                       "critic": critic.clamp(-o.clip, o.clip)}, batch_size=[len(s)])

@@ -1,0 +1,109 @@
+"""Drawing references for new episodes: a buffer row's (f, a, b) and an initial phase.
+
+``uniform`` (the paper's): a buffer row uniformly, and a phase uniform in [-0.5, 0.5)
+per channel. ``adaptive`` (failure-driven, after mjlab's adaptive motion sampling): the
+references are grouped in cells (motion, phase bin), the bin being where the initial
+phase of the row's strongest channel (largest amplitude) falls among ``phase_bins``
+equal bins of [-0.5, 0.5). Each cell keeps an exponential moving average of the failure
+rate of the episodes started in it (weight ``failure_ema`` per finished episode, from
+1.0: an untried cell counts as failing), and a cell is drawn with probability
+
+    p_c = (1 - u) * r_c / sum(r) + u / C        (u = ``uniform_floor``, C cells)
+
+then a row of that motion uniformly, phases uniform per channel with the strongest
+channel's phase uniform within the cell's bin. Failure rates are kept in both modes, so
+that a uniform run logs them too.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from bmi.config import SamplingConfig
+from bmi.errors import BmiError
+from bmi.latent.buffer import LatentBuffer
+
+
+class ReferenceSampler:
+    """Cells, failure rates and draws over one latent buffer; see the module docstring."""
+
+    def __init__(self, cfg: SamplingConfig, buffer: LatentBuffer) -> None:
+        self.cfg = cfg
+        self.motion_names = list(buffer.motion_names)
+        self.bins = cfg.phase_bins
+        self.motion_id = buffer.motion_id.long()
+        self.dominant = buffer.params.amplitude.argmax(dim=1)  # (W,)
+        self.channels = buffer.params.amplitude.shape[1]
+        self.num_cells = len(self.motion_names) * self.bins
+        self.failure_rate = torch.ones(self.num_cells)
+        self._rows_of = [(self.motion_id == m).nonzero().flatten()
+                         for m in range(len(self.motion_names))]
+        self.row_pool = torch.arange(len(self.motion_id))
+
+    def restrict(self, rows: torch.Tensor | None) -> None:
+        """Draw rows from these buffer rows only (None: all rows); uniform mode."""
+        if rows is not None and len(rows) == 0:
+            raise BmiError("cannot restrict the references to an empty set of buffer rows")
+        self.row_pool = torch.arange(len(self.motion_id)) if rows is None else rows
+
+    def cell(self, rows: torch.Tensor, phase: torch.Tensor) -> torch.Tensor:
+        """Cell index ``motion * bins + bin`` of rows ``(n,)`` started at phases ``(n, c)``."""
+        dominant_phase = phase.gather(1, self.dominant[rows, None])[:, 0]
+        b = ((dominant_phase + 0.5) * self.bins).floor().long().clamp(0, self.bins - 1)
+        return self.motion_id[rows] * self.bins + b
+
+    def probabilities(self) -> torch.Tensor:
+        """``(C,)`` draw probabilities of the cells in adaptive mode."""
+        u, rate = self.cfg.uniform_floor, self.failure_rate
+        total = float(rate.sum())
+        shaped = rate / total if total > 0 else torch.full_like(rate, 1.0 / self.num_cells)
+        return (1.0 - u) * shaped + u / self.num_cells
+
+    def draw(self, n: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+        """``n`` new references: buffer rows ``(n,)`` and initial phases ``(n, c)``."""
+        if self.cfg.mode == "uniform":
+            pick = torch.randint(len(self.row_pool), (n,), generator=generator)
+            rows = self.row_pool[pick]
+            return rows, torch.rand(n, self.channels, generator=generator) - 0.5
+        cells = torch.multinomial(self.probabilities(), n, replacement=True, generator=generator)
+        motions, bins = cells // self.bins, cells % self.bins
+        rows = torch.empty(n, dtype=torch.long)
+        for m in motions.unique().tolist():
+            at = (motions == m).nonzero().flatten()
+            pool = self._rows_of[m]
+            rows[at] = pool[torch.randint(len(pool), (len(at),), generator=generator)]
+        phase = torch.rand(n, self.channels, generator=generator) - 0.5
+        within = torch.rand(n, generator=generator)
+        phase[torch.arange(n), self.dominant[rows]] = (bins + within) / self.bins - 0.5
+        return rows, phase
+
+    def record(self, cells: torch.Tensor, failed: torch.Tensor) -> None:
+        """Finished episodes: their cells ``(k,)`` and whether each failed ``(k,)``."""
+        alpha = self.cfg.failure_ema
+        for c, f in zip(cells.tolist(), failed.float().tolist(), strict=True):
+            self.failure_rate[c] += alpha * (f - self.failure_rate[c])
+
+    def motion_log(self) -> dict[str, float]:
+        """Per motion: draw probability (adaptive; uniform: share of rows) and failure rate."""
+        if self.cfg.mode == "adaptive":
+            weights = self.probabilities().view(len(self.motion_names), self.bins).sum(1)
+        else:
+            counts = torch.bincount(self.motion_id[self.row_pool],
+                                    minlength=len(self.motion_names)).float()
+            weights = counts / counts.sum()
+        rates = self.failure_rate.view(len(self.motion_names), self.bins).mean(1)
+        out = {}
+        for name, w, r in zip(self.motion_names, weights.tolist(), rates.tolist(), strict=True):
+            out[f"Sampling/weight_{name}"] = w
+            out[f"Sampling/failure_rate_{name}"] = r
+        return out
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        return {"failure_rate": self.failure_rate.clone()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        rate = state["failure_rate"]
+        if rate.shape != self.failure_rate.shape:
+            raise BmiError(f"sampler state has {rate.shape[0]} cells, this buffer and params "
+                           f"give {self.num_cells}")
+        self.failure_rate = rate.clone().float()

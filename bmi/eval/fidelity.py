@@ -1,0 +1,72 @@
+"""How dynamic the decoded references are, measured like the robot and the dataset.
+
+``decoded_metrics`` decodes, for every motion, exactly the references that evaluation
+episodes track (``pick_rows``: that motion's windows evenly spaced, each from its own
+encoded phase, for the episode's length; ``bmi.latent.sequence``), replays them
+kinematically (``bmi.eval.replay``) and measures them with the policies' metrics and
+thresholds; ``bmi.eval.reference`` gives the dataset's own figures, from its recorded
+base positions.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import torch
+
+from bmi.eval import metrics as M
+from bmi.eval.replay import replay
+from bmi.latent.buffer import LatentBuffer, pick_rows
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.model import LatentParams
+from bmi.latent.sequence import decode_sequences
+
+FIDELITY_KEYS = ("kick_time_pct", "kick_height", "kick_foot_peak", "jump_time_pct",
+                 "leg_amplitude")
+"""The per-motion figures of a decoded reference, the dataset and a policy alike."""
+
+
+def _mean(values: list[float]) -> float:
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
+def sequence_fidelity(model: mujoco.MjModel, states: np.ndarray, foot: int, dt: float,
+                      kick_height: float, jump_height: float) -> dict[str, float]:
+    """``FIDELITY_KEYS`` of latent-state sequences ``(E, T, 27)``, averaged over E."""
+    heights = replay(model, states, dt).sole_heights
+    rows = [M.motion_metrics(h, foot, kick_height, jump_height)
+            | {"leg_amplitude": M.leg_amplitude(s)} for h, s in zip(heights, states,
+                                                                   strict=True)]
+    return {k: _mean([r[k] for r in rows]) for k in FIDELITY_KEYS}
+
+
+def decoded_metrics(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
+                    feet: dict[str, int], episodes_per_motion: int, steps: int, dt: float,
+                    kick_height: float, jump_height: float) -> dict[str, dict[str, float]]:
+    """Per motion of the buffer: ``FIDELITY_KEYS`` of its evaluation references."""
+    out = {}
+    for motion in buffer.motion_names:
+        if motion not in feet:
+            continue
+        rows = torch.tensor(pick_rows(buffer, motion, episodes_per_motion))
+        start = LatentParams(*(p[rows] for p in buffer.params))
+        states = decode_sequences(checkpoint, start, steps, dt).numpy()
+        out[motion] = sequence_fidelity(model, states, feet[motion], dt, kick_height,
+                                        jump_height)
+    return out
+
+
+def ratios(decoded: dict[str, dict[str, float]], reference: dict[str, dict[str, float]]
+           ) -> dict[str, float | None]:
+    """Table 1's figures of the decoded references as fractions of the dataset's (None
+    where undefined: a motion missing, or a dataset figure of 0 or NaN)."""
+    def ratio(motion: str, key: str) -> float | None:
+        if motion not in decoded or motion not in reference:
+            return None
+        value = decoded[motion][key] / reference[motion][key] if reference[motion][key] else None
+        return value if value is not None and np.isfinite(value) else None
+
+    return {"decoded_kick_time_ratio": ratio("kick", "kick_time_pct"),
+            "decoded_kick_height_ratio": ratio("kick", "kick_height"),
+            "decoded_jump_time_ratio": ratio("jump", "jump_time_pct")}

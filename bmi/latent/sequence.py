@@ -1,0 +1,65 @@
+"""Reference sequences from latent parameters: the latent dynamics of paper sec. 4.2.
+
+A reference holds (f, a, b) fixed and advances its phase by ``f dt`` per policy step,
+wrapped to [-0.5, 0.5) (FLD's convention); its target state at a step is the target
+frame (``PeriodicAutoencoder.target_frame``) of the window decoded at the current
+phase. The tracking environment steps its references with these functions, and
+evaluation decodes whole sequences with them, so both see the same targets.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.model import LatentParams
+
+
+def advance_phase(phase: torch.Tensor, frequency: torch.Tensor, dt: float) -> torch.Tensor:
+    """``phase + f dt``, wrapped to [-0.5, 0.5). Shapes ``(..., c)``."""
+    return torch.remainder(phase + frequency * dt + 0.5, 1.0) - 0.5
+
+
+def wrap_phase(phase: torch.Tensor) -> torch.Tensor:
+    """``phase`` wrapped to [-0.5, 0.5)."""
+    return torch.remainder(phase + 0.5, 1.0) - 0.5
+
+
+@torch.inference_mode()
+def decode_targets(checkpoint: LatentCheckpoint, params: LatentParams) -> torch.Tensor:
+    """Target states (de-normalised) of latent parameters ``4 x (B, c)``. Shape ``(B, d)``."""
+    out = checkpoint.model.decode_target(params.phase, params.frequency, params.amplitude,
+                                         params.offset)
+    return checkpoint.denormalize(out)
+
+
+def phase_sequence(phase: torch.Tensor, frequency: torch.Tensor, steps: int,
+                   dt: float) -> torch.Tensor:
+    """The phases of ``steps`` consecutive steps from ``phase``. ``(E, c) -> (E, T, c)``.
+
+    Advanced one step at a time with ``advance_phase``, exactly as the environment does.
+    """
+    out = [wrap_phase(phase)]
+    for _ in range(steps - 1):
+        out.append(advance_phase(out[-1], frequency, dt))
+    return torch.stack(out, dim=1)
+
+
+def decode_sequences(checkpoint: LatentCheckpoint, start: LatentParams, steps: int, dt: float,
+                     chunk: int = 8192) -> torch.Tensor:
+    """The target states of ``steps`` steps of each reference. ``4 x (E, c) -> (E, T, d)``.
+
+    Step t's target is decoded at the phase reached after t advances, the target an
+    environment restarted on ``start`` shows at its step t.
+    """
+    phases = phase_sequence(start.phase, start.frequency, steps, dt)  # (E, T, c)
+    e, t, c = phases.shape
+
+    def expand(x: torch.Tensor) -> torch.Tensor:
+        return x[:, None].expand(e, t, c).reshape(-1, c)
+
+    flat = LatentParams(phases.reshape(-1, c), expand(start.frequency),
+                        expand(start.amplitude), expand(start.offset))
+    out = [decode_targets(checkpoint, LatentParams(*(x[i:i + chunk] for x in flat)))
+           for i in range(0, e * t, chunk)]
+    return torch.cat(out).view(e, t, -1)

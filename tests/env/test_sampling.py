@@ -1,0 +1,76 @@
+"""The reference sampler: cells, failure rates and draw weights by hand."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from bmi.config import SamplingConfig
+from bmi.env.sampling import ReferenceSampler
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.model import LatentParams
+
+
+def _buffer() -> LatentBuffer:
+    """6 rows, motions [run, run, run, jog, jog, jog]; strongest channel 1, 1, 0, 0, 1, 0."""
+    amp = torch.tensor([[0.1, 0.9], [0.2, 0.8], [0.7, 0.3], [0.6, 0.1], [0.0, 0.5],
+                        [0.9, 0.2]])
+    params = LatentParams(torch.zeros(6, 2), torch.ones(6, 2), amp, torch.zeros(6, 2))
+    return LatentBuffer(params, torch.tensor([0, 0, 0, 1, 1, 1]), torch.zeros(6, dtype=torch.long),
+                        torch.arange(6), ["run", "jog"], "0" * 64, "x")
+
+
+def _sampler(mode: str, bins: int = 2, alpha: float = 0.5, floor: float = 0.1
+             ) -> ReferenceSampler:
+    return ReferenceSampler(SamplingConfig(mode, bins, alpha, floor), _buffer())
+
+
+def test_cells_come_from_the_motion_and_the_strongest_channels_phase_bin() -> None:
+    s = _sampler("adaptive")
+    rows = torch.tensor([0, 2, 3, 4])
+    # row 0: channel 1 at 0.2 -> bin 1; row 2: channel 0 at -0.3 -> bin 0;
+    # row 3 (jog): channel 0 at 0.1 -> bin 1; row 4 (jog): channel 1 at -0.5 -> bin 0
+    phase = torch.tensor([[-0.4, 0.2], [-0.3, 0.4], [0.1, -0.2], [0.3, -0.5]])
+    assert s.cell(rows, phase).tolist() == [1, 0, 3, 2]
+
+
+def test_weights_from_given_failures_by_hand() -> None:
+    s = _sampler("adaptive", bins=2, alpha=0.5, floor=0.1)
+    assert s.failure_rate.tolist() == [1.0, 1.0, 1.0, 1.0]  # untried cells count as failing
+    torch.testing.assert_close(s.probabilities(), torch.full((4,), 0.25))
+    # cell 0 (run, bin 0): two successes -> 1 -> 0.5 -> 0.25; cell 2 (jog, bin 0): one success
+    # and one failure -> 0.5 -> 0.75; cell 3 fails again -> stays 1
+    s.record(torch.tensor([0, 2, 0, 2, 3]), torch.tensor([False, False, False, True, True]))
+    torch.testing.assert_close(s.failure_rate, torch.tensor([0.25, 1.0, 0.75, 1.0]))
+    rate = torch.tensor([0.25, 1.0, 0.75, 1.0])
+    expected = 0.9 * rate / 3.0 + 0.1 / 4  # (1 - u) r / sum r + u / C
+    torch.testing.assert_close(s.probabilities(), expected)
+    log = s.motion_log()
+    assert log["Sampling/weight_run"] == pytest.approx(float(expected[:2].sum()))
+    assert log["Sampling/weight_jog"] == pytest.approx(float(expected[2:].sum()))
+    assert log["Sampling/failure_rate_run"] == pytest.approx(0.625)
+    assert log["Sampling/failure_rate_jog"] == pytest.approx(0.875)
+
+
+def test_adaptive_draws_follow_the_weights_and_land_in_their_cells() -> None:
+    s = _sampler("adaptive", bins=2, alpha=1.0, floor=0.0)
+    s.record(torch.tensor([0, 1, 2, 3]), torch.tensor([False, True, False, False]))
+    assert s.probabilities().tolist() == [0.0, 1.0, 0.0, 0.0]  # only (run, bin 1) failed
+    rows, phase = s.draw(500, torch.Generator().manual_seed(0))
+    assert set(rows.tolist()) <= {0, 1, 2}  # run's rows
+    assert (s.cell(rows, phase) == 1).all()
+    s = _sampler("adaptive", bins=2, alpha=1.0, floor=0.4)
+    s.record(torch.tensor([0, 1, 2, 3]), torch.tensor([False, True, False, False]))
+    rows, phase = s.draw(20000, torch.Generator().manual_seed(1))
+    freq = torch.bincount(s.cell(rows, phase), minlength=4).float() / 20000
+    torch.testing.assert_close(freq, torch.tensor([0.1, 0.7, 0.1, 0.1]), atol=0.01, rtol=0)
+
+
+def test_uniform_draws_rows_evenly_and_phases_uniformly() -> None:
+    s = _sampler("uniform")
+    s.record(torch.tensor([1]), torch.tensor([True]))  # failures are kept but not used
+    rows, phase = s.draw(30000, torch.Generator().manual_seed(2))
+    counts = torch.bincount(rows, minlength=6).float() / 30000
+    torch.testing.assert_close(counts, torch.full((6,), 1 / 6), atol=0.01, rtol=0)
+    assert phase.min() >= -0.5 and phase.max() < 0.5 and abs(float(phase.mean())) < 0.01
+    assert s.motion_log()["Sampling/weight_run"] == pytest.approx(0.5)

@@ -1,0 +1,131 @@
+"""Termination terms and the height curriculum, by hand; the tracking cause in the env."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+import torch
+
+from bmi.config import TrackingTerminationConfig
+from bmi.env import terminations as T
+from bmi.env.tracking_env import TrackingEnv
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import LatentCheckpoint
+from tests.env.conftest import env_config
+
+
+def _data(**overrides: torch.Tensor) -> T.TerminationData:
+    """Two robots standing upright exactly on their references."""
+    heights = torch.tensor([[0.66, 0.1, 0.1, 0.7, 0.7]] * 2)
+    g = torch.tensor([[0.0, 0.0, -1.0]] * 2)
+    fields = {"base_contact": torch.tensor([False, False]), "gravity": g,
+              "target_gravity": g.clone(), "body_heights": heights,
+              "target_body_heights": heights.clone()} | overrides
+    return T.TerminationData(**fields)
+
+
+def test_each_fall_cause_alone() -> None:
+    ok = _data()
+    assert not (T.base_contact(ok) | T.base_too_low(ok, 0.3) | T.tilted(ok, 1.0)).any()
+    contact = _data(base_contact=torch.tensor([False, True]))
+    assert T.base_contact(contact).tolist() == [False, True]
+    low = _data(body_heights=torch.tensor([[0.29, 0.1, 0.1, 0.7, 0.7],
+                                           [0.31, 0.1, 0.1, 0.7, 0.7]]))
+    assert T.base_too_low(low, 0.3).tolist() == [True, False]
+    # tilted by 1.1 and by 0.9 rad about x: g = (0, -sin, -cos)
+    g = torch.tensor([[0.0, -math.sin(1.1), -math.cos(1.1)],
+                      [0.0, -math.sin(0.9), -math.cos(0.9)]])
+    assert T.tilted(_data(gravity=g), 1.0).tolist() == [True, False]
+
+
+def test_tracking_causes_by_hand() -> None:
+    # the reference leans: g_z -0.1 (robot upright, -1): error 0.9 > 0.8; 0.7 within
+    ref_g = torch.tensor([[0.0, -0.995, -0.1], [0.0, -0.714, -0.3]])
+    d = _data(target_gravity=ref_g)
+    assert T.gravity_z_error(d, 0.8).tolist() == [True, False]
+    assert not T.body_height_error(d, 0.25).any()  # heights agree
+    # robot 0's right foot 0.6 m from the reference's, robot 1's left hand 0.2 m
+    target = torch.tensor([[0.66, 0.1, 0.7, 0.7, 0.7], [0.66, 0.1, 0.1, 0.5, 0.7]])
+    d = _data(target_body_heights=target)
+    assert T.body_height_error(d, 0.25).tolist() == [True, False]
+    assert T.body_height_error(d, 0.15).tolist() == [True, True]
+    assert T.body_height_error(d, 0.61).tolist() == [False, False]
+    # the base counts too: robot 1 crouched 0.3 m below its reference
+    low = _data(body_heights=torch.tensor([[0.66, 0.1, 0.1, 0.7, 0.7],
+                                           [0.36, 0.1, 0.1, 0.7, 0.7]]))
+    assert T.body_height_error(low, 0.25).tolist() == [False, True]
+
+
+def _tracking(**overrides: float) -> TrackingTerminationConfig:
+    base = {"enabled": True, "gravity_z_error": 0.8, "height_error_start": 0.5,
+            "height_error_end": 0.25, "curriculum_from": 0.3, "curriculum_to": 0.8,
+            "length_ema": 0.5}
+    return TrackingTerminationConfig(**(base | overrides))
+
+
+def test_curriculum_schedule_by_hand_and_it_never_loosens() -> None:
+    cur = T.HeightCurriculum(_tracking())
+    # linear from 0.5 at 30 % to 0.25 at 80 %
+    assert cur.target(0.0) == 0.5 and cur.target(0.3) == 0.5
+    assert cur.target(0.55) == pytest.approx(0.375)
+    assert cur.target(0.8) == pytest.approx(0.25) and cur.target(1.0) == pytest.approx(0.25)
+    assert cur.threshold == 0.5
+    cur.update(torch.tensor([0.9, 0.9]))  # EMA 0.5: 0 -> 0.45 -> 0.675
+    assert cur.mean_length == pytest.approx(0.675)
+    assert cur.threshold == pytest.approx(0.5 - 0.25 * (0.675 - 0.3) / 0.5)
+    tightened = cur.threshold
+    cur.update(torch.tensor([0.0, 0.0, 0.0]))  # episodes shorten: mean 0.084
+    assert cur.mean_length == pytest.approx(0.675 / 8)
+    assert cur.threshold == tightened  # never loosens
+    again = T.HeightCurriculum(_tracking())
+    again.load_state_dict(cur.state_dict())
+    assert again.state_dict() == cur.state_dict()
+
+
+def _env(ckpt: LatentCheckpoint, buffer: LatentBuffer, end_on_tracking: bool) -> TrackingEnv:
+    cfg = env_config(num_envs=3, episode_length_s=2.0)
+    dr = dataclasses.replace(cfg.domain_rand, observation_noise=False,
+                             added_base_mass=(0.0, 0.0), push_interval_s=0.0)
+    term = dataclasses.replace(cfg.termination, tracking=_tracking())
+    return TrackingEnv(dataclasses.replace(cfg, domain_rand=dr, termination=term), ckpt,
+                       buffer, seed=3, end_on_tracking=end_on_tracking)
+
+
+def test_a_foot_far_from_the_reference_ends_the_episode_by_tracking(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = _env(ckpt, buffer, end_on_tracking=True)
+    env.step(torch.zeros(3, 18))  # the robots start on their references: no termination
+    assert not env.tracking_failed.any()
+    # move robot 0's reference right foot 0.6 m up, robot 1's left hand 0.2 m: only robot 0
+    env.reference_bodies.heights[0, 2] += 0.6
+    env.reference_bodies.heights[1, 3] += 0.2
+    _, _, dones, extras = env.step(torch.zeros(3, 18))
+    assert dones.tolist() == [True, False, False]
+    assert not extras["time_outs"].any()
+    assert extras["log"]["Episode_Termination/tracking"] == 1.0
+    assert extras["log"]["Episode_Termination/fall"] == 0.0
+    assert env.episode_length_buf[0] == 0 and env.episode_length_buf[1] == 2
+    env.close()
+
+
+def test_evaluation_records_tracking_failures_without_ending(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = _env(ckpt, buffer, end_on_tracking=False)
+    env.step(torch.zeros(3, 18))
+    env.reference_bodies.heights[2, 0] -= 0.6  # the reference's base far below the robot's
+    _, _, dones, _ = env.step(torch.zeros(3, 18))
+    assert env.tracking_failed.tolist() == [False, False, True]
+    assert not dones.any()
+    env.close()
+
+
+def test_reference_bodies_follow_the_target_pose(ckpt: LatentCheckpoint,
+                                                 buffer: LatentBuffer) -> None:
+    """At a restart the reference's heights are the robot's own (both start on the floor)."""
+    env = _env(ckpt, buffer, end_on_tracking=True)
+    # the robot's limb heights come from sensors computed at the state of a reset
+    torch.testing.assert_close(env.reference_bodies.heights, env.body_heights, atol=2e-3,
+                               rtol=0)
+    env.close()
