@@ -87,6 +87,7 @@ stages:
       - train_latent.device
       - train_latent.model
       - train_latent.horizon
+      - train_latent.horizon_samples
       - train_latent.decay
       - train_latent.learning_rate
       - train_latent.weight_decay

@@ -30,11 +30,15 @@ train_latent:
     target_frame: 25            # the window frame that is the reference state: 50 is the last
                                 # (the paper's), the edge of the convolutions' context; 25,
                                 # the middle, is reconstructed best (bmi/latent/model.py)
-  horizon: 10                   # N, multi-step prediction length (paper: 50)
+  horizon: 50                   # N, multi-step prediction length (the paper's): references
+                                # replay the latent dynamics for 20 s, and N = 10 held them
+                                # for 0.2 s only (their kick faded to 0.58x the data's by 20 s)
+  horizon_samples: 11           # windows per group in each loss: 0 and 10 of 1 .. N at random,
+                                # an unbiased estimate of the N + 1 window sum at N = 10's cost
   decay: 1.0                    # alpha
-  learning_rate: 1.0e-4
+  learning_rate: 1.0e-3         # paper: 1e-4 over ~100k updates; this schedule makes 360
   weight_decay: 5.0e-4
-  iterations: 60
+  iterations: 90
   epochs: 1
   minibatches: 4
   samples_per_iteration: 1024   # groups drawn per iteration (0 = all)

@@ -65,7 +65,8 @@ def _random_latent(params: Path, rows: int = 4096) -> tuple[LatentCheckpoint, La
     theta = LatentParams(torch.rand(rows, c) - 0.5, 0.5 + 2 * torch.rand(rows, c),
                          torch.rand(rows, c), 0.3 * torch.randn(rows, c))
     ids = torch.arange(rows)
-    buffer = LatentBuffer(theta, ids % 13, ids % 10, ids, ["random"], "", model.encoder_digest())
+    buffer = LatentBuffer(theta, ids % 13, ids % 10, ids, [f"motion_{k}" for k in range(13)], "",
+                          model.encoder_digest())
     return ckpt, buffer
 
 

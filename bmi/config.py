@@ -246,6 +246,7 @@ class TrainLatentConfig:
     device: str
     model: LatentModelConfig
     horizon: int
+    horizon_samples: int
     decay: float
     learning_rate: float
     weight_decay: float
@@ -259,6 +260,8 @@ class TrainLatentConfig:
 
     def __post_init__(self) -> None:
         _require(self.horizon >= 0, "params key 'train_latent.horizon' must be >= 0")
+        _require(self.horizon_samples >= 0,
+                 "params key 'train_latent.horizon_samples' must be >= 0 (0 = all windows)")
         _require(0 < self.decay <= 1, "params key 'train_latent.decay' must be in (0, 1]")
         _require(self.learning_rate > 0, "params key 'train_latent.learning_rate' must be > 0")
         _require(self.weight_decay >= 0, "params key 'train_latent.weight_decay' must be >= 0")

@@ -29,6 +29,7 @@ train_latent:
     target_frame: 50            # the window frame that is the reference state: the last (the
                                 # paper's); the cpu profile takes the middle (bmi/latent/model.py)
   horizon: 50                   # N, multi-step prediction length
+  horizon_samples: 0            # windows per group in each loss (0 = all N + 1)
   decay: 1.0                    # alpha
   learning_rate: 1.0e-4
   weight_decay: 5.0e-4

@@ -28,6 +28,7 @@ train_latent:
     decoder_channels: [16, 16]
     target_frame: 25
   horizon: 4
+  horizon_samples: 0            # windows per group in each loss (0 = all N + 1)
   decay: 1.0                    # alpha
   learning_rate: 1.0e-4
   weight_decay: 5.0e-4

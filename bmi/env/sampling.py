@@ -30,6 +30,9 @@ class ReferenceSampler:
     def __init__(self, cfg: SamplingConfig, buffer: LatentBuffer) -> None:
         self.cfg = cfg
         self.motion_names = list(buffer.motion_names)
+        if len(buffer.motion_id) == 0 or int(buffer.motion_id.max()) >= len(self.motion_names):
+            raise BmiError(f"the latent buffer labels its rows with {len(self.motion_names)} "
+                           "motion names but has rows of other motions (or none)")
         self.bins = cfg.phase_bins
         self.motion_id = buffer.motion_id.long()
         self.dominant = buffer.params.amplitude.argmax(dim=1)  # (W,)

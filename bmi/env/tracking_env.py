@@ -21,15 +21,9 @@ One policy step (``step``), in this order:
    (``bmi.env.sampling``);
 8. one batched decode gives every environment its next target; the reference bodies
    follow it;
-9. finished environments restart from their new reference state (below);
+9. finished environments restart from their new reference state
+   (``bmi.env.reset``);
 10. observations (``bmi.env.observations``).
-
-Reset state (reference-state initialisation, as in DeepMimic and FLD's tracking):
-joints at the decoded joint positions (clipped to their ranges) with zero velocity;
-base orientation with zero yaw whose projected gravity is the decoded one; base linear
-and angular velocity the decoded ones (the linear one rotated to the world frame, as
-MuJoCo's free joint wants); base height such that the lowest foot corner is
-``_RESET_CLEARANCE`` above the floor.
 
 Evaluation builds the environment with ``end_on_tracking=False``: tracking failures are
 then recorded (``tracking_failed``) but end no episode, so episodes end on falls only.
@@ -53,8 +47,8 @@ from bmi.env.adaptive_sigma import TrackingSigmas
 from bmi.env.observations import ObservationData, noise_vector, observations
 from bmi.env.reference_bodies import ReferenceBodies
 from bmi.env.references import LatentReferences
+from bmi.env.reset import reference_state
 from bmi.env.rewards import StepData, build_terms
-from bmi.env.rotations import quat_from_gravity, quat_rotate
 from bmi.env.sampling import ReferenceSampler
 from bmi.env.state import robot_state
 from bmi.errors import BmiError
@@ -65,7 +59,6 @@ from bmi.robot.kinematics import (
     TRACKED_BODIES,
     actuator_order_ok,
     default_joint_pos,
-    floor_height,
     joint_qpos_index,
     load_model,
 )
@@ -149,7 +142,6 @@ class TrackingEnv(VecEnv):
 
         n, j = self.num_envs, self.num_actions
         self.default_joint_pos = torch.from_numpy(default_joint_pos())
-        self._joint_range = torch.from_numpy(model.jnt_range[1:].copy())
         self._touch = {name: self.sim.sensor(f"{name}_touch")
                        for name in ("base", "left_foot", "right_foot")}
         self._torque = slice(self.sim.sensor(f"{model.actuator(0).name}_torque").start,
@@ -372,16 +364,9 @@ class TrackingEnv(VecEnv):
 
     def _reset_robots(self, env_ids: torch.Tensor) -> None:
         """Reference-state initialisation of ``env_ids`` from ``self.target``."""
-        target = self.target[env_ids].double()
-        quat = quat_from_gravity(target[:, layout.GRAVITY])
-        joints = torch.minimum(torch.maximum(target[:, layout.JOINT_POS],
-                                             self._joint_range[:, 0]), self._joint_range[:, 1])
-        qpos = torch.cat([torch.zeros(len(env_ids), 3), quat, joints], dim=1).numpy()
-        for k in range(len(env_ids)):
-            qpos[k, 2] = floor_height(self._model, self._scratch, qpos[k], _RESET_CLEARANCE)
-        qvel = torch.cat([quat_rotate(quat, target[:, layout.LIN_VEL]), target[:, layout.ANG_VEL],
-                          torch.zeros(len(env_ids), self.num_actions, dtype=torch.float64)], 1)
-        self.sim.reset(env_ids.numpy(), qpos, qvel.numpy())
+        qpos, qvel = reference_state(self._model, self._scratch, self.target[env_ids],
+                                     _RESET_CLEARANCE)
+        self.sim.reset(env_ids.numpy(), qpos, qvel)
         self.episode_length_buf[env_ids] = 0
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0

@@ -49,7 +49,7 @@ class LatentParams(NamedTuple):
 
 
 class ForwardResult(NamedTuple):
-    """Output of ``PeriodicAutoencoder.forward`` with ``horizon`` N."""
+    """Output of ``PeriodicAutoencoder.forward`` with ``horizon`` N (or K offsets)."""
 
     prediction: torch.Tensor  # (N + 1, B, d, H) decoded windows t .. t + N
     latent: torch.Tensor  # (B, c, H) encoder output z_t
@@ -210,21 +210,25 @@ class PeriodicAutoencoder(nn.Module):
                 digest.update(value.detach().cpu().contiguous().numpy().tobytes())
         return digest.hexdigest()
 
-    def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
-        """Encode window t and decode the predicted windows t .. t + horizon.
+    def forward(self, x: torch.Tensor, horizon: int | torch.Tensor = 0) -> ForwardResult:
+        """Encode window t and decode the predicted windows t + i, i = 0 .. horizon.
 
-        The phase of window t + i is ``phi + i f dt``; f, a, b are held (FLD's multi-step
-        prediction). Shape: ``x (B, d, H)``; see ``ForwardResult`` (whose tensors are
-        views of time-major results).
+        ``horizon`` may instead be a 1-D tensor of the offsets i to decode. The phase of
+        window t + i is ``phi + i f dt``; f, a, b are held (FLD's multi-step prediction).
+        Shape: ``x (B, d, H)``; see ``ForwardResult`` (whose tensors are views of
+        time-major results; their first dimension follows the offsets).
         """
         batch = x.shape[0]
+        offsets = (torch.arange(horizon + 1, device=x.device) if isinstance(horizon, int)
+                   else horizon.to(x.device))
         z = self._encode(x.permute(2, 0, 1))
         params = self._params(z)
-        steps = torch.arange(horizon + 1, device=x.device, dtype=x.dtype).view(-1, 1, 1)
-        phases = params.phase + params.frequency * self.dt * steps  # (N + 1, B, c)
+        steps = offsets.to(x.dtype).view(-1, 1, 1)
+        phases = params.phase + params.frequency * self.dt * steps  # (K, B, c)
         signal = self._signal(phases, params.frequency, params.amplitude, params.offset)
-        pred = self._decode(signal.reshape(self.window, (horizon + 1) * batch, -1))
-        pred = pred.view(self.window, horizon + 1, batch, self.state_dim)
+        k = len(offsets)
+        pred = self._decode(signal.reshape(self.window, k * batch, -1))
+        pred = pred.view(self.window, k, batch, self.state_dim)
         return ForwardResult(pred.permute(1, 2, 3, 0), z.permute(1, 2, 0),
                              signal.permute(1, 2, 3, 0), params)
 

@@ -2,9 +2,11 @@
 
 One iteration = ``epochs`` passes, each in ``minibatches`` minibatches, over the groups
 drawn for that iteration (all of them, or ``samples_per_iteration`` drawn at random).
-After every iteration the motion and latent reconstruction errors are measured on the
-whole dataset (every ``eval_stride``-th group of every trajectory) in eval mode, for
-both variants alike: FLD measures the latent error without optimising it.
+With ``horizon_samples`` K > 0 each minibatch's loss uses window 0 and K - 1 of the N
+others, drawn at random (``bmi.latent.losses.sample_offsets``). After every iteration the
+motion and latent reconstruction errors are measured on the whole dataset (every
+``eval_stride``-th group of every trajectory; the same K windows each time) in eval mode,
+for both variants alike: FLD measures the latent error without optimising it.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import torch
 from bmi.config import TrainLatentConfig
 from bmi.data.prepared import PreparedDataset
 from bmi.errors import BmiError
-from bmi.latent.losses import multi_step_loss
+from bmi.latent.losses import multi_step_loss, sample_offsets
 from bmi.latent.model import PeriodicAutoencoder
 
 
@@ -47,15 +49,17 @@ class Evaluation:
 
 @torch.no_grad()
 def evaluate(model: PeriodicAutoencoder, states: torch.Tensor, starts: torch.Tensor,
-             cfg: TrainLatentConfig, std: torch.Tensor, batch_size: int = 256) -> Evaluation:
-    """Mean motion and latent reconstruction errors over the given groups, eval mode."""
+             cfg: TrainLatentConfig, std: torch.Tensor, offsets: torch.Tensor | None = None,
+             batch_size: int = 256) -> Evaluation:
+    """Mean motion and latent reconstruction errors over the given groups and windows
+    (``offsets``; None: all N + 1), eval mode."""
     was_training = model.training
     model.eval()
     length = cfg.model.window + cfg.horizon
     motion = latent = 0.0
     for chunk in torch.split(starts, batch_size):
         terms = multi_step_loss(model, gather_groups(states, chunk, length), cfg.horizon,
-                                cfg.decay, 0.0, std, measure_latent=True)
+                                cfg.decay, 0.0, std, measure_latent=True, offsets=offsets)
         motion += float(terms.motion) * len(chunk)
         latent += float(terms.latent) * len(chunk)
     model.train(was_training)
@@ -81,6 +85,9 @@ def train_latent(data: PreparedDataset, cfg: TrainLatentConfig, beta: float,
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate,
                                  weight_decay=cfg.weight_decay)
     history: list[dict[str, float]] = []
+    # the errors are measured on the same windows every iteration
+    eval_offsets = sample_offsets(cfg.horizon, cfg.horizon_samples,
+                                  torch.Generator().manual_seed(cfg.seed))
     per_iteration = cfg.samples_per_iteration or len(train_starts)
     per_iteration = min(per_iteration, len(train_starts))
 
@@ -98,7 +105,9 @@ def train_latent(data: PreparedDataset, cfg: TrainLatentConfig, beta: float,
                 if len(batch_idx) < 2:  # batch norm needs two samples
                     continue
                 batch = gather_groups(states, train_starts[batch_idx], length)
-                terms = multi_step_loss(model, batch, cfg.horizon, cfg.decay, beta, std)
+                offsets = sample_offsets(cfg.horizon, cfg.horizon_samples, generator)
+                terms = multi_step_loss(model, batch, cfg.horizon, cfg.decay, beta, std,
+                                        offsets=offsets)
                 if not torch.isfinite(terms.total):
                     raise BmiError(f"train_latent: loss became {float(terms.total.detach())} at "
                                    f"iteration {iteration}; lower the learning rate")
@@ -110,7 +119,7 @@ def train_latent(data: PreparedDataset, cfg: TrainLatentConfig, beta: float,
                 updates += 1
         train_s = time.perf_counter() - t0
         # ---- measure on the whole dataset
-        ev = evaluate(model, states, eval_starts, cfg, std)
+        ev = evaluate(model, states, eval_starts, cfg, std, eval_offsets)
         metrics = {f"train/{k}": v / max(updates, 1) for k, v in sums.items()}
         metrics.update({"eval/motion_error": ev.motion_error,
                         "eval/latent_error": ev.latent_error})

@@ -16,12 +16,11 @@ class _Stub:
     def __init__(self) -> None:
         self.reencoded = 0
 
-    def __call__(self, x: torch.Tensor, horizon: int) -> ForwardResult:
-        b = x.shape[0]
+    def __call__(self, x: torch.Tensor, offsets: torch.Tensor) -> ForwardResult:
+        b, k = x.shape[0], len(offsets)
         zeros = torch.zeros(b, 1)
-        return ForwardResult(torch.zeros(horizon + 1, *x.shape), torch.zeros(b, 1, 2),
-                             torch.zeros(horizon + 1, b, 1, 2),
-                             LatentParams(zeros, zeros, zeros, zeros))
+        return ForwardResult(torch.zeros(k, *x.shape), torch.zeros(b, 1, 2),
+                             torch.zeros(k, b, 1, 2), LatentParams(zeros, zeros, zeros, zeros))
 
     def reencode(self, prediction: torch.Tensor) -> torch.Tensor:
         self.reencoded += 1
@@ -45,6 +44,36 @@ def test_multi_step_loss_by_hand() -> None:
     assert terms.total.item() == pytest.approx(13.75 + 2.0 * (1.0 + 0.5 * 1.0))
     assert terms.latent.item() == pytest.approx(1.0)
     assert stub.reencoded == 1
+
+
+def test_sampled_windows_by_hand_and_unbiased() -> None:
+    groups = torch.tensor([[[1.0, 0.0], [0.0, 2.0], [1.0, 1.0], [2.0, 0.0]]])  # N = 2, H = 2
+    # window 2: frames (1, 1), (2, 0) -> scaled (1, 2), (2, 0): |.|^2 = 5, 4 -> mean 4.5
+    full = multi_step_loss(_Stub(), groups, horizon=2, decay=0.5, beta=0.0, std=STD)
+    assert full.total.item() == pytest.approx(8.5 + 0.5 * 10.5 + 0.25 * 4.5)
+    # window 0 and window 2 only: window 2 weighs N / (K - 1) = 2 times decay^2
+    part = multi_step_loss(_Stub(), groups, horizon=2, decay=0.5, beta=0.0, std=STD,
+                           offsets=torch.tensor([0, 2]))
+    assert part.total.item() == pytest.approx(8.5 + 2 * 0.25 * 4.5)
+    assert part.motion.item() == pytest.approx((8.5 + 4.5) / 2)
+    other = multi_step_loss(_Stub(), groups, horizon=2, decay=0.5, beta=0.0, std=STD,
+                            offsets=torch.tensor([0, 1]))
+    # the two equally likely draws average to the full loss
+    assert (part.total.item() + other.total.item()) / 2 == pytest.approx(full.total.item())
+    with pytest.raises(ValueError, match="start with window 0"):
+        multi_step_loss(_Stub(), groups, 2, 0.5, 0.0, STD, offsets=torch.tensor([1, 2]))
+
+
+def test_sample_offsets() -> None:
+    g = torch.Generator().manual_seed(0)
+    draws = [losses.sample_offsets(50, 11, g) for _ in range(300)]
+    for d in draws[:20]:
+        assert d[0] == 0 and len(d) == 11 and len(d.unique()) == 11 and d.max() <= 50
+        assert torch.equal(d, d.sort().values)
+    counts = torch.bincount(torch.cat([d[1:] for d in draws]), minlength=51).float()
+    assert counts[0] == 0 and counts[1:].min() > 0.5 * counts[1:].mean()  # all of 1 .. 50
+    assert torch.equal(losses.sample_offsets(10, 0, g), torch.arange(11))
+    assert torch.equal(losses.sample_offsets(10, 20, g), torch.arange(11))
 
 
 def test_beta_zero_is_exactly_the_fld_loss(monkeypatch) -> None:
