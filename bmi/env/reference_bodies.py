@@ -28,7 +28,7 @@ class ReferenceBodies:
 
     def __init__(self, model: mujoco.MjModel, num_envs: int, dt: float,
                  clearance: float) -> None:
-        self._model, self._data = model, mujoco.MjData(model)
+        self._model = model
         self.dt, self.clearance = dt, clearance
         self.base_height = np.zeros(num_envs)
         self.vertical_velocity = np.zeros(num_envs)
@@ -41,7 +41,7 @@ class ReferenceBodies:
         qpos = np.zeros((len(t), self._model.nq))
         qpos[:, 3:7] = quat.numpy()
         qpos[:, 7:] = t[:, layout.JOINT_POS].numpy()
-        soles, bodies = pose_heights(self._model, self._data, qpos)
+        soles, bodies = pose_heights(self._model, qpos)
         v_z = quat_rotate(quat, t[:, layout.LIN_VEL])[:, 2].numpy()
         return -soles.min(axis=1), bodies, v_z
 

@@ -15,10 +15,10 @@ import torch
 
 from bmi.env import layout
 from bmi.env.rotations import quat_from_gravity, quat_rotate
-from bmi.robot.kinematics import floor_height
+from bmi.robot.kinematics import pose_heights
 
 
-def reference_state(model: mujoco.MjModel, data: mujoco.MjData, target: torch.Tensor,
+def reference_state(model: mujoco.MjModel, target: torch.Tensor,
                     clearance: float) -> tuple[np.ndarray, np.ndarray]:
     """``(qpos (n, nq), qvel (n, nv))`` of robots started on targets ``(n, 27)``."""
     target = target.double()
@@ -27,8 +27,7 @@ def reference_state(model: mujoco.MjModel, data: mujoco.MjData, target: torch.Te
     low, high = (torch.from_numpy(model.jnt_range[1:, k]) for k in (0, 1))
     joints = torch.minimum(torch.maximum(target[:, layout.JOINT_POS], low), high)
     qpos = torch.cat([torch.zeros(n, 3, dtype=torch.float64), quat, joints], dim=1).numpy()
-    for k in range(n):
-        qpos[k, 2] = floor_height(model, data, qpos[k], clearance)
+    qpos[:, 2] = clearance - pose_heights(model, qpos)[0].min(axis=1)
     qvel = torch.cat([quat_rotate(quat, target[:, layout.LIN_VEL]), target[:, layout.ANG_VEL],
                       torch.zeros(n, model.nu, dtype=torch.float64)], dim=1)
     return qpos, qvel.numpy()

@@ -34,7 +34,6 @@ from __future__ import annotations
 import math
 from typing import Any, NamedTuple
 
-import mujoco
 import numpy as np
 import torch
 from rsl_rl.env import VecEnv
@@ -128,7 +127,7 @@ class TrackingEnv(VecEnv):
         self.sigmas = TrackingSigmas(self.terms, cfg.adaptive_sigma)
         self.sim = simulator or MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation,
                                                    cfg.nthread)
-        self._model, self._scratch = model, mujoco.MjData(model)
+        self._model = model
         self.dt = self.sim.physics_dt * self.sim.decimation
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.dt)
         self.push_interval = (round(cfg.domain_rand.push_interval_s / self.dt)
@@ -364,8 +363,7 @@ class TrackingEnv(VecEnv):
 
     def _reset_robots(self, env_ids: torch.Tensor) -> None:
         """Reference-state initialisation of ``env_ids`` from ``self.target``."""
-        qpos, qvel = reference_state(self._model, self._scratch, self.target[env_ids],
-                                     _RESET_CLEARANCE)
+        qpos, qvel = reference_state(self._model, self.target[env_ids], _RESET_CLEARANCE)
         self.sim.reset(env_ids.numpy(), qpos, qvel)
         self.episode_length_buf[env_ids] = 0
         self.action[env_ids] = 0.0

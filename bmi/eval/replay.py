@@ -80,7 +80,7 @@ def replay(model: mujoco.MjModel, states: np.ndarray | torch.Tensor, dt: float) 
     qpos[..., 3:7] = quat.view(e, t, 4).numpy()
     qpos[..., 7:] = s[..., layout.JOINT_POS].numpy()
     # sole heights with the base at height 0; a base height h adds h to both
-    soles = pose_heights(model, mujoco.MjData(model), qpos.reshape(e * t, -1))[0].reshape(e, t, 2)
+    soles = pose_heights(model, qpos.reshape(e * t, -1))[0].reshape(e, t, 2)
     floor = -soles.min(axis=2)  # (E, T) base height with the lowest corner on the floor
     v_z = v_w[..., 2].numpy()
     height = np.empty((e, t))

@@ -50,26 +50,100 @@ TRACKED_BODIES: tuple[str, ...] = ("base", "left_foot", "right_foot", "left_hand
 """Bodies whose heights the tracking terminations compare with the reference's."""
 
 
-def pose_heights(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray,
+def _quat_mat(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit quaternions w, x, y, z. ``(..., 4) -> (..., 3, 3)``."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+class BatchKinematics:
+    """Forward kinematics of many poses at once, NumPy, for this robot's tree.
+
+    Computes what ``mj_kinematics`` computes for the body frames (``xpos``, ``xmat``)
+    and geoms (``geom_xpos``, ``geom_xmat``): a free root body and hinge joints through
+    the body origins, which is every joint of this model (checked). Tested against
+    MuJoCo to float precision.
+    """
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        free, hinge = mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_HINGE
+        if model.jnt_type[0] != free or model.jnt_bodyid[0] != 1 or np.any(model.jnt_pos):
+            raise ValueError("BatchKinematics needs a free root body and joints at the "
+                             "body origins")
+        self.nbody = model.nbody
+        self.parent = model.body_parentid.copy()
+        self.pos = model.body_pos.copy()
+        self.rot = _quat_mat(model.body_quat)
+        self.joint = np.full(model.nbody, -1)
+        for j in range(1, model.njnt):
+            if model.jnt_type[j] != hinge or self.joint[model.jnt_bodyid[j]] >= 0:
+                raise ValueError("BatchKinematics needs one hinge joint per body at most")
+            self.joint[model.jnt_bodyid[j]] = j
+        self.qposadr = model.jnt_qposadr.copy()
+        self.axis = model.jnt_axis.copy()
+        self.geom_body = model.geom_bodyid.copy()
+        self.geom_pos = model.geom_pos.copy()
+        self.geom_rot = _quat_mat(model.geom_quat)
+
+    def bodies(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Body positions ``(M, nbody, 3)`` and rotations ``(M, nbody, 3, 3)``."""
+        m = len(qpos)
+        pos, rot = np.zeros((m, self.nbody, 3)), np.zeros((m, self.nbody, 3, 3))
+        rot[:, 0] = np.eye(3)
+        pos[:, 1], rot[:, 1] = qpos[:, :3], _quat_mat(qpos[:, 3:7])
+        for b in range(2, self.nbody):
+            p = self.parent[b]
+            pos[:, b] = pos[:, p] + np.einsum("mij,j->mi", rot[:, p], self.pos[b])
+            r = rot[:, p] @ self.rot[b]
+            j = self.joint[b]
+            if j >= 0:  # Rodrigues: R = I + sin q K + (1 - cos q) K^2
+                k = np.array([[0, -self.axis[j, 2], self.axis[j, 1]],
+                              [self.axis[j, 2], 0, -self.axis[j, 0]],
+                              [-self.axis[j, 1], self.axis[j, 0], 0]])
+                q = qpos[:, self.qposadr[j], None, None]
+                r = r @ (np.eye(3) + np.sin(q) * k + (1 - np.cos(q)) * (k @ k))
+            rot[:, b] = r
+        return pos, rot
+
+    def geoms(self, pos: np.ndarray, rot: np.ndarray, ids: list[int]
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Positions ``(M, G, 3)`` and rotations ``(M, G, 3, 3)`` of geoms ``ids``."""
+        body = self.geom_body[ids]
+        gpos = pos[:, body] + np.einsum("mgij,gj->mgi", rot[:, body], self.geom_pos[ids])
+        return gpos, rot[:, body] @ self.geom_rot[ids]
+
+
+_KINEMATICS: dict[int, tuple[mujoco.MjModel, BatchKinematics]] = {}
+
+
+def batch_kinematics(model: mujoco.MjModel) -> BatchKinematics:
+    """The (cached) ``BatchKinematics`` of ``model``."""
+    cached = _KINEMATICS.get(id(model))
+    if cached is None or cached[0] is not model:
+        cached = (model, BatchKinematics(model))
+        _KINEMATICS[id(model)] = cached
+    return cached[1]
+
+
+def pose_heights(model: mujoco.MjModel, qpos: np.ndarray,
                  bodies: tuple[str, ...] = TRACKED_BODIES) -> tuple[np.ndarray, np.ndarray]:
     """Sole heights ``(M, 2)`` and body-frame heights ``(M, len(bodies))`` of poses ``(M, nq)``.
 
-    One ``mj_kinematics`` per pose; the sole boxes' corners are computed for all poses
-    at once. Translating a pose's base by ``h`` adds ``h`` to every height.
+    Batched forward kinematics (``BatchKinematics``); the sole heights are the lowest
+    corners of the foot boxes. Translating a pose's base by ``h`` adds ``h`` to every
+    height.
     """
+    kin = batch_kinematics(model)
     geoms = [model.geom(name).id for name in FOOT_GEOMS]
-    body_ids = [model.body(name).id for name in bodies]
-    m = len(qpos)
-    centre, rot = np.empty((m, 2, 3)), np.empty((m, 2, 3, 3))
-    heights = np.empty((m, len(body_ids)))
-    for k in range(m):
-        data.qpos[:] = qpos[k]
-        mujoco.mj_kinematics(model, data)
-        centre[k] = data.geom_xpos[geoms]
-        rot[k] = data.geom_xmat[geoms].reshape(2, 3, 3)
-        heights[k] = data.xpos[body_ids, 2]
-    corners = _CORNERS[None, None] * model.geom_size[geoms][None, :, None]  # (1, 2, 8, 3)
-    z = centre[..., None, 2] + np.einsum("fcj,mfj->mfc", corners[0], rot[:, :, 2])
+    pos, rot = kin.bodies(np.asarray(qpos, dtype=np.float64))
+    centre, grot = kin.geoms(pos, rot, geoms)
+    corners = _CORNERS[None] * model.geom_size[geoms][:, None]  # (2, 8, 3)
+    z = centre[..., None, 2] + np.einsum("fcj,mfj->mfc", corners, grot[:, :, 2])
+    heights = pos[:, [model.body(name).id for name in bodies], 2]
     return z.min(axis=-1), heights
 
 

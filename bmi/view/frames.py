@@ -11,14 +11,12 @@ import torch
 from bmi.data.convert import raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.data.motion_file import MotionChecks, load_motion
-from bmi.env import layout
-from bmi.env.rotations import quat_from_gravity, quat_rotate
 from bmi.errors import BmiError
+from bmi.eval.replay import replay
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
-from bmi.robot.kinematics import floor_height
 
 
 def motion_qpos(dataset: Path, motion: str, trajectory: int,
@@ -33,36 +31,13 @@ def motion_qpos(dataset: Path, motion: str, trajectory: int,
 
 
 def states_to_qpos(model: mujoco.MjModel, states: torch.Tensor, dt: float) -> np.ndarray:
-    """Poses from 27-d latent states ``(T, 27)`` -> ``(T, 25)``.
+    """Poses from 27-d latent states ``(T, 27)`` -> ``(T, 25)``: ``bmi.eval.replay``.
 
     Joints are the states' own; roll and pitch come from the projected gravity; yaw and
-    the horizontal position integrate the base velocities (rotated to the world frame);
-    the height puts the lower foot on the floor (flight phases are not shown).
+    the horizontal position integrate the base velocities; the height is in contact or
+    in ballistic flight.
     """
-    states = states.double()
-    tilt = quat_from_gravity(states[:, layout.GRAVITY])
-    qpos = np.zeros((len(states), model.nq))
-    data = mujoco.MjData(model)
-    yaw, xy = 0.0, np.zeros(2)
-    for t, s in enumerate(states):
-        heading = torch.tensor([[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]], dtype=torch.float64)
-        quat = _mul(heading, tilt[t:t + 1])
-        qpos[t, 3:7] = quat[0].numpy()
-        qpos[t, 7:] = s[layout.JOINT_POS].numpy()
-        qpos[t, :2] = xy
-        qpos[t, 2] = floor_height(model, data, qpos[t])
-        v = quat_rotate(quat, s[None, layout.LIN_VEL])[0].numpy()
-        w = quat_rotate(quat, s[None, layout.ANG_VEL])[0].numpy()
-        xy = xy + v[:2] * dt
-        yaw += float(w[2]) * dt
-    return qpos
-
-
-def _mul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Quaternion product ``a b``, w, x, y, z."""
-    w1, v1, w2, v2 = a[:, :1], a[:, 1:], b[:, :1], b[:, 1:]
-    return torch.cat([w1 * w2 - (v1 * v2).sum(-1, keepdim=True),
-                      w1 * v2 + w2 * v1 + torch.linalg.cross(v1, v2, dim=-1)], dim=-1)
+    return replay(model, states, dt).qpos
 
 
 def latent_states(checkpoint: LatentCheckpoint, buffer: LatentBuffer, row: int,

@@ -93,3 +93,37 @@ def test_replay_in_the_wrong_joint_order_fails(model: mujoco.MjModel,
     for motion in ("jump", "crossover"):
         low = _replay(model, real_dataset / motion_filename(motion), list(range(18)))
         assert np.percentile(low, 10) < -0.010, motion
+
+
+def test_batch_kinematics_equals_mujoco(model: mujoco.MjModel) -> None:
+    from bmi.robot.kinematics import (
+        FOOT_GEOMS,
+        TRACKED_BODIES,
+        batch_kinematics,
+        pose_heights,
+        sole_heights,
+    )
+
+    rng = np.random.default_rng(0)
+    qpos = np.tile(model.qpos0, (40, 1))
+    qpos[:, :3] = rng.normal(size=(40, 3))
+    quat = rng.normal(size=(40, 4))
+    qpos[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qpos[:, 7:] = rng.uniform(model.jnt_range[1:, 0], model.jnt_range[1:, 1], size=(40, 18))
+    kin = batch_kinematics(model)
+    pos, rot = kin.bodies(qpos)
+    geoms = [model.geom(n).id for n in FOOT_GEOMS]
+    gpos, grot = kin.geoms(pos, rot, geoms)
+    soles, heights = pose_heights(model, qpos)
+    data = mujoco.MjData(model)
+    for k in range(40):
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(model, data)
+        np.testing.assert_allclose(pos[k], data.xpos, atol=1e-12)
+        np.testing.assert_allclose(rot[k], data.xmat.reshape(-1, 3, 3), atol=1e-12)
+        np.testing.assert_allclose(gpos[k], data.geom_xpos[geoms], atol=1e-12)
+        np.testing.assert_allclose(grot[k], data.geom_xmat[geoms].reshape(-1, 3, 3), atol=1e-12)
+        np.testing.assert_allclose(soles[k], sole_heights(model, data), atol=1e-12)
+        ids = [model.body(n).id for n in TRACKED_BODIES]
+        np.testing.assert_allclose(heights[k], data.xpos[ids, 2], atol=1e-12)
+    assert batch_kinematics(model) is kin  # cached per model
