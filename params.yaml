@@ -1,5 +1,5 @@
-# Profile "cpu" (the default, copied to params.yaml): sized for a 2-core laptop CPU.
-# fetch -> build_buffer in well under 15 minutes; shows the paper's trends, not its numbers.
+# Profile "cpu" (the default, copied to params.yaml): sized for a 2-core laptop CPU, the
+# whole DAG within an hour; shows the paper's trends, not its numbers.
 fetch:
   dataset: fld_mit_humanoid     # or "synthetic": 13 small generated motions, no download
   upstream_ref: main            # git ref of mit-biomimetics/fld; files are SHA-256 pinned
@@ -93,7 +93,7 @@ env:
       curriculum_to: 0.8        # ... to 80 % of its maximum
       length_ema: 0.01          # weight of each finished episode in that mean
   sampling:                     # which references new episodes get (bmi/env/sampling.py)
-    mode: uniform               # the paper's; adaptive: failure-driven (motion, phase bin)
+    mode: adaptive              # failure-driven (motion, phase bin); uniform: the paper's
     phase_bins: 4
     failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
     uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
@@ -114,7 +114,7 @@ env:
 pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
   seed: 0
   device: cpu
-  iterations: 500
+  iterations: 600
   num_steps_per_env: 24
   checkpoint_interval: 25       # iterations between resumable checkpoints
   policy:

@@ -19,10 +19,23 @@ def test_params_yaml_is_the_cpu_profile() -> None:
     assert read_params(ROOT / "params.yaml") == profile("cpu")
 
 
-@pytest.mark.parametrize("name", ["cpu", "smoke", "paper"])
+@pytest.mark.parametrize("name", ["cpu", "smoke", "paper", "long"])
 def test_profiles_are_complete_and_valid(name: str) -> None:
     configs = validate_params(profile(name), name)
     assert set(configs) == set(SECTIONS)
+
+
+def test_long_profile_is_the_cpu_profile_with_larger_budgets() -> None:
+    cpu, long = profile("cpu"), profile("long")
+    assert long["train_latent"]["fidelity"]["episodes_per_motion"] == \
+        long["evaluate"]["episodes_per_motion"]  # the same references as the evaluation
+    budgets = {("train_latent", "iterations"): 3, ("pretrain", "iterations"): 5,
+               ("finetune", "iterations"): 3, ("evaluate", "episodes_per_motion"): 2}
+    for (section, key), factor in budgets.items():
+        assert long[section][key] == factor * cpu[section][key], (section, key)
+        long[section][key] = cpu[section][key]
+    long["train_latent"]["fidelity"] = cpu["train_latent"]["fidelity"]
+    assert long == cpu  # nothing else differs
 
 
 def test_paper_profile_holds_the_appendix_values() -> None:
