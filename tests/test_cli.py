@@ -23,7 +23,7 @@ def test_profile_apply_copies_a_validated_profile(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "params.yaml").read_text() == (ROOT / "profiles/smoke.yaml").read_text()
     listing = _bmi(tmp_path, "profile", "list").stdout
-    assert {line.split()[0] for line in listing.splitlines()} == {"cpu", "paper", "smoke"}
+    assert {line.split()[0] for line in listing.splitlines()} == {"cpu", "long", "paper", "smoke"}
 
 
 def test_profile_apply_rejects_unknown_and_invalid_profiles(tmp_path: Path) -> None:
