@@ -30,7 +30,7 @@ def test_profile_apply_rejects_unknown_and_invalid_profiles(tmp_path: Path) -> N
     shutil.copytree(ROOT / "profiles", tmp_path / "profiles")
     proc = _bmi(tmp_path, "profile", "apply", "gpu")
     assert proc.returncode == 2
-    assert "profiles/gpu.yaml: no such profile (available: cpu, paper, smoke)" in proc.stderr
+    assert "profiles/gpu.yaml: no such profile (available: cpu, long, paper, smoke)" in proc.stderr
     text = (tmp_path / "profiles/smoke.yaml").read_text().replace("horizon: 4", "horizon: -4")
     (tmp_path / "profiles/broken.yaml").write_text(text)
     proc = _bmi(tmp_path, "profile", "apply", "broken")
