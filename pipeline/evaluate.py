@@ -105,6 +105,7 @@ def main(argv: list[str] | None = None) -> None:
     alg = make_ppo(env, pre, "cpu")
     ckpt_io.restore(alg, policy_data, args.policy, optimizer=False, env=env)
     env.sigmas.freeze()  # the trained sigmas and curriculum threshold, held fixed
+    env.curriculum.freeze()
     policy = alg.get_policy().eval()
     nominal = run_episodes(env, policy, rows, labels, 0.0)
     robust = run_episodes(env, policy, rows, labels, cfg.added_base_mass)

@@ -9,7 +9,11 @@ the decoder is frozen for the rest of the run, as BMI's official runner does (it
 the same mean over the batch of the squared error summed over the 27 de-normalised
 dimensions); the outer iteration at which it stopped goes into ``summary.json``. PPO keeps
 the pretraining hyperparameters and continues from its optimiser state (and the
-environment from its adaptive sigmas, curriculum and sampler).
+environment from its adaptive sigmas, curriculum and sampler). The first episodes get
+random time limits (``TrackingEnv.spread_time_outs``): a pretrained policy survives, so
+without them every surviving robot would time out on the same step and that burst would
+tighten the height curriculum far beyond what the policy sustains (measured: 0.44 m to
+0.29 m at iteration 42, and the mean episode length fell from 328 to 60 steps).
 """
 
 from __future__ import annotations
@@ -67,6 +71,7 @@ def main(argv: list[str] | None = None) -> None:
     env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
     alg = make_ppo(env, pre, pre.device)
     ckpt_io.restore(alg, policy, args.policy, env=env)
+    env.spread_time_outs()  # the pretrained robots survive: no burst of time-outs
     freeze_all_but_decoder(latent.model)
     optimizer = torch.optim.Adam(decoder_parameters(latent.model), lr=cfg.decoder_learning_rate)
 

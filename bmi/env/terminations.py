@@ -77,6 +77,7 @@ class HeightCurriculum:
         self.cfg = cfg
         self.mean_length = 0.0
         self.threshold = cfg.height_error_start
+        self.frozen = False
 
     def target(self, length_fraction: float) -> float:
         """The schedule: threshold for a mean episode length (fraction of the maximum)."""
@@ -87,9 +88,15 @@ class HeightCurriculum:
 
     def update(self, lengths: torch.Tensor) -> None:
         """Finished episodes' lengths as fractions of the maximum, shape ``(k,)``."""
+        if self.frozen:
+            return
         for value in lengths.tolist():
             self.mean_length += self.cfg.length_ema * (value - self.mean_length)
         self.threshold = min(self.threshold, self.target(self.mean_length))
+
+    def freeze(self) -> None:
+        """Hold the mean length and the threshold fixed (evaluation)."""
+        self.frozen = True
 
     def state_dict(self) -> dict[str, float]:
         return {"mean_length": self.mean_length, "threshold": self.threshold}

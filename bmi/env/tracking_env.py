@@ -15,8 +15,9 @@ One policy step (``step``), in this order:
 6. terminations (``bmi.env.terminations``): falls (torso contact, base below
    ``min_base_height``, tilt above ``max_tilt``), tracking (gravity-z and body-height
    errors against the current target's pose, ``bmi.env.reference_bodies``), divergence;
-   time-outs at ``episode_length_s`` (reported as ``extras["time_outs"]``, so PPO
-   bootstraps them); finished episodes update the height curriculum and the sampler;
+   time-outs at ``episode_length_s`` (``time_limit``; see ``spread_time_outs``), reported
+   as ``extras["time_outs"]``, so PPO bootstraps them; finished episodes update the
+   height curriculum and the sampler;
 7. phases advance by ``f dt``; finished environments draw new references
    (``bmi.env.sampling``);
 8. one batched decode gives every environment its next target; the reference bodies
@@ -151,6 +152,7 @@ class TrackingEnv(VecEnv):
         self._noise = noise_vector(cfg, self.obs_layout, self.num_obs)
 
         self.episode_length_buf = torch.zeros(n, dtype=torch.long)
+        self.time_limit = torch.full((n,), self.max_episode_length, dtype=torch.long)
         self.common_step_counter = 0
         self.action = torch.zeros(n, j)
         self.last_action = torch.zeros(n, j)
@@ -216,7 +218,7 @@ class TrackingEnv(VecEnv):
         terminated = fell | diverged
         if self.end_on_tracking:
             terminated |= self.tracking_failed
-        time_outs = (self.episode_length_buf >= self.max_episode_length) & ~terminated
+        time_outs = (self.episode_length_buf >= self.time_limit) & ~terminated
         dones = terminated | time_outs
         done_ids = dones.nonzero().flatten()
         extras = {"time_outs": time_outs.to(self.device),
@@ -259,6 +261,20 @@ class TrackingEnv(VecEnv):
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
         self.obs = self._observations()
+
+    def spread_time_outs(self) -> None:
+        """Give each running episode a random time limit in ``[1, max_episode_length]``.
+
+        legged_gym's ``init_at_random_ep_len``, for a run that starts from a policy that
+        already survives: otherwise every robot that survives times out on the same step,
+        and that burst of full-length episodes jerks the height curriculum's mean length
+        (and so its threshold, which never loosens) far above what the policy sustains.
+        Episode lengths stay true (counted from each episode's start), so the cut-short
+        first episodes can only delay the curriculum. Every later episode has the full
+        limit.
+        """
+        self.time_limit = torch.randint(1, self.max_episode_length + 1, (self.num_envs,),
+                                        generator=self.generator)
 
     def learning_state(self) -> dict[str, Any]:
         """What the environment learns during training (resumed with a checkpoint)."""
@@ -366,6 +382,7 @@ class TrackingEnv(VecEnv):
         qpos, qvel = reference_state(self._model, self.target[env_ids], _RESET_CLEARANCE)
         self.sim.reset(env_ids.numpy(), qpos, qvel)
         self.episode_length_buf[env_ids] = 0
+        self.time_limit[env_ids] = self.max_episode_length
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
 

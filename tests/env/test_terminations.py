@@ -82,6 +82,9 @@ def test_curriculum_schedule_by_hand_and_it_never_loosens() -> None:
     again = T.HeightCurriculum(_tracking())
     again.load_state_dict(cur.state_dict())
     assert again.state_dict() == cur.state_dict()
+    again.freeze()  # evaluation: long episodes change nothing
+    again.update(torch.tensor([1.0, 1.0, 1.0]))
+    assert again.state_dict() == cur.state_dict()
 
 
 def _env(ckpt: LatentCheckpoint, buffer: LatentBuffer, end_on_tracking: bool) -> TrackingEnv:
@@ -128,4 +131,30 @@ def test_reference_bodies_follow_the_target_pose(ckpt: LatentCheckpoint,
     # the robot's limb heights come from sensors computed at the state of a reset
     torch.testing.assert_close(env.reference_bodies.heights, env.body_heights, atol=2e-3,
                                rtol=0)
+    env.close()
+
+
+def test_spread_time_outs_cuts_only_the_first_episodes_and_keeps_lengths_true(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    cfg = env_config(num_envs=3, episode_length_s=0.1)  # 5 policy steps of 0.02 s
+    dr = dataclasses.replace(cfg.domain_rand, observation_noise=False,
+                             added_base_mass=(0.0, 0.0), push_interval_s=0.0)
+    term = dataclasses.replace(cfg.termination, tracking=_tracking(enabled=False))
+    env = TrackingEnv(dataclasses.replace(cfg, domain_rand=dr, termination=term), ckpt,
+                      buffer, seed=3)
+    assert env.max_episode_length == 5 and env.time_limit.tolist() == [5, 5, 5]
+    env.spread_time_outs()
+    assert ((env.time_limit >= 1) & (env.time_limit <= 5)).all()
+    env.time_limit = torch.tensor([2, 4, 5])  # known limits for the bookkeeping below
+    ended_at: dict[int, int] = {}
+    for step in range(1, 6):
+        before = env.curriculum.mean_length
+        _, _, dones, extras = env.step(torch.zeros(3, 18))
+        assert torch.equal(dones, extras["time_outs"])  # nothing else ends these episodes
+        for i in dones.nonzero().flatten().tolist():
+            ended_at.setdefault(i, step)
+            # the curriculum sees the true length: step / 5, weight 0.5 (length_ema)
+            assert env.curriculum.mean_length == pytest.approx(before + 0.5 * (step / 5 - before))
+            assert env.time_limit[i] == 5 and env.episode_length_buf[i] == 0
+    assert ended_at == {0: 2, 1: 4, 2: 5}
     env.close()

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+import torch
 import yaml
 from mcap.reader import make_reader
 
@@ -92,6 +93,11 @@ def test_full_dag_then_noop(repo: Path) -> None:
         folder = repo / "artifacts/evaluate" / policy
         metrics = json.loads((folder / "metrics.json").read_text())
         assert len(metrics["motions"]) == 13 and "table1" in metrics
+        stage = "finetune" if policy == "bmi" else f"pretrain/{policy}"
+        trained = torch.load(repo / f"artifacts/{stage}/policy.pt", weights_only=True)
+        # evaluation holds the trained curriculum threshold fixed
+        assert metrics["tracking_height_threshold"] == \
+            trained["env_state"]["curriculum"]["threshold"]
         files = sorted((folder / "mcap").glob("*.mcap"))
         assert len(files) == 13
         for path in files:
