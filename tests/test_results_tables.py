@@ -1,0 +1,108 @@
+"""tools/results_tables.py: README tables from hand-made artifacts."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT
+
+_spec = importlib.util.spec_from_file_location("results_tables",
+                                               ROOT / "tools/results_tables.py")
+rt = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(rt)
+
+
+def _write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def _artifacts(root: Path) -> Path:
+    a = root / "artifacts"
+    for i, v in enumerate(("fld", "scae")):
+        _write(a / f"train_latent/{v}/metrics.json", json.dumps({
+            "beta": float(i), "iterations": 3, "motion_error": 1.0 + i, "latent_error": 0.5,
+            "decoded_kick_time_ratio": 1.234, "decoded_kick_height_ratio": 0.9,
+            "decoded_jump_time_ratio": 0.25}))
+        for name in ("motion_error", "latent_error"):
+            _write(a / f"train_latent/{v}/live/plots/metrics/eval/{name}.tsv",
+                   f"step\t{name}\n0\t12.0\n1\t5.0\n2\t2.004\n")
+    summary = {"iterations": 600, "mean_reward_first": 0.5, "mean_reward_last": 15.216,
+               "mean_episode_length_first": 20.0, "mean_episode_length_last": 347.94,
+               "mean_step_reward_first": 0.03, "mean_step_reward_last": 0.04478,
+               "env_steps_per_s": 5222.5}
+    for v in ("fld", "scae"):
+        _write(a / f"pretrain/{v}/summary.json", json.dumps(summary))
+    _write(a / "finetune/summary.json", json.dumps(summary | {
+        "iterations": 100, "decoder_motion_loss_first": 8.9, "decoder_motion_loss_last": 4.9,
+        "decoder_latent_loss_first": 0.25, "decoder_latent_loss_last": 0.12,
+        "decoder_stopped_at": 42, "decoder_changed": True, "encoder_changed": False,
+        "motion_distance": 1.5, "latent_distance": 0.02}))
+    mean = {"survival_rate": 0.538, "robust_survival_rate": 0.1, "mean_time_alive_s": 13.19,
+            "tracking_failure_rate": 0.25, "ref_state_mse": 0.3331, "data_state_mse": 0.5,
+            "data_joint_rmse": 0.45}
+    for p in ("fld", "scae", "bmi"):
+        _write(a / f"evaluate/{p}/metrics.json",
+               json.dumps({"mean": mean, "tracking_height_threshold": 0.4364}))
+    _write(a / "report/table1.csv",
+           "policy,kick_time_pct,kick_height_m,jump_time_pct,paper_kick_time_pct,"
+           "paper_kick_height_m,paper_jump_time_pct\nreference,35.08,0.3257,32.5,,,\n"
+           "bmi,0.51,,17.16,71.3,0.164,35.2\n")
+    _write(a / "report/motions.csv", "motion," + ",".join(
+        f"{p}_survival,{p}_tracking_failure" for p in ("fld", "scae", "bmi"))
+        + "\nkick,0.375,0.625,0.875,0.375,1,0\n")
+    _write(a / "report/fidelity.csv",
+           "motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,kick_time_pct,"
+           "jump_time_pct\nkick,dataset,0.3,1,0.393,35.1,3.75\n"
+           "kick,decoded_scae,0.3,0.996,0.392,51.9,0\nrun,dataset,0.2,1,0.2,20,10\n")
+    return a
+
+
+def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
+    block = rt.results_block(_artifacts(tmp_path))
+    assert "| `scae` | 1 | 3 | 2.000 | 0.500 | 1.23 | 0.90 | 0.25 |" in block
+    # iterations 1, 10, ...: the curve has 3 entries, the rest are dashes
+    assert "| fld motion | 12.00 | - | - | - | - |" in block
+    assert "| `pretrain@fld` | 600 | 0.50 -> 15.22 | 20.0 -> 347.9 | 0.0300 -> 0.0448 | " \
+           "5,222 |" in block
+    assert "frozen after outer iteration 42" in block
+    assert "| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.436 | 0.333 | 0.500 | 0.450 |" in block
+    assert "| bmi | 0.5 | - | 17.2 | 71.3 | 0.164 | 35.2 |" in block  # no kick: a dash
+    assert "| kick | 0.38 | 0.88 | 1.00 | 0.62 | 0.38 | 0.00 |" in block
+    assert "| kick | decoded_scae | 1.00 | 0.392 | 51.9 | 0.0 |" in block
+    assert "| run |" not in block  # fidelity: the kick and jump motions only
+
+
+def test_splice_replaces_only_the_block_and_check_detects_stale(tmp_path: Path) -> None:
+    artifacts = _artifacts(tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# title\n\nbefore\n\n{rt.BEGIN}\nold table\n{rt.END}\n\nafter\n")
+    args = ["--artifacts", str(artifacts), "--readme", str(readme)]
+    assert rt.main([*args, "--check"]) == 1
+    assert rt.main(args) == 0
+    text = readme.read_text()
+    assert text.startswith("# title\n\nbefore\n\n" + rt.BEGIN) and text.endswith(
+        rt.END + "\n\nafter\n")
+    assert "old table" not in text
+    assert rt.main([*args, "--check"]) == 0
+    # an artifact changes: the block is stale again
+    (artifacts / "report/table1.csv").write_text(
+        (artifacts / "report/table1.csv").read_text().replace("35.08", "36.0"))
+    assert rt.main([*args, "--check"]) == 1
+
+
+def test_missing_block_or_artifact_is_one_clear_error(tmp_path: Path) -> None:
+    artifacts = _artifacts(tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text("# no block\n")
+    with pytest.raises(SystemExit, match="README.md: no"):
+        rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
+    (artifacts / "finetune/summary.json").unlink()
+    readme.write_text(f"{rt.BEGIN}\n{rt.END}\n")
+    with pytest.raises(SystemExit, match="finetune/summary.json: cannot read"):
+        rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
+    assert readme.read_text() == f"{rt.BEGIN}\n{rt.END}\n"  # nothing lost
