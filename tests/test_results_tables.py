@@ -35,6 +35,13 @@ def _artifacts(root: Path) -> Path:
                "mean_episode_length_first": 20.0, "mean_episode_length_last": 347.94,
                "mean_step_reward_first": 0.03, "mean_step_reward_last": 0.04478,
                "env_steps_per_s": 5222.5}
+    for folder in ("pretrain/fld", "pretrain/scae", "finetune"):
+        plots = a / folder / "live/plots/metrics"
+        # 12 iterations: reward = iteration number, NaN before the first finished episode
+        _write(plots / "mean_reward.tsv", "step\tmean_reward\n" + "".join(
+            f"{i}\t{'nan' if i == 0 else i}\n" for i in range(12)))
+        _write(plots / "mean_episode_length.tsv", "step\tmean_episode_length\n" + "".join(
+            f"{i}\t{10 * i}\n" for i in range(12)))
     for v in ("fld", "scae"):
         _write(a / f"pretrain/{v}/summary.json", json.dumps(summary))
     _write(a / "finetune/summary.json", json.dumps(summary | {
@@ -70,6 +77,10 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert "| `pretrain@fld` | 600 | 0.50 -> 15.22 | 20.0 -> 347.9 | 0.0300 -> 0.0448 | " \
            "5,222 |" in block
     assert "frozen after outer iteration 42" in block
+    # 6 points of 12 iterations: ends 2, 4, ..., 12; windows of up to 20 iterations
+    # (1: NaN skipped -> mean of 1 = 1.0; 4: mean(1..3) = 2.0; 12: mean(1..11) = 6.0)
+    assert "| finetune reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
+    assert "| pretrain@fld episode length | 5.0 | 15.0 | 25.0 | 35.0 | 45.0 | 55.0 |" in block
     assert "| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.436 | 0.333 | 0.500 | 0.450 |" in block
     assert "| bmi | 0.5 | - | 17.2 | 71.3 | 0.164 | 35.2 |" in block  # no kick: a dash
     assert "| kick | 0.38 | 0.88 | 1.00 | 0.62 | 0.38 | 0.00 |" in block

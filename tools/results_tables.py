@@ -109,6 +109,27 @@ def training_table(artifacts: Path) -> str:
                   "env steps/s (median)"], rows)
 
 
+def learning_curves(artifacts: Path, points: int = 6, window: int = 20) -> str:
+    """Mean reward and episode length along each policy-learning stage: at ``points``
+    evenly spaced iterations, each the mean over the ``window`` iterations ending there."""
+    rows = []
+    for name, folder in [(f"pretrain@{v}", f"pretrain/{v}") for v in VARIANTS] + [
+            ("finetune", "finetune")]:
+        plots = artifacts / folder / "live/plots/metrics"
+        for metric in ("mean_reward", "mean_episode_length"):
+            values = _tsv_column(plots / f"{metric}.tsv")
+            ends = [round(len(values) * (i + 1) / points) for i in range(points)]
+            cells = []
+            for end in ends:
+                chunk = [v for v in values[max(0, end - window):end] if v == v]  # no NaN
+                cells.append(fmt(sum(chunk) / len(chunk), 1) if chunk else "-")
+            rows.append([f"{name} {metric.removeprefix('mean_').replace('_', ' ')}",
+                         *cells])
+    return table(["iterations (of each stage's total)"] + [f"{i / points:.0%}"
+                                                         for i in range(1, points + 1)],
+                 rows)
+
+
 def finetune_line(artifacts: Path) -> str:
     """BMI's decoder update in one sentence."""
     s = _json(artifacts / "finetune/summary.json")
@@ -188,6 +209,9 @@ def results_block(artifacts: Path) -> str:
         "of the iterations; reward: mean return of the last 100 finished episodes; episode "
         "length in policy steps of 0.02 s, out of 1000):",
         training_table(artifacts),
+        "Learning curves (`live/plots/`; each cell the mean over the 20 iterations up to "
+        "that share of the stage's iterations):",
+        learning_curves(artifacts),
         finetune_line(artifacts),
         "**Evaluation** (`artifacts/evaluate/*/metrics.json`, means over the 13 motions, "
         "deterministic policy, episodes end on falls; tracking failures: share of episodes "
