@@ -224,3 +224,74 @@ def test_critic_sees_the_decoded_target_when_asked(ckpt: LatentCheckpoint,
     torch.testing.assert_close(obs["critic"][:, 107:], env.target)
     torch.testing.assert_close(obs["critic"][:, 103], torch.from_numpy(env.sim.qpos[:, 2]).float())
     env.close()
+
+
+def _no_tracking(cfg: EnvConfig) -> EnvConfig:
+    tracking = dataclasses.replace(cfg.termination.tracking, enabled=False)
+    return dataclasses.replace(cfg, termination=dataclasses.replace(cfg.termination,
+                                                                    tracking=tracking))
+
+
+@pytest.mark.parametrize("only_positive", [True, False])
+def test_step_reward_is_the_sum_of_the_terms_clipped_at_zero(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer, only_positive: bool) -> None:
+    rewards = dict(env_params()["rewards"]) | {"action_rate": {"weight": -50.0, "params": {}}}
+    cfg = from_dict(EnvConfig, env_params(rewards=rewards, num_envs=2,
+                                          only_positive_rewards=only_positive), "env")
+    cfg = _no_tracking(dataclasses.replace(cfg, domain_rand=_quiet().domain_rand))
+    env = TrackingEnv(cfg, ckpt, buffer, seed=4)
+    # robot 0 holds still; robot 1 jumps its action by 1.5 on every joint:
+    # action rate -50 x 18 x 1.5^2 x 0.02 = -40.5, far below the tracking terms' <= 0.1
+    action = torch.zeros(2, 18)
+    action[1] = 1.5
+    _, reward, _, _ = env.step(action)
+    total = env.last_terms.sum(dim=1)
+    rate = [t.name for t in env.terms].index("action_rate")
+    assert env.last_terms[1, rate].item() == pytest.approx(-50.0 * 18 * 1.5 ** 2 * 0.02)
+    assert total[0] > 0 > total[1]
+    expected = total.clamp_min(0.0) if only_positive else total
+    torch.testing.assert_close(reward, expected)
+    env.close()
+
+
+def test_episode_reward_logs_are_episode_sums_over_the_episode_length_s(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_no_tracking(_quiet(num_envs=3, episode_length_s=0.1)), ckpt, buffer,
+                      seed=5)  # 5 policy steps, then every robot times out together
+    sums = torch.zeros(3, len(env.terms))
+    for step in range(5):
+        _, _, dones, extras = env.step(torch.full((3, 18), 0.1 * step))
+        sums += env.last_terms
+    assert dones.all() and extras["time_outs"].all()
+    for k, term in enumerate(env.terms):
+        assert extras["log"][f"Episode_Reward/{term.name}"] == pytest.approx(
+            float(sums[:, k].mean()) / 0.1, rel=1e-5)
+    env.close()
+
+
+def test_phase_advances_by_f_dt_and_wraps(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    env = TrackingEnv(_no_tracking(_quiet(num_envs=4)), ckpt, buffer, seed=6)
+    refs = env.references
+    refs.phase[:] = torch.tensor([0.0, 0.49, -0.5, 0.3]).unsqueeze(1)
+    refs.frequency[:] = torch.tensor([1.0, 2.0, 0.5, -1.0]).unsqueeze(1)
+    _, _, dones, _ = env.step(torch.zeros(4, 18))
+    assert not dones.any()
+    # + f dt (dt 0.02), wrapped to [-0.5, 0.5): 0.02, 0.53 -> -0.47, -0.49, 0.28
+    expected = torch.tensor([0.02, -0.47, -0.49, 0.28]).unsqueeze(1).expand_as(refs.phase)
+    torch.testing.assert_close(refs.phase, expected.to(refs.phase.dtype), atol=1e-6, rtol=0)
+    env.close()
+
+
+def test_evaluation_episodes_carry_the_added_mass(ckpt: LatentCheckpoint,
+                                                  buffer: LatentBuffer) -> None:
+    from bmi.eval.rollout import run_episodes
+
+    env = TrackingEnv(_no_tracking(_quiet(num_envs=2, episode_length_s=0.06)), ckpt, buffer,
+                      seed=7)
+    base = env._model.body("base").mass[0]
+    episodes = run_episodes(env, lambda obs: torch.zeros(2, 18), [0, 5], ["a", "b"], 5.0)
+    np.testing.assert_allclose(env.sim.body_mass("base"), base + 5.0)
+    assert [e.row for e in episodes] == [0, 5] and [len(e.arrays.qpos) for e in episodes] == [3, 3]
+    run_episodes(env, lambda obs: torch.zeros(2, 18), [0, 5], ["a", "b"], 0.0)
+    np.testing.assert_allclose(env.sim.body_mass("base"), base)
+    env.close()
