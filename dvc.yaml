@@ -184,9 +184,26 @@ stages:
       - bmi/sim
       - artifacts/train_latent/${item.variant}/model.pt
       - artifacts/build_buffer/${item.variant}/buffer.pt
-    params:
-      - env
-      - pretrain
+    params:  # run settings (bmi.config.RUN_SETTINGS) left out
+      - env.num_envs
+      - env.decimation
+      - env.episode_length_s
+      - env.action_scale
+      - env.action_clip
+      - env.only_positive_rewards
+      - env.observation
+      - env.domain_rand
+      - env.termination
+      - env.sampling
+      - env.adaptive_sigma
+      - env.critic_target
+      - env.rewards
+      - pretrain.seed
+      - pretrain.device
+      - pretrain.iterations
+      - pretrain.num_steps_per_env
+      - pretrain.policy
+      - pretrain.ppo
     outs:
       - artifacts/pretrain/${item.variant}/policy.pt
       - artifacts/pretrain/${item.variant}/config.yaml
@@ -228,9 +245,26 @@ stages:
       - artifacts/pretrain/scae/policy.pt
       - artifacts/train_latent/scae/model.pt
       - artifacts/build_buffer/scae/buffer.pt
-    params:
-      - env
-      - pretrain
+    params:  # run settings (bmi.config.RUN_SETTINGS) left out
+      - env.num_envs
+      - env.decimation
+      - env.episode_length_s
+      - env.action_scale
+      - env.action_clip
+      - env.only_positive_rewards
+      - env.observation
+      - env.domain_rand
+      - env.termination
+      - env.sampling
+      - env.adaptive_sigma
+      - env.critic_target
+      - env.rewards
+      - pretrain.seed
+      - pretrain.device
+      - pretrain.iterations
+      - pretrain.num_steps_per_env
+      - pretrain.policy
+      - pretrain.ppo
       - finetune
     outs:
       - artifacts/finetune/policy.pt
@@ -294,9 +328,26 @@ stages:
         - ${item.policy}
         - ${item.model}
         - ${item.buffer}
-      params:
-        - env
-        - pretrain
+      params:  # run settings (bmi.config.RUN_SETTINGS) left out
+        - env.num_envs
+        - env.decimation
+        - env.episode_length_s
+        - env.action_scale
+        - env.action_clip
+        - env.only_positive_rewards
+        - env.observation
+        - env.domain_rand
+        - env.termination
+        - env.sampling
+        - env.adaptive_sigma
+        - env.critic_target
+        - env.rewards
+        - pretrain.seed
+        - pretrain.device
+        - pretrain.iterations
+        - pretrain.num_steps_per_env
+        - pretrain.policy
+        - pretrain.ppo
         - evaluate
       outs:
         - artifacts/evaluate/${key}/mcap

@@ -123,6 +123,19 @@ def to_dict(config: Any) -> Any:
     return config
 
 
+RUN_SETTINGS: dict[str, tuple[str, ...]] = {"env": ("nthread",),
+                                            "pretrain": ("checkpoint_interval",)}
+"""Params keys that decide how a run goes, not what it computes (the results do not depend
+on them: tested). DVC does not track them (``dvc.yaml`` lists the other keys of their
+sections) and no artifact records them (``result_dict``), so changing one reruns nothing."""
+
+
+def result_dict(section: str, config: Any) -> dict[str, Any]:
+    """``to_dict(config)`` of params section ``section`` without its ``RUN_SETTINGS``."""
+    skip = RUN_SETTINGS.get(section, ())
+    return {k: v for k, v in to_dict(config).items() if k not in skip}
+
+
 def _require(ok: bool, message: str) -> None:
     if not ok:
         raise ValueError(message)

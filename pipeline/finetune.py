@@ -24,7 +24,14 @@ from pathlib import Path
 
 import torch
 
-from bmi.config import EnvConfig, FinetuneConfig, PretrainConfig, load_section, to_dict
+from bmi.config import (
+    EnvConfig,
+    FinetuneConfig,
+    PretrainConfig,
+    load_section,
+    result_dict,
+    to_dict,
+)
 from bmi.env.tracking_env import TrackingEnv
 from bmi.io import sha256, write_json, write_yaml
 from bmi.latent.buffer import LatentBuffer
@@ -127,7 +134,8 @@ def main(argv: list[str] | None = None) -> None:
         "decoder_latent_loss_last": history[-1]["decoder/latent"],
         "decoder_stopped_at": stopped_at,
     }
-    resolved = {"env": to_dict(env_cfg), "pretrain": to_dict(pre), "finetune": to_dict(cfg)}
+    resolved = {"env": result_dict("env", env_cfg), "pretrain": result_dict("pretrain", pre),
+                "finetune": to_dict(cfg)}
     write_yaml(args.out / "config.yaml", resolved)
     write_json(args.out / "summary.json", summary)
     save_latent_model(args.out / "model.pt", latent.model, latent.mean, latent.std, "bmi",
@@ -135,8 +143,9 @@ def main(argv: list[str] | None = None) -> None:
                                                     "finetuned_from": sha256(args.model)})
     meta = {"variant": "bmi", "model_sha256": sha256(args.out / "model.pt"),
             "buffer_sha256": sha256(args.buffer), "pretrained_from": sha256(args.policy)}
-    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history,
-                        ckpt_io.fingerprint(meta), meta | resolved, env.learning_state())
+    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations,
+                        ckpt_io.without_timings(history), ckpt_io.fingerprint(meta),
+                        meta | resolved, env.learning_state())
     print(f"[bmi] done in {time.perf_counter() - start:.0f}s: decoder changed "
           f"{summary['decoder_changed']}, encoder changed {summary['encoder_changed']}, "
           f"latent distance {distance['latent']:.4g}")

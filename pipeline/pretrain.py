@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch
 
-from bmi.config import EnvConfig, PretrainConfig, load_section, to_dict
+from bmi.config import EnvConfig, PretrainConfig, load_section, result_dict
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
 from bmi.io import sha256, write_json, write_yaml
@@ -61,14 +61,13 @@ def main(argv: list[str] | None = None) -> None:
     torch.manual_seed(cfg.seed)
     env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
     alg = make_ppo(env, cfg, cfg.device)
+    resolved = {"env": result_dict("env", env_cfg), "pretrain": result_dict("pretrain", cfg)}
     run_id = ckpt_io.fingerprint({
-        "variant": args.variant, "env": to_dict(env_cfg),
-        "pretrain": {k: v for k, v in to_dict(cfg).items()
-                     if k not in ("iterations", "checkpoint_interval")},
+        "variant": args.variant, "env": resolved["env"],
+        "pretrain": {k: v for k, v in resolved["pretrain"].items() if k != "iterations"},
         "model": sha256(args.model), "buffer": sha256(args.buffer)})
     meta = {"variant": args.variant, "model_sha256": sha256(args.model),
-            "buffer_sha256": sha256(args.buffer), "env": to_dict(env_cfg),
-            "pretrain": to_dict(cfg)}
+            "buffer_sha256": sha256(args.buffer)} | resolved
 
     history: list[dict[str, float]] = []
     found = ckpt_io.latest(args.checkpoints, run_id, cfg.iterations)
@@ -115,10 +114,10 @@ def main(argv: list[str] | None = None) -> None:
     ckpt_io.prune(args.checkpoints, keep=final)
 
     summary = summarize(history, args.variant, resumed_from)
-    write_yaml(args.out / "config.yaml", {"env": to_dict(env_cfg), "pretrain": to_dict(cfg)})
+    write_yaml(args.out / "config.yaml", resolved)
     write_json(args.out / "summary.json", summary)
-    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations, history, run_id, meta,
-                        env.learning_state())
+    ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations,
+                        ckpt_io.without_timings(history), run_id, meta, env.learning_state())
     print(f"[{args.variant}] done in {time.perf_counter() - start:.0f}s: reward "
           f"{summary['mean_reward_first']} -> {summary['mean_reward_last']}, episode length "
           f"{summary['mean_episode_length_first']} -> {summary['mean_episode_length_last']}")

@@ -1,8 +1,9 @@
 """Reward terms (paper appendix, reward tables), each a small function of one step.
 
-Every term maps a :class:`StepData` and its keyword parameters to ``(N,)`` values; the
-environment multiplies each by its weight and by the policy step ``dt`` (legged_gym's
-convention, which FLD and BMI inherit: the tables' weights are per second) and sums them.
+Every term maps a :class:`StepData` and its keyword parameters to ``(N,)`` values; a
+configured :class:`RewardTerm` multiplies them by its weight, the environment then by
+the policy step ``dt`` (legged_gym's convention, which FLD and BMI inherit: the tables'
+weights are per second) and sums the terms.
 ``TERMS`` is the registry the ``env.rewards`` params section names terms from.
 
 Tracking terms are ``exp(-sigma * |target - actual|^2)`` over one part of the 27-d latent

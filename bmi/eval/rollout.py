@@ -4,11 +4,12 @@ Episode e of motion m tracks the reference decoded from one of m's buffer window
 (``bmi.latent.buffer.pick_rows``: evenly spaced over that motion's windows), starting at
 the window's own encoded phase, so the reference starts at the dataset frame of the
 window's target frame and the robot can also be compared with the dataset frames that
-follow (``dataset_targets``). The policy is deterministic (the actor's mean). An episode ends at
-its first fall (or a diverged simulation) or at the time limit; its environment is not
-restarted. Tracking failures end no evaluation episode (the environment is built with
-``end_on_tracking=False``): each step records whether the tracking terminations would
-have fired.
+follow (``dataset_targets``). The policy is deterministic (the actor's mean). An
+episode ends at its first fall (or a diverged simulation) or at the time limit;
+``TrackingEnv.step`` then restarts that environment on a new reference, but nothing after
+the end is recorded. Tracking failures end no evaluation episode (the environment is
+built with ``end_on_tracking=False``): each step records whether the tracking
+terminations would have fired.
 """
 
 from __future__ import annotations

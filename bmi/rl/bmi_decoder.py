@@ -120,17 +120,17 @@ def decoding_distance(original: LatentCheckpoint, tuned: LatentCheckpoint,
 
     ``latent``: mean ``|z_bar_tuned - z_bar_original|^2`` (summed over channels, mean over
     the window), each decoded window encoded again; ``motion``: mean squared distance of
-    the decoded last states (summed over the 27 dimensions, robot units).
+    the decoded target states (summed over the 27 dimensions, robot units).
     """
     out = {}
-    windows, lasts = [], []
+    reencoded, targets = [], []
     for ckpt in (original, tuned):
         z = ckpt.model.signal(*params)
         window = ckpt.model.decode(z)
-        windows.append(ckpt.model.reencode(window[None])[0])
-        lasts.append(ckpt.denormalize(window[..., ckpt.model.target_frame]))
-    out["latent"] = float((windows[1] - windows[0]).square().sum(1).mean())
-    out["motion"] = float((lasts[1] - lasts[0]).square().sum(-1).mean())
+        reencoded.append(ckpt.model.reencode(window[None])[0])
+        targets.append(ckpt.denormalize(window[..., ckpt.model.target_frame]))
+    out["latent"] = float((reencoded[1] - reencoded[0]).square().sum(1).mean())
+    out["motion"] = float((targets[1] - targets[0]).square().sum(-1).mean())
     return out
 
 

@@ -28,6 +28,10 @@ from bmi.errors import BmiError
 from bmi.io import load_tensors, save_tensors
 
 FORMAT = "bmi.policy/2"
+TIMINGS = ("env_steps_per_s", "collect_s", "update_s")
+"""Per-iteration metrics that measure the machine, not the run: kept in the resumable
+checkpoints (so a resumed run's summary covers every iteration) and in the logs, left
+out of a stage's final ``policy.pt`` so that equal runs give equal bytes."""
 _KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict")
 
 
@@ -43,6 +47,11 @@ def save_policy(path: Path, alg: PPO, iteration: int, history: list[dict[str, fl
     save_tensors(path, {"format": FORMAT, **{k: state[k] for k in _KEYS},
                         "iteration": iteration, "history": history,
                         "fingerprint": run_fingerprint, "meta": meta, "env_state": env_state})
+
+
+def without_timings(history: list[dict[str, float]]) -> list[dict[str, float]]:
+    """``history`` without the ``TIMINGS`` of each iteration."""
+    return [{k: v for k, v in row.items() if k not in TIMINGS} for row in history]
 
 
 def load_policy(path: Path) -> dict[str, Any]:

@@ -11,7 +11,7 @@ class EpisodeTracker:
     """Rolling means over the last ``window`` finished episodes (rsl-rl's convention).
 
     ``step`` takes each env step's rewards ``(N,)``, dones ``(N,)`` and ``extras["log"]``;
-    ``log_means`` averages each log key over the steps that reported it since the last
+    ``pop_logs`` averages each log key over the steps that reported it since the last
     call (per-term episode sums are reported by the env only when episodes end).
     """
 

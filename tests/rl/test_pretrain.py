@@ -174,3 +174,26 @@ def test_summary_first_and_last_are_five_percent_means() -> None:
     assert s["mean_reward_first"] == 1.0  # iterations 0, 1: only 1 is defined
     assert s["mean_reward_last"] == 38.5 and s["mean_episode_length_last"] == 385.0
     assert s["env_steps_per_s"] == 119.5
+
+
+def test_run_settings_and_timings_leave_the_outputs_byte_identical(
+        inputs: dict[str, Path], tmp_path: Path) -> None:
+    """Two runs that differ in checkpoint interval and thread count (and so in timings)
+    write the same policy.pt and config.yaml, byte for byte."""
+    for name, interval, nthread in (("a", 1, 1), ("b", 2, 2)):
+        data = profile("smoke")
+        data["pretrain"].update(iterations=3, checkpoint_interval=interval)
+        data["env"]["nthread"] = nthread
+        params = tmp_path / f"{name}.yaml"
+        params.write_text(yaml.safe_dump(data))
+        main(_args(inputs, tmp_path / name, params))
+    for output in ("policy.pt", "config.yaml"):
+        a, b = ((tmp_path / x / "out" / output).read_bytes() for x in "ab")
+        assert a == b, output
+    policy = ckpt_io.load_policy(tmp_path / "a/out/policy.pt")
+    assert not set(ckpt_io.TIMINGS) & {k for row in policy["history"] for k in row}
+    assert "checkpoint_interval" not in policy["meta"]["pretrain"]
+    assert "nthread" not in policy["meta"]["env"]
+    # the resumable checkpoint keeps the timings (a resumed summary covers every iteration)
+    kept = ckpt_io.load_policy(tmp_path / "a/ckpt/iter_3.pt")
+    assert all("env_steps_per_s" in row for row in kept["history"])
