@@ -36,12 +36,23 @@ def _profile(args: argparse.Namespace) -> int:
     return 0
 
 
+DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
+"""The default (cpu) profile as shipped with the package, for commands run outside a
+checkout (kept equal to ``profiles/cpu.yaml`` by a test)."""
+
+
 def _data_check(args: argparse.Namespace) -> int:
     from bmi.config import PrepareConfig, load_section
     from bmi.data.motion_file import check_files
     from bmi.data.prepare import checks_from
 
-    checks = checks_from(load_section(PrepareConfig, args.params, "prepare"))
+    params = args.params
+    if params is None:
+        params = Path("params.yaml")
+        if not params.is_file():
+            params = DEFAULT_PARAMS
+            print(f"no params.yaml here: using the default profile's thresholds ({params})")
+    checks = checks_from(load_section(PrepareConfig, params, "prepare"))
     paths = [Path(p) for p in args.paths]
     problems = check_files(paths, checks)
     for _, message in problems:
@@ -100,8 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     data_sub = data.add_subparsers(dest="data_command", required=True)
     check = data_sub.add_parser("check", help="check motion files in the dataset's format")
     check.add_argument("paths", nargs="+")
-    check.add_argument("--params", default="params.yaml",
-                       help="thresholds come from its prepare section")
+    check.add_argument("--params", default=None,
+                       help="thresholds come from its prepare section (default: ./params.yaml, "
+                            "else the packaged default profile)")
     check.set_defaults(func=_data_check)
     view = sub.add_parser("view", help="replay a dataset motion or a decoded latent sample")
     view_sub = view.add_subparsers(dest="what", required=True)

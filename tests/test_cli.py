@@ -53,3 +53,25 @@ def test_prepare_stage_on_a_bad_file_leaves_nothing(tmp_path: Path) -> None:
     assert proc.stderr == ("error: raw/motion_data_back.pt: base quaternion (columns 3:7) is "
                            "not unit length at trajectory 0, step 4: norm 0\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml", "raw"]
+
+
+def test_data_check_outside_a_checkout_uses_the_packaged_default(tmp_path: Path) -> None:
+    from bmi.cli import DEFAULT_PARAMS
+
+    assert DEFAULT_PARAMS.read_bytes() == (ROOT / "profiles/cpu.yaml").read_bytes()
+    raw = tmp_path / "mine"
+    write_synthetic_dataset(raw, trajectories=1, steps=60, seed=0)
+    bad = torch.load(raw / "motion_data_back.pt", weights_only=True)
+    bad[0, 4, 3:7] = 0.0
+    torch.save(bad, raw / "motion_data_bad.pt")
+    proc = _bmi(tmp_path, "data", "check", "mine/motion_data_run.pt", "mine/motion_data_bad.pt")
+    assert proc.returncode == 1, proc.stderr
+    assert proc.stdout.splitlines() == [
+        f"no params.yaml here: using the default profile's thresholds ({DEFAULT_PARAMS})",
+        "bad: mine/motion_data_bad.pt: base quaternion (columns 3:7) is not unit length at "
+        "trajectory 0, step 4: norm 0",
+        "1 of 2 motion files passed"]
+    # a params.yaml in the folder (or --params) is used instead, without the note
+    shutil.copyfile(ROOT / "profiles/smoke.yaml", tmp_path / "params.yaml")
+    proc = _bmi(tmp_path, "data", "check", "mine/motion_data_run.pt")
+    assert proc.returncode == 0 and proc.stdout == "1 of 1 motion files passed\n"

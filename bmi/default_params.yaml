@@ -1,0 +1,161 @@
+# Profile "cpu" (the default, copied to params.yaml): sized for a 2-core laptop CPU, the
+# whole DAG within an hour; shows the paper's trends, not its numbers.
+fetch:
+  dataset: fld_mit_humanoid     # or "synthetic": 13 small generated motions, no download
+  upstream_ref: main            # git ref of mit-biomimetics/fld; files are SHA-256 pinned
+  timeout_s: 60
+  synthetic:
+    trajectories: 2
+    steps: 120
+    seed: 0
+
+prepare:
+  motions: [run, jog, step_fast, jump, spinkick, back, side_left, jog_slow, side_right,
+            crossover, kick, stride, step]
+  extra_sources: []             # your own motions: - {name: my_walk, path: data/raw/extra/x.pt}
+  dt: 0.02                      # frame time of the motion files (s)
+  min_base_height: 0.2          # plausibility checks (m)
+  max_base_height: 1.5
+  quat_norm_tol: 0.001          # | |q| - 1 | allowed for quaternions and gravity vectors
+  std_eps: 1.0e-6               # added to the normalisation std (FLD)
+
+train_latent:
+  seed: 0
+  device: cpu
+  model:
+    window: 51                  # H
+    latent_channels: 8          # c
+    encoder_channels: [64, 64]
+    decoder_channels: [64, 64]
+    target_frame: 25            # the window frame that is the reference state: 50 is the last
+                                # (the paper's), the edge of the convolutions' context; 25,
+                                # the middle, is reconstructed best (bmi/latent/model.py)
+  horizon: 50                   # N, multi-step prediction length (the paper's): references
+                                # replay the latent dynamics for 20 s, and N = 10 held them
+                                # for 0.2 s only (their kick faded to 0.58x the data's by 20 s)
+  horizon_samples: 11           # windows per group in each loss: 0 and 10 of 1 .. N at random,
+                                # an unbiased estimate of the N + 1 window sum at N = 10's cost
+  decay: 1.0                    # alpha
+  learning_rate: 1.0e-3         # paper: 1e-4 over ~100k updates; this schedule makes 360
+  weight_decay: 5.0e-4
+  iterations: 90
+  epochs: 1
+  minibatches: 4
+  samples_per_iteration: 1024   # groups drawn per iteration (0 = all)
+  eval_stride: 40               # errors measured on every 40th group of every trajectory
+  fidelity:                     # decoded references measured after training (bmi/eval/fidelity.py);
+    episodes_per_motion: 8        # evaluate's episodes and length: the same references
+    episode_length_s: 20.0
+  variants:
+    fld: {beta: 0.0}
+    scae: {beta: 1.0}
+
+build_buffer:
+  stride: 1
+  batch_size: 1024
+  phase_figure_motions: [run, jog, step_fast, jump]
+
+env:
+  num_envs: 256
+  nthread: 0                    # physics threads; 0 = one per core
+  decimation: 4                 # physics steps (dt 0.005 s) per policy step: 50 Hz
+  episode_length_s: 20.0
+  action_scale: 0.5             # PD target = default pose + action_scale * action (legged_gym)
+  action_clip: 100.0            # actions are clipped to +-this (legged_gym's clip_actions)
+  only_positive_rewards: true   # total reward clipped at 0 per step (legged_gym, FLD)
+  observation:                  # paper appendix, observation table; noise in scaled units
+    lin_vel_scale: 2.0
+    ang_vel_scale: 0.25
+    joint_vel_scale: 0.05
+    lin_vel_noise: 0.2
+    ang_vel_noise: 0.05
+    gravity_noise: 0.05
+    joint_pos_noise: 0.01
+    joint_vel_noise: 0.075        # the paper's table prints 0.75, but FLD's and BMI's code apply
+                                  # legged_gym's 1.5 x 0.05 = 0.075, and the table's other four
+                                  # levels equal that code's; 0.75 (+-15 rad/s) drowns the signal
+    clip: 100.0
+  domain_rand:                  # FLD's MIT Humanoid settings
+    observation_noise: true
+    added_base_mass: [-1.0, 1.0]  # kg, uniform, drawn once per robot
+    push_interval_s: 15.0       # every robot's base gets a random xy velocity this often
+    max_push_vel: 0.5           # m/s
+  termination:
+    base_contact: true          # the torso touches anything
+    min_base_height: 0.3        # m
+    max_tilt: 1.0               # rad between the base z axis and the vertical
+    tracking:                   # the robot stopped following its reference (mjlab, ASAP)
+      enabled: true
+      gravity_z_error: 0.8      # |g_z - g_z ref| above this ends an episode (mjlab's)
+      height_error_start: 0.5   # m: |z - z ref| of base, feet or hands, loosest ...
+      height_error_end: 0.25    # ... and tightest (0.25 from the start stalls training)
+      curriculum_from: 0.3      # tighten while the mean episode length goes from 30 % ...
+      curriculum_to: 0.8        # ... to 80 % of its maximum
+      length_ema: 0.01          # weight of each finished episode in that mean
+  sampling:                     # which references new episodes get (bmi/env/sampling.py)
+    mode: adaptive              # failure-driven (motion, phase bin); uniform: the paper's
+    phase_bins: 4
+    failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
+    uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
+  adaptive_sigma:               # PBHC's adaptive tracking tolerance (off: the paper's sigmas)
+    enabled: false
+    ema: 0.001                  # per step
+  critic_target: false          # the decoded target state in the critic's observation
+  rewards:                      # paper appendix: weights and temperatures (sigma)
+    track_lin_vel: {weight: 1.0, params: {sigma: 0.2}}
+    track_ang_vel: {weight: 1.0, params: {sigma: 0.2}}
+    track_gravity: {weight: 1.0, params: {sigma: 1.0}}
+    track_joint_pos_leg: {weight: 1.0, params: {sigma: 1.0}}
+    track_joint_pos_arm: {weight: 1.0, params: {sigma: 1.0}}
+    action_rate: {weight: -0.01, params: {}}
+    joint_acc: {weight: -2.5e-7, params: {}}
+    torque: {weight: -1.0e-5, params: {}}
+
+pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
+  seed: 0
+  device: cpu
+  iterations: 600
+  num_steps_per_env: 24
+  checkpoint_interval: 25       # iterations between resumable checkpoints
+  policy:
+    actor_hidden_dims: [128, 128, 128]
+    critic_hidden_dims: [128, 128, 128]
+    activation: elu
+    init_noise_std: 1.0
+    obs_normalization: true
+  ppo:
+    learning_rate: 1.0e-3
+    schedule: adaptive
+    desired_kl: 0.01
+    num_learning_epochs: 5
+    num_mini_batches: 4
+    gamma: 0.99
+    lam: 0.95
+    clip_param: 0.2
+    entropy_coef: 0.01
+    value_loss_coef: 1.0
+    max_grad_norm: 1.0
+    use_clipped_value_loss: true
+
+finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
+  seed: 0
+  iterations: 100               # K outer iterations
+  ppo_iterations: 1             # M1 PPO iterations per outer iteration, filling D
+  decoder_epochs: 1             # M2 = decoder_epochs x decoder_minibatches decoder updates
+  decoder_minibatches: 2
+  decoder_learning_rate: 1.0e-5
+  beta: 200.0
+  decoder_stop_loss: 5.0        # the decoder freezes for good once its robot-state loss (the
+                                # first term of eq. 5, de-normalised units) falls below this:
+                                # BMI's official runner, on the same scale; 0 = never
+
+evaluate:                       # every motion, deterministic policy (bmi/eval/metrics.py)
+  seed: 0
+  episodes_per_motion: 8
+  episode_length_s: 20.0
+  added_base_mass: 5.0          # kg on the base: the robustness variant
+  observation_noise: false
+  kick_height: 0.10             # m: kicking foot's sole above this = kicking (steps stay below)
+  jump_height: 0.05             # m: both soles above this = airborne (step: 0 %, jump: 32 %)
+  saturation: 0.99              # |torque| >= this fraction of the limit = saturated
+  video: false                  # a GIF per motion per policy (needs EGL or OSMesa)
