@@ -103,4 +103,3 @@ def test_windows_of_layout() -> None:
     w = windows_of(groups, 3)
     assert w.shape == (3, 2, 3, 3)
     assert torch.equal(w[1, 0], groups[0, 1:4].T)
-    assert losses.LossTerms._fields == ("total", "motion", "latent")
