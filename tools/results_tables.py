@@ -65,7 +65,11 @@ def _csv(path: Path) -> list[dict[str, str]]:
 
 def _tsv_column(path: Path) -> list[float]:
     """The value column of a dvclive ``step<TAB>value`` file, one entry per step."""
-    return [float(r[path.stem]) for r in csv.DictReader(open(path), delimiter="\t")]
+    try:
+        with open(path, newline="") as f:
+            return [float(r[path.stem]) for r in csv.DictReader(f, delimiter="\t")]
+    except (OSError, KeyError, ValueError) as exc:
+        raise SystemExit(f"{path}: cannot read: {exc}") from None
 
 
 def latent_tables(artifacts: Path) -> str:
