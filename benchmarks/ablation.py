@@ -29,6 +29,7 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bmi.markdown import table
 from pipeline import evaluate, pretrain
 
 NORMAL_MOTIONS = ("run", "jog", "step_fast", "back", "side_left", "jog_slow", "side_right",
@@ -111,9 +112,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     """The results as a Markdown table."""
     def cell(v: Any) -> str:
         return "-" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
-    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    lines += ["| " + " | ".join(cell(r[c]) for c in COLUMNS) + " |" for r in rows]
-    return "\n".join(lines)
+    return table(COLUMNS, [[cell(r[c]) for c in COLUMNS] for r in rows])
 
 
 def run_lever(name: str, params: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
