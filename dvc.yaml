@@ -195,7 +195,7 @@ stages:
       - env.domain_rand
       - env.termination
       - env.sampling
-      - env.adaptive_sigma
+      - env.adaptive_tolerance
       - env.critic_target
       - env.rewards
       - pretrain.seed
@@ -256,7 +256,7 @@ stages:
       - env.domain_rand
       - env.termination
       - env.sampling
-      - env.adaptive_sigma
+      - env.adaptive_tolerance
       - env.critic_target
       - env.rewards
       - pretrain.seed
@@ -339,7 +339,7 @@ stages:
         - env.domain_rand
         - env.termination
         - env.sampling
-        - env.adaptive_sigma
+        - env.adaptive_tolerance
         - env.critic_target
         - env.rewards
         - pretrain.seed

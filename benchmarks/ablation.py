@@ -37,10 +37,10 @@ NORMAL_MOTIONS = ("run", "jog", "step_fast", "back", "side_left", "jog_slow", "s
 """The nine motions of issue 9's survival target."""
 
 FLD_REWARDS: dict[str, Any] = {
-    "track_lin_vel": {"weight": 1.0, "params": {"sigma": 0.2}},
-    "track_ang_vel": {"weight": 1.0, "params": {"sigma": 0.2}},
-    "track_gravity": {"weight": 1.0, "params": {"sigma": 1.0}},
-    **{f"track_joint_pos_{k}": {"weight": 1.0, "params": {"sigma": 1.0}}
+    "track_lin_vel": {"weight": 1.0, "params": {"tolerance": 5.0}},
+    "track_ang_vel": {"weight": 1.0, "params": {"tolerance": 5.0}},
+    "track_gravity": {"weight": 1.0, "params": {"tolerance": 1.0}},
+    **{f"track_joint_pos_{k}": {"weight": 1.0, "params": {"tolerance": 1.0}}
        for k in ("leg_l", "leg_r", "arm_l", "arm_r")},
     "action_rate": {"weight": -0.01, "params": {}},
     "joint_acc": {"weight": -2.5e-7, "params": {}},
@@ -55,7 +55,7 @@ LEVERS: dict[str, dict[str, Any]] = {
     "noise": _PREVIOUS | {"env.observation.joint_vel_noise": 0.075},
     "tracking": {"env.sampling.mode": "uniform"},
     "sampling": {},
-    "adaptive_sigma": {"env.adaptive_sigma.enabled": True},
+    "adaptive_tolerance": {"env.adaptive_tolerance.enabled": True},
     "fld_rewards": {"env.rewards": FLD_REWARDS},
     "critic_target": {"env.critic_target": True},
 }

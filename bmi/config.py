@@ -413,15 +413,15 @@ class SamplingConfig:
 
 
 @dataclass(frozen=True)
-class AdaptiveSigmaConfig:
-    """Adaptive tracking tolerance (KungfuBot/PBHC): each tracking term's sigma follows
+class AdaptiveToleranceConfig:
+    """Adaptive tracking tolerance (KungfuBot/PBHC): each tracking term's tolerance follows
     the EMA of its batch mean squared error and only ever tightens."""
 
     enabled: bool
     ema: float
 
     def __post_init__(self) -> None:
-        _require(0 < self.ema <= 1, "params key 'env.adaptive_sigma.ema' must be in (0, 1]")
+        _require(0 < self.ema <= 1, "params key 'env.adaptive_tolerance.ema' must be in (0, 1]")
 
 
 @dataclass(frozen=True)
@@ -439,7 +439,7 @@ class EnvConfig:
     domain_rand: DomainRandConfig
     termination: TerminationConfig
     sampling: SamplingConfig
-    adaptive_sigma: AdaptiveSigmaConfig
+    adaptive_tolerance: AdaptiveToleranceConfig
     critic_target: bool
     rewards: dict[str, RewardTermConfig]
 

@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> None:
                       end_on_tracking=False)
     alg = make_ppo(env, pre, "cpu")
     ckpt_io.restore(alg, policy_data, args.policy, optimizer=False, env=env)
-    env.sigmas.freeze()  # the trained sigmas and curriculum threshold, held fixed
+    env.tolerances.freeze()  # the trained tolerances and curriculum threshold, held fixed
     env.curriculum.freeze()
     policy = alg.get_policy().eval()
     nominal = run_episodes(env, policy, rows, labels, 0.0)

@@ -9,7 +9,7 @@ the decoder is frozen for the rest of the run, as BMI's official runner does (it
 the same mean over the batch of the squared error summed over the 27 de-normalised
 dimensions); the outer iteration at which it stopped goes into ``summary.json``. PPO keeps
 the pretraining hyperparameters and continues from its optimiser state (and the
-environment from its adaptive sigmas, curriculum and sampler). The first episodes get
+environment from its adaptive tolerances, curriculum and sampler). The first episodes get
 random time limits (``TrackingEnv.spread_time_outs``): a pretrained policy survives, so
 without them every surviving robot would time out on the same step and that burst would
 tighten the height curriculum far beyond what the policy sustains (measured: 0.44 m to

@@ -99,16 +99,18 @@ env:
     phase_bins: 4
     failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
     uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
-  adaptive_sigma:               # PBHC's adaptive tracking tolerance (off: the paper's sigmas)
+  adaptive_tolerance:           # PBHC's adaptive tracking tolerances (off: the rewards' fixed ones)
     enabled: false
     ema: 0.001                  # per step
   critic_target: false          # the decoded target state in the critic's observation
-  rewards:                      # paper appendix: weights and temperatures (sigma)
-    track_lin_vel: {weight: 1.0, params: {sigma: 0.2}}
-    track_ang_vel: {weight: 1.0, params: {sigma: 0.2}}
-    track_gravity: {weight: 1.0, params: {sigma: 1.0}}
-    track_joint_pos_leg: {weight: 1.0, params: {sigma: 1.0}}
-    track_joint_pos_arm: {weight: 1.0, params: {sigma: 1.0}}
+  rewards:                      # paper appendix: weights per second; tracking terms are
+                                # exp(-|error|^2 / tolerance), the paper's sigma = 1 / tolerance
+                                # (it multiplies the squared error: sigma 0.2 = tolerance 5.0)
+    track_lin_vel: {weight: 1.0, params: {tolerance: 5.0}}
+    track_ang_vel: {weight: 1.0, params: {tolerance: 5.0}}
+    track_gravity: {weight: 1.0, params: {tolerance: 1.0}}
+    track_joint_pos_leg: {weight: 1.0, params: {tolerance: 1.0}}
+    track_joint_pos_arm: {weight: 1.0, params: {tolerance: 1.0}}
     action_rate: {weight: -0.01, params: {}}
     joint_acc: {weight: -2.5e-7, params: {}}
     torque: {weight: -1.0e-5, params: {}}

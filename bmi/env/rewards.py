@@ -6,10 +6,12 @@ the policy step ``dt`` (legged_gym's convention, which FLD and BMI inherit: the 
 weights are per second) and sums the terms.
 ``TERMS`` is the registry the ``env.rewards`` params section names terms from.
 
-Tracking terms are ``exp(-sigma * |target - actual|^2)`` over one part of the 27-d latent
-state; the target is the decoded reference state (see ``bmi.env.references``). Their
-squared errors are functions of their own (``TRACKING_ERRORS``), so that an adaptive
-sigma (``bmi.env.adaptive_sigma``) can follow them.
+Tracking terms are ``exp(-|target - actual|^2 / tolerance)`` over one part of the 27-d
+latent state (the paper's ``exp(-sigma |.|^2)`` with ``sigma = 1 / tolerance``: its sigma
+multiplies, while legged_gym's and mjlab's divide, so the params name the divisor); the
+target is the decoded reference state (see ``bmi.env.references``). Their squared errors
+are functions of their own (``TRACKING_ERRORS``), so that an adaptive tolerance
+(``bmi.env.adaptive_tolerance``) can follow them.
 """
 
 from __future__ import annotations
@@ -108,53 +110,59 @@ TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
     "track_joint_pos_arm_l": joint_pos_arm_l_error,
     "track_joint_pos_arm_r": joint_pos_arm_r_error,
 }
-"""Tracking term name -> its squared error ``(N,)``; the term is ``exp(-sigma * error)``."""
+"""Tracking term name -> its squared error ``(N,)``; the term is ``exp(-error / tolerance)``."""
 
 
 # ---------------------------------------------------------------- tracking (r^T)
-def track_lin_vel(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * lin_vel_error(d))``."""
-    return torch.exp(-sigma * lin_vel_error(d))
+def gaussian(error: torch.Tensor, tolerance: float) -> torch.Tensor:
+    """``exp(-error / tolerance)`` for squared errors ``error``; computed as
+    ``exp(-(1 / tolerance) error)``, the paper's form with its ``sigma = 1 / tolerance``."""
+    return torch.exp(-(1.0 / tolerance) * error)
 
 
-def track_ang_vel(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * ang_vel_error(d))``."""
-    return torch.exp(-sigma * ang_vel_error(d))
+def track_lin_vel(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-lin_vel_error(d) / tolerance)``."""
+    return gaussian(lin_vel_error(d), tolerance)
 
 
-def track_gravity(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * gravity_error(d))``."""
-    return torch.exp(-sigma * gravity_error(d))
+def track_ang_vel(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-ang_vel_error(d) / tolerance)``."""
+    return gaussian(ang_vel_error(d), tolerance)
 
 
-def track_joint_pos_leg(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * joint_pos_leg_error(d))``."""
-    return torch.exp(-sigma * joint_pos_leg_error(d))
+def track_gravity(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-gravity_error(d) / tolerance)``."""
+    return gaussian(gravity_error(d), tolerance)
 
 
-def track_joint_pos_arm(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * joint_pos_arm_error(d))``."""
-    return torch.exp(-sigma * joint_pos_arm_error(d))
+def track_joint_pos_leg(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-joint_pos_leg_error(d) / tolerance)``."""
+    return gaussian(joint_pos_leg_error(d), tolerance)
 
 
-def track_joint_pos_leg_l(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * joint_pos_leg_l_error(d))``."""
-    return torch.exp(-sigma * joint_pos_leg_l_error(d))
+def track_joint_pos_arm(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-joint_pos_arm_error(d) / tolerance)``."""
+    return gaussian(joint_pos_arm_error(d), tolerance)
 
 
-def track_joint_pos_leg_r(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * joint_pos_leg_r_error(d))``."""
-    return torch.exp(-sigma * joint_pos_leg_r_error(d))
+def track_joint_pos_leg_l(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-joint_pos_leg_l_error(d) / tolerance)``."""
+    return gaussian(joint_pos_leg_l_error(d), tolerance)
 
 
-def track_joint_pos_arm_l(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * joint_pos_arm_l_error(d))``."""
-    return torch.exp(-sigma * joint_pos_arm_l_error(d))
+def track_joint_pos_leg_r(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-joint_pos_leg_r_error(d) / tolerance)``."""
+    return gaussian(joint_pos_leg_r_error(d), tolerance)
 
 
-def track_joint_pos_arm_r(d: StepData, sigma: float) -> torch.Tensor:
-    """``exp(-sigma * joint_pos_arm_r_error(d))``."""
-    return torch.exp(-sigma * joint_pos_arm_r_error(d))
+def track_joint_pos_arm_l(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-joint_pos_arm_l_error(d) / tolerance)``."""
+    return gaussian(joint_pos_arm_l_error(d), tolerance)
+
+
+def track_joint_pos_arm_r(d: StepData, tolerance: float) -> torch.Tensor:
+    """``exp(-joint_pos_arm_r_error(d) / tolerance)``."""
+    return gaussian(joint_pos_arm_r_error(d), tolerance)
 
 
 # ---------------------------------------------------------------- regularisation (r^R)
@@ -193,7 +201,7 @@ class RewardTerm:
 
     @property
     def tracking(self) -> bool:
-        """Whether this is a tracking term ``exp(-sigma * error)``."""
+        """Whether this is a tracking term ``exp(-error / tolerance)``."""
         return self.name in TRACKING_ERRORS
 
     def error(self, d: StepData) -> torch.Tensor:
@@ -216,5 +224,8 @@ def build_terms(config: Mapping[str, RewardTermConfig]) -> list[RewardTerm]:
         if sorted(cfg.params) != sorted(expected):
             raise BmiError(f"params key 'env.rewards.{name}.params' must have exactly "
                            f"{expected or 'no keys'}, got {sorted(cfg.params) or 'none'}")
+        if "tolerance" in cfg.params and not cfg.params["tolerance"] > 0:
+            raise BmiError(f"params key 'env.rewards.{name}.params.tolerance' must be > 0, "
+                           f"got {cfg.params['tolerance']}")
         terms.append(RewardTerm(name, fn, cfg.weight, dict(cfg.params)))
     return terms

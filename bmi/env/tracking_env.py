@@ -10,8 +10,8 @@ One policy step (``step``), in this order:
 4. the robot's 27-d latent state (base-frame velocities, projected gravity, joints);
 5. rewards against the current target, the decoded reference at the phase the policy
    observed (FLD's order); each term times its weight times ``dt``, summed, clipped at 0
-   when ``only_positive_rewards``; diverged robots get 0; adaptive sigmas follow the
-   step's tracking errors (``bmi.env.adaptive_sigma``);
+   when ``only_positive_rewards``; diverged robots get 0; adaptive tolerances follow the
+   step's tracking errors (``bmi.env.adaptive_tolerance``);
 6. terminations (``bmi.env.terminations``): falls (torso contact, base below
    ``min_base_height``, tilt above ``max_tilt``), tracking (gravity-z and body-height
    errors against the current target's pose, ``bmi.env.reference_bodies``), divergence;
@@ -43,12 +43,12 @@ from tensordict import TensorDict
 from bmi.config import EnvConfig
 from bmi.env import layout
 from bmi.env import terminations as T
-from bmi.env.adaptive_sigma import TrackingSigmas
+from bmi.env.adaptive_tolerance import TrackingTolerances
 from bmi.env.observations import ObservationData, noise_vector, observations
 from bmi.env.reference_bodies import ReferenceBodies
 from bmi.env.references import LatentReferences
 from bmi.env.reset import reference_state
-from bmi.env.rewards import StepData, build_terms
+from bmi.env.rewards import StepData, build_terms, gaussian
 from bmi.env.sampling import ReferenceSampler
 from bmi.env.state import robot_state
 from bmi.errors import BmiError
@@ -125,7 +125,7 @@ class TrackingEnv(VecEnv):
         self.num_envs = cfg.num_envs
         self.num_actions = model.nu
         self.terms = build_terms(cfg.rewards)
-        self.sigmas = TrackingSigmas(self.terms, cfg.adaptive_sigma)
+        self.tolerances = TrackingTolerances(self.terms, cfg.adaptive_tolerance)
         self.sim = simulator or MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation,
                                                    cfg.nthread)
         self._model = model
@@ -278,11 +278,12 @@ class TrackingEnv(VecEnv):
 
     def learning_state(self) -> dict[str, Any]:
         """What the environment learns during training (resumed with a checkpoint)."""
-        return {"sigmas": self.sigmas.state_dict(), "curriculum": self.curriculum.state_dict(),
+        return {"tolerances": self.tolerances.state_dict(),
+                "curriculum": self.curriculum.state_dict(),
                 "sampler": self.sampler.state_dict()}
 
     def load_learning_state(self, state: dict[str, Any]) -> None:
-        self.sigmas.load_state_dict(state["sigmas"])
+        self.tolerances.load_state_dict(state["tolerances"])
         self.curriculum.load_state_dict(state["curriculum"])
         self.sampler.load_state_dict(state["sampler"])
 
@@ -336,11 +337,11 @@ class TrackingEnv(VecEnv):
         """Every term times ``dt`` (0 for diverged robots), summed; episode sums kept."""
         reward = torch.zeros(self.num_envs)
         terms = torch.empty(self.num_envs, len(self.terms))
-        sigma, errors = self.sigmas.sigma, {}
+        tolerance, errors = self.tolerances.tolerance, {}
         for k, term in enumerate(self.terms):
             if term.tracking:
                 errors[term.name] = term.error(step)
-                value = term.weight * torch.exp(-sigma[term.name] * errors[term.name])
+                value = term.weight * gaussian(errors[term.name], tolerance[term.name])
             else:
                 value = term(step)
             value = torch.nan_to_num(value, nan=0.0, posinf=0.0, neginf=0.0) * self.dt
@@ -349,7 +350,7 @@ class TrackingEnv(VecEnv):
             terms[:, k] = value
             reward += value
         self.last_terms = terms
-        self.sigmas.update(errors, ~diverged)
+        self.tolerances.update(errors, ~diverged)
         if self.cfg.only_positive_rewards:
             reward = reward.clamp_min(0.0)
         return reward
@@ -418,4 +419,4 @@ class TrackingEnv(VecEnv):
         self.sampler.record(self.cell[done_ids], terminated[done_ids])
         log["Curriculum/height_error"] = self.curriculum.threshold
         log["Curriculum/mean_length"] = self.curriculum.mean_length
-        return log | self.sigmas.log() | self.sampler.motion_log()
+        return log | self.tolerances.log() | self.sampler.motion_log()

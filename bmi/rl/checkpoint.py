@@ -3,7 +3,7 @@
 A checkpoint holds rsl-rl's actor and critic state (the observation normalisers are
 inside them), the optimiser state, the iteration count, the per-iteration metrics so
 far, what the environment learned alongside (``TrackingEnv.learning_state``: adaptive
-sigmas, the termination curriculum, the sampler's failure rates), and a fingerprint of
+tolerances, the termination curriculum, the sampler's failure rates), and a fingerprint of
 everything the run depends on except its length. It is written atomically and read with
 ``weights_only=True``.
 

@@ -42,24 +42,34 @@ def _step(**kw: torch.Tensor) -> rewards.StepData:
 
 
 def test_tracking_terms_hand_computed() -> None:
+    # a moving, tilted robot against a different target: each term reads its own slice of
+    # both, so a term that read another slice (or the robot's zeros) would differ
     state = torch.zeros(2, 27)
     target = torch.zeros(2, 27)
-    target[0, 0:3] = torch.tensor([1.0, 2.0, 0.0])  # |dv|^2 = 5
-    target[0, 3:6] = torch.tensor([0.0, 0.0, 3.0])  # |dw|^2 = 9
-    state[0, 6:9] = torch.tensor([0.0, 0.0, -1.0])
-    target[0, 6:9] = torch.tensor([0.6, 0.0, -0.8])  # |dg|^2 = 0.36 + 0.04 = 0.4
-    target[0, 9] = 0.5  # left hip yaw (leg): 0.25
-    target[0, 9 + 12] = 2.0  # left shoulder abad (arm, joint 12): 4
+    state[0, 0:3] = torch.tensor([0.5, -1.0, 0.2])
+    target[0, 0:3] = torch.tensor([1.5, 1.0, 0.2])  # |dv|^2 = 1 + 4 = 5
+    state[0, 3:6] = torch.tensor([0.3, 0.0, -1.0])
+    target[0, 3:6] = torch.tensor([0.3, 0.0, 2.0])  # |dw|^2 = 9
+    state[0, 6:9] = torch.tensor([0.0, 0.6, -0.8])
+    target[0, 6:9] = torch.tensor([0.6, 0.0, -0.8])  # |dg|^2 = 0.36 + 0.36 = 0.72
+    state[0, 9:27] = 0.1 * torch.arange(18.0)
+    target[0, 9:27] = state[0, 9:27]
+    target[0, 9] += 0.5  # left hip yaw (leg): 0.25
+    target[0, 9 + 12] -= 2.0  # left shoulder abad (arm, joint 12): 4
+    state[1], target[1] = state[0], state[0]  # robot 1 tracks its target exactly
     d = _step(state=state, target=target)
-    assert rewards.track_lin_vel(d, sigma=0.2)[0].item() == pytest.approx(math.exp(-1.0))
-    assert rewards.track_ang_vel(d, sigma=0.2)[0].item() == pytest.approx(math.exp(-1.8))
-    assert rewards.track_gravity(d, sigma=1.0)[0].item() == pytest.approx(math.exp(-0.4))
-    assert rewards.track_joint_pos_leg(d, sigma=1.0)[0].item() == pytest.approx(
+    assert rewards.track_lin_vel(d, tolerance=5.0)[0].item() == pytest.approx(math.exp(-1.0))
+    assert rewards.track_ang_vel(d, tolerance=5.0)[0].item() == pytest.approx(math.exp(-1.8))
+    assert rewards.track_gravity(d, tolerance=2.0)[0].item() == pytest.approx(math.exp(-0.36))
+    assert rewards.track_joint_pos_leg(d, tolerance=1.0)[0].item() == pytest.approx(
         math.exp(-0.25))
-    assert rewards.track_joint_pos_arm(d, sigma=2.0)[0].item() == pytest.approx(math.exp(-8))
+    assert rewards.track_joint_pos_arm(d, tolerance=0.5)[0].item() == pytest.approx(
+        math.exp(-8))
     for fn in (rewards.track_lin_vel, rewards.track_ang_vel, rewards.track_gravity,
                rewards.track_joint_pos_leg, rewards.track_joint_pos_arm):
-        assert fn(d, sigma=1.0)[1].item() == 1.0  # perfect tracking
+        assert fn(d, tolerance=1.0)[1].item() == 1.0  # perfect tracking
+    # a larger tolerance forgives more: the term rises towards 1
+    assert rewards.track_lin_vel(d, tolerance=50.0)[0] > rewards.track_lin_vel(d, tolerance=5.0)[0]
 
 
 def test_regularisation_terms_hand_computed() -> None:
@@ -79,7 +89,7 @@ def test_regularisation_terms_hand_computed() -> None:
 
 def test_configured_terms_apply_weights() -> None:
     terms = rewards.build_terms({"torque": RewardTermConfig(-1e-5, {}),
-                                 "track_lin_vel": RewardTermConfig(2.0, {"sigma": 0.2})})
+                                 "track_lin_vel": RewardTermConfig(2.0, {"tolerance": 5.0})})
     torque = torch.zeros(2, 18)
     torque[0, 0] = 10.0
     d = _step(torque=torque)
@@ -91,10 +101,12 @@ def test_configured_terms_apply_weights() -> None:
 def test_unknown_term_or_parameter_is_an_error() -> None:
     with pytest.raises(BmiError, match="unknown reward term 'feet_air_time'.*track_lin_vel"):
         rewards.build_terms({"feet_air_time": RewardTermConfig(1.0, {})})
-    with pytest.raises(BmiError, match=r"env.rewards.track_gravity.params.*\['sigma'\]"):
+    with pytest.raises(BmiError, match=r"env.rewards.track_gravity.params.*\['tolerance'\]"):
         rewards.build_terms({"track_gravity": RewardTermConfig(1.0, {"temperature": 1.0})})
+    with pytest.raises(BmiError, match="'env.rewards.track_gravity.params.tolerance' must be > 0"):
+        rewards.build_terms({"track_gravity": RewardTermConfig(1.0, {"tolerance": 0.0})})
     with pytest.raises(BmiError, match="env.rewards.torque.params"):
-        rewards.build_terms({"torque": RewardTermConfig(1.0, {"sigma": 1.0})})
+        rewards.build_terms({"torque": RewardTermConfig(1.0, {"tolerance": 1.0})})
 
 
 def test_rotations_match_mujoco() -> None:
@@ -144,8 +156,8 @@ def test_tracking_terms_read_their_own_slice_of_both_sides() -> None:
     for name, err in expected.items():
         got = rewards.TRACKING_ERRORS[name](d)
         torch.testing.assert_close(got, torch.tensor([err, 4 * err]), rtol=1e-5, atol=1e-6)
-        value = rewards.TERMS[name](d, sigma=0.7)
-        torch.testing.assert_close(value, torch.exp(-0.7 * torch.tensor([err, 4 * err])),
+        value = rewards.TERMS[name](d, tolerance=0.7)
+        torch.testing.assert_close(value, torch.exp(-torch.tensor([err, 4 * err]) / 0.7),
                                    rtol=1e-5, atol=1e-6)
     # FLD's four joint terms split the paper's two
     leg = expected["track_joint_pos_leg_l"] + expected["track_joint_pos_leg_r"]

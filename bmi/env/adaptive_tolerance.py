@@ -1,7 +1,9 @@
-"""Tracking sigmas: the paper's fixed ones, or adaptive tolerances (KungfuBot/PBHC).
+"""Tracking tolerances: the paper's fixed ones, or adaptive ones (KungfuBot/PBHC).
 
-A tracking term is ``exp(-sigma * e)`` with ``e`` its squared error; ``1 / sigma`` is its
-tolerance. With ``env.adaptive_sigma.enabled`` each term's tolerance follows the batch:
+A tracking term is ``exp(-e / tolerance)`` with ``e`` its squared error (the paper writes
+``exp(-sigma e)``: ``sigma = 1 / tolerance``; legged_gym's and mjlab's sigma or std divide,
+as the tolerance does). With ``env.adaptive_tolerance.enabled`` each term's tolerance
+follows the batch:
 
     ema <- (1 - alpha) ema + alpha mean(e)     (once per step, over the valid robots)
     tolerance <- min(tolerance, ema)           (it only ever tightens)
@@ -15,22 +17,18 @@ from __future__ import annotations
 
 import torch
 
-from bmi.config import AdaptiveSigmaConfig
+from bmi.config import AdaptiveToleranceConfig
 from bmi.env.rewards import RewardTerm
 
 
-class TrackingSigmas:
-    """The current sigma of every tracking term (``sigma[name]``)."""
+class TrackingTolerances:
+    """The current tolerance of every tracking term (``tolerance[name]``, squared-error units)."""
 
-    def __init__(self, terms: list[RewardTerm], cfg: AdaptiveSigmaConfig) -> None:
+    def __init__(self, terms: list[RewardTerm], cfg: AdaptiveToleranceConfig) -> None:
         self.adaptive = cfg.enabled
         self.alpha = cfg.ema
-        self.tolerance = {t.name: 1.0 / float(t.params["sigma"]) for t in terms if t.tracking}
+        self.tolerance = {t.name: float(t.params["tolerance"]) for t in terms if t.tracking}
         self.ema = dict(self.tolerance)
-
-    @property
-    def sigma(self) -> dict[str, float]:
-        return {name: 1.0 / tol for name, tol in self.tolerance.items()}
 
     def update(self, errors: dict[str, torch.Tensor], valid: torch.Tensor) -> None:
         """One step's squared errors ``(N,)`` per term; ``valid`` ``(N,)`` bool."""
@@ -46,7 +44,7 @@ class TrackingSigmas:
         self.adaptive = False
 
     def log(self) -> dict[str, float]:
-        return {f"Sigma/{name}": s for name, s in self.sigma.items()}
+        return {f"Tolerance/{name}": tol for name, tol in self.tolerance.items()}
 
     def state_dict(self) -> dict[str, dict[str, float]]:
         return {"tolerance": dict(self.tolerance), "ema": dict(self.ema)}

@@ -8,8 +8,8 @@ import math
 import pytest
 import torch
 
-from bmi.config import AdaptiveSigmaConfig, RewardTermConfig
-from bmi.env.adaptive_sigma import TrackingSigmas
+from bmi.config import AdaptiveToleranceConfig, RewardTermConfig
+from bmi.env.adaptive_tolerance import TrackingTolerances
 from bmi.env.rewards import build_terms
 from bmi.env.tracking_env import TrackingEnv
 from bmi.latent.buffer import LatentBuffer
@@ -17,23 +17,22 @@ from bmi.latent.checkpoint import LatentCheckpoint
 from tests.env.conftest import env_config
 
 
-def _sigmas(enabled: bool = True, ema: float = 0.5) -> TrackingSigmas:
-    terms = build_terms({"track_lin_vel": RewardTermConfig(1.0, {"sigma": 0.2}),
-                         "track_gravity": RewardTermConfig(1.0, {"sigma": 1.0}),
+def _tolerances(enabled: bool = True, ema: float = 0.5) -> TrackingTolerances:
+    terms = build_terms({"track_lin_vel": RewardTermConfig(1.0, {"tolerance": 5.0}),
+                         "track_gravity": RewardTermConfig(1.0, {"tolerance": 1.0}),
                          "torque": RewardTermConfig(-1e-5, {})})
-    return TrackingSigmas(terms, AdaptiveSigmaConfig(enabled, ema))
+    return TrackingTolerances(terms, AdaptiveToleranceConfig(enabled, ema))
 
 
 def test_update_by_hand_and_never_loosens() -> None:
-    s = _sigmas()
-    assert s.sigma == {"track_lin_vel": 0.2, "track_gravity": 1.0}  # tracking terms only
+    s = _tolerances()
+    assert s.tolerance == {"track_lin_vel": 5.0, "track_gravity": 1.0}  # tracking terms only
     valid = torch.tensor([True, True, False])
     # lin vel: batch mean over the valid robots (1 + 3) / 2 = 2; tolerance 5 -> ema 3.5
     # gravity: mean 0.5; tolerance 1 -> ema 0.75
     s.update({"track_lin_vel": torch.tensor([1.0, 3.0, 100.0]),
               "track_gravity": torch.tensor([0.5, 0.5, 100.0])}, valid)
     assert s.tolerance == pytest.approx({"track_lin_vel": 3.5, "track_gravity": 0.75})
-    assert s.sigma["track_lin_vel"] == pytest.approx(1 / 3.5)
     # errors grow: the EMAs rise (3.5 -> 6.75, 0.75 -> 2.375) but the tolerances stay
     s.update({"track_lin_vel": torch.tensor([10.0, 10.0, 0.0]),
               "track_gravity": torch.tensor([4.0, 4.0, 0.0])}, valid)
@@ -42,39 +41,40 @@ def test_update_by_hand_and_never_loosens() -> None:
     s.update({"track_lin_vel": torch.tensor([0.0, 0.0, 0.0]),
               "track_gravity": torch.tensor([0.0, 0.0, 0.0])}, valid)
     assert s.tolerance == pytest.approx({"track_lin_vel": 3.375, "track_gravity": 0.75})
-    assert s.log()["Sigma/track_lin_vel"] == pytest.approx(1 / 3.375)
+    assert s.log()["Tolerance/track_lin_vel"] == pytest.approx(3.375)
 
 
 def test_fixed_when_disabled_or_frozen() -> None:
-    off = _sigmas(enabled=False)
+    off = _tolerances(enabled=False)
     off.update({"track_lin_vel": torch.zeros(2), "track_gravity": torch.zeros(2)},
                torch.ones(2, dtype=torch.bool))
-    assert off.sigma == {"track_lin_vel": 0.2, "track_gravity": 1.0}
-    on = _sigmas()
+    assert off.tolerance == {"track_lin_vel": 5.0, "track_gravity": 1.0}
+    on = _tolerances()
     on.freeze()
     on.update({"track_lin_vel": torch.zeros(2), "track_gravity": torch.zeros(2)},
               torch.ones(2, dtype=torch.bool))
-    assert on.sigma == {"track_lin_vel": 0.2, "track_gravity": 1.0}
-    restored = _sigmas()
+    assert on.tolerance == {"track_lin_vel": 5.0, "track_gravity": 1.0}
+    restored = _tolerances()
     restored.load_state_dict({"tolerance": {"track_lin_vel": 2.0, "track_gravity": 0.5},
                               "ema": {"track_lin_vel": 2.5, "track_gravity": 0.5}})
-    assert restored.sigma == {"track_lin_vel": 0.5, "track_gravity": 2.0}
+    assert restored.tolerance == {"track_lin_vel": 2.0, "track_gravity": 0.5}
+    assert restored.ema == {"track_lin_vel": 2.5, "track_gravity": 0.5}
     with pytest.raises(ValueError, match="do not match"):
         restored.load_state_dict({"tolerance": {"track_lin_vel": 2.0},
                                   "ema": {"track_lin_vel": 2.0}})
 
 
-def test_the_environment_rewards_with_the_current_sigma(ckpt: LatentCheckpoint,
+def test_the_environment_rewards_with_the_current_tolerance(ckpt: LatentCheckpoint,
                                                         buffer: LatentBuffer) -> None:
     cfg = env_config(num_envs=4)
-    cfg = dataclasses.replace(cfg, adaptive_sigma=AdaptiveSigmaConfig(True, 0.3))
+    cfg = dataclasses.replace(cfg, adaptive_tolerance=AdaptiveToleranceConfig(True, 0.3))
     env = TrackingEnv(cfg, ckpt, buffer, seed=0)
-    before = dict(env.sigmas.tolerance)
+    before = dict(env.tolerances.tolerance)
     env.step(torch.zeros(4, 18))
-    after = dict(env.sigmas.tolerance)
-    assert all(after[k] < before[k] for k in before)  # errors are well below 1/sigma
+    after = dict(env.tolerances.tolerance)
+    assert all(after[k] < before[k] for k in before)  # errors are well below the tolerances
     k = [t.name for t in env.terms].index("track_lin_vel")
-    # the next step's term uses the new sigma: exp(-e / tolerance) * weight * dt
+    # the next step's term uses the new tolerance: exp(-e / tolerance) * weight * dt
     target = env.target.clone()
     env.step(torch.zeros(4, 18))
     e = (env.state[:, :3] - target[:, :3]).square().sum(-1)
