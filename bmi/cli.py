@@ -2,6 +2,7 @@
 
     bmi profile list
     bmi profile apply NAME        # profiles/NAME.yaml -> params.yaml (validated first)
+    bmi profile describe          # every params key: its bounds and one-line description
     bmi data check PATH...        # the checks prepare runs, on any motion files
     bmi view motion NAME          # replay a dataset motion (viewer, or GIF + PNG headless)
     bmi view latent --motion NAME # replay a decoded latent sample of that motion
@@ -21,6 +22,14 @@ def _profile(args: argparse.Namespace) -> int:
     from bmi.config import read_params, validate_params
 
     folder = Path(args.profiles)
+    if args.action == "describe":
+        from bmi.config import describe
+
+        rows = describe()
+        width = max(len(key) for key, _, _ in rows)
+        for key, bounds, doc in rows:
+            print(f"{key:{width}s}  {doc}" + (f" [{bounds}]" if bounds else ""))
+        return 0
     if args.action == "list":
         for path in sorted(folder.glob("*.yaml")):
             first = path.read_text().splitlines()[0].lstrip("# ")
@@ -101,8 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bmi", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
-    prof = sub.add_parser("profile", help="list or apply parameter profiles")
-    prof.add_argument("action", choices=["list", "apply"])
+    prof = sub.add_parser("profile", help="list, apply or describe parameter profiles")
+    prof.add_argument("action", choices=["list", "apply", "describe"])
     prof.add_argument("name", nargs="?")
     prof.add_argument("--profiles", default="profiles")
     prof.add_argument("--params", default="params.yaml")

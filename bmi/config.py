@@ -1,8 +1,12 @@
 """Typed, frozen configuration: one dataclass per ``params.yaml`` section.
 
-Fields carry no defaults: ``params.yaml`` is the only place a value lives. Loading
-rejects unknown keys, missing keys and values of the wrong type, naming the full key
-(``train_latent.learning_rate``). Range checks live in each class's ``__post_init__``.
+Fields carry no defaults: ``params.yaml`` is the only place a value lives. Each field is
+declared with :func:`param`: a one-line description and its bounds, in the field's
+metadata. Loading rejects unknown keys, missing keys, values of the wrong type and values
+out of bounds, naming the full key path (``train_latent.variants.scae.beta``) and the
+field's description; ``describe()`` lists every key with both (``bmi profile describe``),
+the reference the params files' comments follow. Rules between fields live in each
+class's ``_check``.
 """
 
 from __future__ import annotations
@@ -77,8 +81,8 @@ def _build(cls: type[T], data: dict[str, Any], prefix: str) -> T:
     kwargs = {n: _convert(data[n], hints[n], _join(prefix, n)) for n in names}
     try:
         return cls(**kwargs)
-    except ValueError as exc:  # raised by __post_init__ range checks
-        raise BmiError(str(exc)) from None
+    except Invalid as exc:  # raised by the bounds and rules of __post_init__
+        raise BmiError(f"params key '{_join(prefix, exc.field)}' {exc.text}") from None
 
 
 def _join(prefix: str, name: str) -> str:
@@ -136,438 +140,390 @@ def result_dict(section: str, config: Any) -> dict[str, Any]:
     return {k: v for k, v in to_dict(config).items() if k not in skip}
 
 
-def _require(ok: bool, message: str) -> None:
+# --------------------------------------------------------------------------- fields
+class Invalid(ValueError):
+    """A config value out of its bounds: ``field`` (relative to its class) and what is wrong."""
+
+    def __init__(self, field: str, text: str) -> None:
+        super().__init__(f"'{field}' {text}")
+        self.field, self.text = field, text
+
+
+def param(doc: str, *, gt: float | None = None, ge: float | None = None,
+          lt: float | None = None, le: float | None = None, odd: bool = False,
+          min_items: int | None = None) -> Any:
+    """A config field: its one-line description and bounds (numbers, or each item of a list;
+    ``min_items`` for lists and mappings). No default: params.yaml holds every value."""
+    return dataclasses.field(metadata={"doc": doc, "gt": gt, "ge": ge, "lt": lt, "le": le,
+                                       "odd": odd, "min_items": min_items})
+
+
+def bounds_text(meta: typing.Mapping[str, Any]) -> str:
+    """``meta``'s bounds in words (``in (0, 1]``, ``>= 1``), or ``""``."""
+    low = (f"({meta['gt']:g}" if meta["gt"] is not None
+           else f"[{meta['ge']:g}" if meta["ge"] is not None else None)
+    high = (f"{meta['lt']:g})" if meta["lt"] is not None
+            else f"{meta['le']:g}]" if meta["le"] is not None else None)
+    parts = []
+    if low and high:
+        parts.append(f"in {low}, {high}")
+    elif low:
+        parts.append(("> " if low[0] == "(" else ">= ") + low[1:])
+    elif high:
+        parts.append(("< " if high[-1] == ")" else "<= ") + high[:-1])
+    if meta["odd"]:
+        parts.append("odd")
+    return " and ".join(parts)
+
+
+def _items_text(meta: typing.Mapping[str, Any]) -> str:
+    n = meta["min_items"]
+    return f"at least {n} item{'s' if n > 1 else ''}" if n else ""
+
+
+def _in_bounds(x: float, meta: typing.Mapping[str, Any]) -> bool:
+    return ((meta["gt"] is None or x > meta["gt"]) and (meta["ge"] is None or x >= meta["ge"])
+            and (meta["lt"] is None or x < meta["lt"]) and (meta["le"] is None or x <= meta["le"])
+            and (not meta["odd"] or x % 2 == 1))
+
+
+class Checked:
+    """Base of every config class: checks each field against its :func:`param` bounds,
+    then the class's own rules between fields (``_check``)."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            meta, value = f.metadata, getattr(self, f.name)
+            if "doc" not in meta:
+                raise TypeError(f"{type(self).__name__}.{f.name} is not declared with param()")
+            if isinstance(value, tuple | types.MappingProxyType | dict):
+                if meta["min_items"] and len(value) < meta["min_items"]:
+                    raise Invalid(f.name, f"must have {_items_text(meta)} ({meta['doc']})")
+                items = value if isinstance(value, tuple) else ()
+            else:
+                items = (value,)
+            for x in items:
+                if isinstance(x, int | float) and not isinstance(x, bool) \
+                        and not _in_bounds(x, meta):
+                    raise Invalid(f.name, f"must be {bounds_text(meta)}, got {x!r} "
+                                          f"({meta['doc']})")
+        self._check()
+
+    def _check(self) -> None:
+        """Rules between fields; raise :class:`Invalid` naming the field."""
+
+
+def _require(ok: bool, field: str, text: str) -> None:
     if not ok:
-        raise ValueError(message)
+        raise Invalid(field, text)
 
 
 # --------------------------------------------------------------------------- sections
 @dataclass(frozen=True)
-class SyntheticConfig:
+class SyntheticConfig(Checked):
     """Small generated motions in the dataset's format (the ``smoke`` profile)."""
 
-    trajectories: int
-    steps: int
-    seed: int
-
-    def __post_init__(self) -> None:
-        _require(self.trajectories >= 1, "params key 'fetch.synthetic.trajectories' must be >= 1")
-        _require(self.steps >= 2, "params key 'fetch.synthetic.steps' must be >= 2")
+    trajectories: int = param("generated trajectories per motion", ge=1)
+    steps: int = param("frames per generated trajectory", ge=2)
+    seed: int = param("seed of the generated motions")
 
 
 @dataclass(frozen=True)
-class FetchConfig:
+class FetchConfig(Checked):
     """Section ``fetch``: where the 13 motion files come from."""
 
-    dataset: Literal["fld_mit_humanoid", "synthetic"]
-    upstream_ref: str
-    timeout_s: float
-    synthetic: SyntheticConfig
-
-    def __post_init__(self) -> None:
-        _require(self.timeout_s > 0, "params key 'fetch.timeout_s' must be > 0")
+    dataset: Literal["fld_mit_humanoid", "synthetic"] = param(
+        "FLD's MIT Humanoid motions, or small generated ones (no download)")
+    upstream_ref: str = param("git ref of mit-biomimetics/fld; the files are SHA-256 pinned")
+    timeout_s: float = param("download timeout per file (s)", gt=0)
+    synthetic: SyntheticConfig = param("the generated motions")
 
 
 @dataclass(frozen=True)
-class SourceConfig:
+class SourceConfig(Checked):
     """A user motion file in the dataset's format, added to the prepared dataset."""
 
-    name: str
-    path: str
+    name: str = param("the motion's name in every later stage")
+    path: str = param("the file, [trajectories, steps, 52] in the dataset's format")
 
 
 @dataclass(frozen=True)
-class PrepareConfig:
+class PrepareConfig(Checked):
     """Section ``prepare``: conversion, checks and normalisation of the motions."""
 
-    motions: list[str]
-    extra_sources: list[SourceConfig]
-    dt: float
-    min_base_height: float
-    max_base_height: float
-    quat_norm_tol: float
-    std_eps: float
+    motions: list[str] = param("the dataset's motions to prepare")
+    extra_sources: list[SourceConfig] = param("your own motion files beside the dataset's")
+    dt: float = param("frame time of the motion files (s)", gt=0)
+    min_base_height: float = param("lowest plausible base height (m)")
+    max_base_height: float = param("highest plausible base height (m)")
+    quat_norm_tol: float = param("| |q| - 1 | allowed for quaternions and gravity vectors",
+                                 gt=0)
+    std_eps: float = param("added to the normalisation std (FLD)", gt=0)
 
-    def __post_init__(self) -> None:
-        _require(len(self.motions) + len(self.extra_sources) >= 1,
-                 "params key 'prepare.motions' must name at least one motion")
+    def _check(self) -> None:
+        _require(len(self.motions) + len(self.extra_sources) >= 1, "motions",
+                 "must name at least one motion")
         names = [*self.motions, *(s.name for s in self.extra_sources)]
-        _require(len(set(names)) == len(names), "params key 'prepare.motions': duplicate names")
-        _require(self.dt > 0, "params key 'prepare.dt' must be > 0")
-        _require(self.min_base_height < self.max_base_height,
-                 "params key 'prepare.min_base_height' must be < 'prepare.max_base_height'")
-        _require(self.quat_norm_tol > 0, "params key 'prepare.quat_norm_tol' must be > 0")
-        _require(self.std_eps > 0, "params key 'prepare.std_eps' must be > 0")
+        _require(len(set(names)) == len(names), "motions", "has duplicate names")
+        _require(self.min_base_height < self.max_base_height, "min_base_height",
+                 "must be < 'max_base_height'")
 
 
 @dataclass(frozen=True)
-class LatentModelConfig:
+class LatentModelConfig(Checked):
     """The periodic autoencoder's shape (paper appendix, architecture table)."""
 
-    window: int
-    latent_channels: int
-    encoder_channels: list[int]
-    decoder_channels: list[int]
-    target_frame: int
+    window: int = param("H, frames per window", ge=3, odd=True)
+    latent_channels: int = param("c, latent channels (one phase each)", ge=1)
+    encoder_channels: list[int] = param("encoder convolution widths", ge=1, min_items=1)
+    decoder_channels: list[int] = param("decoder convolution widths", ge=1, min_items=1)
+    target_frame: int = param("the window frame that is the reference state", ge=0)
 
-    def __post_init__(self) -> None:
-        _require(self.window >= 3 and self.window % 2 == 1,
-                 "params key 'train_latent.model.window' must be odd and >= 3")
-        _require(0 <= self.target_frame < self.window,
-                 "params key 'train_latent.model.target_frame' must be in [0, window)")
-        _require(self.latent_channels >= 1,
-                 "params key 'train_latent.model.latent_channels' must be >= 1")
-        _require(len(self.encoder_channels) >= 1 and min(self.encoder_channels) >= 1,
-                 "params key 'train_latent.model.encoder_channels' must be positive sizes")
-        _require(len(self.decoder_channels) >= 1 and min(self.decoder_channels) >= 1,
-                 "params key 'train_latent.model.decoder_channels' must be positive sizes")
+    def _check(self) -> None:
+        _require(self.target_frame < self.window, "target_frame", "must be in [0, window)")
 
 
 @dataclass(frozen=True)
-class VariantConfig:
+class VariantConfig(Checked):
     """One latent-model variant: ``fld`` (beta = 0) or ``scae`` (beta > 0)."""
 
-    beta: float
-
-    def __post_init__(self) -> None:
-        _require(self.beta >= 0, "params key 'train_latent.variants.*.beta' must be >= 0")
+    beta: float = param("weight of the state-consistency loss (0: FLD)", ge=0)
 
 
 @dataclass(frozen=True)
-class FidelityConfig:
+class FidelityConfig(Checked):
     """The decoded references ``train_latent`` measures: episodes per motion and length.
 
     With ``evaluate``'s values (and ``build_buffer.stride`` 1) they are exactly the
     references the evaluation episodes track.
     """
 
-    episodes_per_motion: int
-    episode_length_s: float
-
-    def __post_init__(self) -> None:
-        _require(self.episodes_per_motion >= 1,
-                 "params key 'train_latent.fidelity.episodes_per_motion' must be >= 1")
-        _require(self.episode_length_s > 0,
-                 "params key 'train_latent.fidelity.episode_length_s' must be > 0")
+    episodes_per_motion: int = param("decoded references measured per motion", ge=1)
+    episode_length_s: float = param("length of each decoded reference (s)", gt=0)
 
 
 @dataclass(frozen=True)
-class TrainLatentConfig:
+class TrainLatentConfig(Checked):
     """Section ``train_latent``: model, multi-step loss, optimiser and schedule."""
 
-    seed: int
-    device: str
-    model: LatentModelConfig
-    horizon: int
-    horizon_samples: int
-    decay: float
-    learning_rate: float
-    weight_decay: float
-    iterations: int
-    epochs: int
-    minibatches: int
-    samples_per_iteration: int
-    eval_stride: int
-    fidelity: FidelityConfig
-    variants: dict[str, VariantConfig]
-
-    def __post_init__(self) -> None:
-        _require(self.horizon >= 0, "params key 'train_latent.horizon' must be >= 0")
-        _require(self.horizon_samples >= 0,
-                 "params key 'train_latent.horizon_samples' must be >= 0 (0 = all windows)")
-        _require(0 < self.decay <= 1, "params key 'train_latent.decay' must be in (0, 1]")
-        _require(self.learning_rate > 0, "params key 'train_latent.learning_rate' must be > 0")
-        _require(self.weight_decay >= 0, "params key 'train_latent.weight_decay' must be >= 0")
-        _require(self.iterations >= 1, "params key 'train_latent.iterations' must be >= 1")
-        _require(self.epochs >= 1, "params key 'train_latent.epochs' must be >= 1")
-        _require(self.minibatches >= 1, "params key 'train_latent.minibatches' must be >= 1")
-        _require(self.samples_per_iteration >= 0,
-                 "params key 'train_latent.samples_per_iteration' must be >= 0 (0 = all)")
-        _require(self.eval_stride >= 1, "params key 'train_latent.eval_stride' must be >= 1")
-        _require(len(self.variants) >= 1, "params key 'train_latent.variants' must not be empty")
+    seed: int = param("seed of initialisation and sampling")
+    device: str = param("torch device (cpu, cuda)")
+    model: LatentModelConfig = param("the autoencoder's shape")
+    horizon: int = param("N, multi-step prediction length (windows)", ge=0)
+    horizon_samples: int = param("windows per group in each loss (0 = all N + 1)", ge=0)
+    decay: float = param("alpha, loss weight decay per prediction step", gt=0, le=1)
+    learning_rate: float = param("Adam's learning rate", gt=0)
+    weight_decay: float = param("Adam's weight decay (L2)", ge=0)
+    iterations: int = param("training iterations", ge=1)
+    epochs: int = param("passes over each iteration's groups", ge=1)
+    minibatches: int = param("minibatches per epoch", ge=1)
+    samples_per_iteration: int = param("groups drawn per iteration (0 = all)", ge=0)
+    eval_stride: int = param("errors measured on every n-th group of every trajectory", ge=1)
+    fidelity: FidelityConfig = param("the decoded references measured after training")
+    variants: dict[str, VariantConfig] = param("latent variants trained (fld, scae)",
+                                               min_items=1)
 
 
 @dataclass(frozen=True)
-class BuildBufferConfig:
+class BuildBufferConfig(Checked):
     """Section ``build_buffer``: encoding every window and the latent figures."""
 
-    stride: int
-    batch_size: int
-    phase_figure_motions: list[str]
-
-    def __post_init__(self) -> None:
-        _require(self.stride >= 1, "params key 'build_buffer.stride' must be >= 1")
-        _require(self.batch_size >= 1, "params key 'build_buffer.batch_size' must be >= 1")
+    stride: int = param("frames between encoded windows", ge=1)
+    batch_size: int = param("windows encoded per batch", ge=1)
+    phase_figure_motions: list[str] = param("motions drawn in the phase figure")
 
 
 @dataclass(frozen=True)
-class RewardTermConfig:
+class RewardTermConfig(Checked):
     """One reward term: its weight and the keyword parameters of its function."""
 
-    weight: float
-    params: dict[str, float]
+    weight: float = param("per second; negative for penalties")
+    params: dict[str, float] = param("the term function's keyword parameters")
 
 
 @dataclass(frozen=True)
-class ObservationConfig:
+class ObservationConfig(Checked):
     """Observation scales and noise levels (paper appendix, observation table).
 
     The table's noise levels are in scaled units (legged_gym's convention, which FLD and
     BMI inherit): each entry is ``scale * value + U(-noise, noise)``.
     """
 
-    lin_vel_scale: float
-    ang_vel_scale: float
-    joint_vel_scale: float
-    lin_vel_noise: float
-    ang_vel_noise: float
-    gravity_noise: float
-    joint_pos_noise: float
-    joint_vel_noise: float
-    clip: float
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _require(getattr(self, f.name) >= 0,
-                     f"params key 'env.observation.{f.name}' must be >= 0")
-        _require(self.clip > 0, "params key 'env.observation.clip' must be > 0")
+    lin_vel_scale: float = param("base linear velocity scale", ge=0)
+    ang_vel_scale: float = param("base angular velocity scale", ge=0)
+    joint_vel_scale: float = param("joint velocity scale", ge=0)
+    lin_vel_noise: float = param("base linear velocity noise (scaled units)", ge=0)
+    ang_vel_noise: float = param("base angular velocity noise (scaled units)", ge=0)
+    gravity_noise: float = param("projected gravity noise", ge=0)
+    joint_pos_noise: float = param("joint position noise (rad)", ge=0)
+    joint_vel_noise: float = param("joint velocity noise (scaled units)", ge=0)
+    clip: float = param("observations clipped to +-this", gt=0)
 
 
 @dataclass(frozen=True)
-class DomainRandConfig:
+class DomainRandConfig(Checked):
     """Domain randomisation (FLD's MIT Humanoid settings)."""
 
-    observation_noise: bool
-    added_base_mass: list[float]
-    push_interval_s: float
-    max_push_vel: float
+    observation_noise: bool = param("add the observation noise in training")
+    added_base_mass: list[float] = param("[low, high] kg added to the base, drawn per robot")
+    push_interval_s: float = param("seconds between pushes (0 = no pushes)", ge=0)
+    max_push_vel: float = param("largest push, xy base velocity (m/s)", ge=0)
 
-    def __post_init__(self) -> None:
+    def _check(self) -> None:
         _require(len(self.added_base_mass) == 2
                  and self.added_base_mass[0] <= self.added_base_mass[1],
-                 "params key 'env.domain_rand.added_base_mass' must be [low, high]")
-        _require(self.push_interval_s >= 0,
-                 "params key 'env.domain_rand.push_interval_s' must be >= 0 (0 = no pushes)")
-        _require(self.max_push_vel >= 0, "params key 'env.domain_rand.max_push_vel' must be >= 0")
+                 "added_base_mass", "must be [low, high]")
 
 
 @dataclass(frozen=True)
-class TrackingTerminationConfig:
+class TrackingTerminationConfig(Checked):
     """Tracking terminations: the robot stopped following its reference (mjlab, ASAP).
 
     The body-height threshold follows a curriculum over the mean episode length
     (``bmi.env.terminations.HeightCurriculum``).
     """
 
-    enabled: bool
-    gravity_z_error: float
-    height_error_start: float
-    height_error_end: float
-    curriculum_from: float
-    curriculum_to: float
-    length_ema: float
+    enabled: bool = param("end episodes whose robot stopped following its reference")
+    gravity_z_error: float = param("|g_z - g_z ref| above this ends an episode", gt=0)
+    height_error_start: float = param("loosest |z - z ref| of base, feet or hands (m)", gt=0)
+    height_error_end: float = param("tightest |z - z ref| of base, feet or hands (m)", gt=0)
+    curriculum_from: float = param("mean episode length share where tightening starts",
+                                   ge=0, le=1)
+    curriculum_to: float = param("mean episode length share where it ends", ge=0, le=1)
+    length_ema: float = param("weight of each finished episode in that mean", gt=0, le=1)
 
-    def __post_init__(self) -> None:
-        key = "params key 'env.termination.tracking"
-        _require(self.gravity_z_error > 0, f"{key}.gravity_z_error' must be > 0")
-        _require(self.height_error_start >= self.height_error_end > 0,
-                 f"{key}.height_error_start' must be >= 'height_error_end' > 0")
-        _require(0 <= self.curriculum_from <= self.curriculum_to <= 1,
-                 f"{key}.curriculum_from' and 'curriculum_to' must satisfy "
-                 "0 <= from <= to <= 1")
-        _require(0 < self.length_ema <= 1, f"{key}.length_ema' must be in (0, 1]")
+    def _check(self) -> None:
+        _require(self.height_error_start >= self.height_error_end, "height_error_start",
+                 "must be >= 'height_error_end'")
+        _require(self.curriculum_from <= self.curriculum_to, "curriculum_from",
+                 "must be <= 'curriculum_to'")
 
 
 @dataclass(frozen=True)
-class TerminationConfig:
+class TerminationConfig(Checked):
     """When an episode ends before its time limit."""
 
-    base_contact: bool
-    min_base_height: float
-    max_tilt: float
-    tracking: TrackingTerminationConfig
-
-    def __post_init__(self) -> None:
-        _require(0 < self.max_tilt <= math.pi,
-                 "params key 'env.termination.max_tilt' must be in (0, pi]")
+    base_contact: bool = param("end an episode when the torso touches anything")
+    min_base_height: float = param("base height below this ends an episode (m)")
+    max_tilt: float = param("angle between the base z axis and the vertical (rad)",
+                            gt=0, le=math.pi)
+    tracking: TrackingTerminationConfig = param("tracking terminations")
 
 
 @dataclass(frozen=True)
-class SamplingConfig:
+class SamplingConfig(Checked):
     """How references are drawn at reset: ``uniform`` (the paper's) or ``adaptive``.
 
     ``adaptive``: over (motion, phase bin) cells, with weights from an EMA of each
     cell's failure rate plus a uniform floor (``bmi.env.sampling``).
     """
 
-    mode: Literal["uniform", "adaptive"]
-    phase_bins: int
-    failure_ema: float
-    uniform_floor: float
-
-    def __post_init__(self) -> None:
-        key = "params key 'env.sampling"
-        _require(self.phase_bins >= 1, f"{key}.phase_bins' must be >= 1")
-        _require(0 < self.failure_ema <= 1, f"{key}.failure_ema' must be in (0, 1]")
-        _require(0 <= self.uniform_floor <= 1, f"{key}.uniform_floor' must be in [0, 1]")
+    mode: Literal["uniform", "adaptive"] = param("uniform (the paper's) or failure-driven")
+    phase_bins: int = param("phase bins per motion", ge=1)
+    failure_ema: float = param("weight of each finished episode in its cell's failure rate",
+                               gt=0, le=1)
+    uniform_floor: float = param("share of draws spread evenly over the cells", ge=0, le=1)
 
 
 @dataclass(frozen=True)
-class AdaptiveToleranceConfig:
+class AdaptiveToleranceConfig(Checked):
     """Adaptive tracking tolerance (KungfuBot/PBHC): each tracking term's tolerance follows
     the EMA of its batch mean squared error and only ever tightens."""
 
-    enabled: bool
-    ema: float
-
-    def __post_init__(self) -> None:
-        _require(0 < self.ema <= 1, "params key 'env.adaptive_tolerance.ema' must be in (0, 1]")
+    enabled: bool = param("tracking tolerances follow the batch's errors (PBHC)")
+    ema: float = param("weight of each step's mean squared error", gt=0, le=1)
 
 
 @dataclass(frozen=True)
-class EnvConfig:
+class EnvConfig(Checked):
     """Section ``env``: the latent-conditioned tracking environment."""
 
-    num_envs: int
-    nthread: int
-    decimation: int
-    episode_length_s: float
-    action_scale: float
-    action_clip: float
-    only_positive_rewards: bool
-    observation: ObservationConfig
-    domain_rand: DomainRandConfig
-    termination: TerminationConfig
-    sampling: SamplingConfig
-    adaptive_tolerance: AdaptiveToleranceConfig
-    critic_target: bool
-    rewards: dict[str, RewardTermConfig]
-
-    def __post_init__(self) -> None:
-        _require(self.num_envs >= 1, "params key 'env.num_envs' must be >= 1")
-        _require(self.nthread >= 0, "params key 'env.nthread' must be >= 0 (0 = one per core)")
-        _require(self.decimation >= 1, "params key 'env.decimation' must be >= 1")
-        _require(self.episode_length_s > 0, "params key 'env.episode_length_s' must be > 0")
-        _require(self.action_scale > 0, "params key 'env.action_scale' must be > 0")
-        _require(self.action_clip > 0, "params key 'env.action_clip' must be > 0")
-        _require(len(self.rewards) >= 1, "params key 'env.rewards' must name at least one term")
+    num_envs: int = param("robots simulated together", ge=1)
+    nthread: int = param("physics threads (0 = one per core)", ge=0)
+    decimation: int = param("physics steps (dt 0.005 s) per policy step", ge=1)
+    episode_length_s: float = param("episode time limit (s)", gt=0)
+    action_scale: float = param("PD target = default pose + action_scale * action", gt=0)
+    action_clip: float = param("actions clipped to +-this", gt=0)
+    only_positive_rewards: bool = param("total reward clipped at 0 per step")
+    observation: ObservationConfig = param("observation scales and noise")
+    domain_rand: DomainRandConfig = param("domain randomisation")
+    termination: TerminationConfig = param("early terminations")
+    sampling: SamplingConfig = param("which references new episodes get")
+    adaptive_tolerance: AdaptiveToleranceConfig = param("adaptive tracking tolerances")
+    critic_target: bool = param("the decoded target state in the critic's observation")
+    rewards: dict[str, RewardTermConfig] = param("reward terms by name", min_items=1)
 
 
 @dataclass(frozen=True)
-class PolicyConfig:
+class PolicyConfig(Checked):
     """Actor and critic MLPs (paper appendix, policy architecture table)."""
 
-    actor_hidden_dims: list[int]
-    critic_hidden_dims: list[int]
-    activation: Literal["elu", "relu", "tanh"]
-    init_noise_std: float
-    obs_normalization: bool
-
-    def __post_init__(self) -> None:
-        _require(len(self.actor_hidden_dims) >= 1 and min(self.actor_hidden_dims) >= 1,
-                 "params key 'pretrain.policy.actor_hidden_dims' must be positive sizes")
-        _require(len(self.critic_hidden_dims) >= 1 and min(self.critic_hidden_dims) >= 1,
-                 "params key 'pretrain.policy.critic_hidden_dims' must be positive sizes")
-        _require(self.init_noise_std > 0, "params key 'pretrain.policy.init_noise_std' must be > 0")
+    actor_hidden_dims: list[int] = param("actor hidden layer sizes", ge=1, min_items=1)
+    critic_hidden_dims: list[int] = param("critic hidden layer sizes", ge=1, min_items=1)
+    activation: Literal["elu", "relu", "tanh"] = param("hidden layer activation")
+    init_noise_std: float = param("initial action noise std", gt=0)
+    obs_normalization: bool = param("running mean/std observation normaliser")
 
 
 @dataclass(frozen=True)
-class PpoConfig:
+class PpoConfig(Checked):
     """PPO (paper appendix, policy training table; rsl-rl's names)."""
 
-    learning_rate: float
-    schedule: Literal["adaptive", "fixed"]
-    desired_kl: float
-    num_learning_epochs: int
-    num_mini_batches: int
-    gamma: float
-    lam: float
-    clip_param: float
-    entropy_coef: float
-    value_loss_coef: float
-    max_grad_norm: float
-    use_clipped_value_loss: bool
-
-    def __post_init__(self) -> None:
-        _require(self.learning_rate > 0, "params key 'pretrain.ppo.learning_rate' must be > 0")
-        _require(self.desired_kl > 0, "params key 'pretrain.ppo.desired_kl' must be > 0")
-        _require(self.num_learning_epochs >= 1,
-                 "params key 'pretrain.ppo.num_learning_epochs' must be >= 1")
-        _require(self.num_mini_batches >= 1,
-                 "params key 'pretrain.ppo.num_mini_batches' must be >= 1")
-        _require(0 < self.gamma <= 1, "params key 'pretrain.ppo.gamma' must be in (0, 1]")
-        _require(0 <= self.lam <= 1, "params key 'pretrain.ppo.lam' must be in [0, 1]")
-        _require(self.clip_param > 0, "params key 'pretrain.ppo.clip_param' must be > 0")
-        _require(self.max_grad_norm > 0, "params key 'pretrain.ppo.max_grad_norm' must be > 0")
+    learning_rate: float = param("Adam's initial learning rate", gt=0)
+    schedule: Literal["adaptive", "fixed"] = param("learning rate follows the KL, or fixed")
+    desired_kl: float = param("target KL of the adaptive schedule", gt=0)
+    num_learning_epochs: int = param("passes over each rollout", ge=1)
+    num_mini_batches: int = param("minibatches per pass", ge=1)
+    gamma: float = param("discount", gt=0, le=1)
+    lam: float = param("GAE lambda", ge=0, le=1)
+    clip_param: float = param("PPO ratio clip", gt=0)
+    entropy_coef: float = param("entropy bonus weight", ge=0)
+    value_loss_coef: float = param("value loss weight", ge=0)
+    max_grad_norm: float = param("gradient norm clip", gt=0)
+    use_clipped_value_loss: bool = param("clip the value loss like the ratio")
 
 
 @dataclass(frozen=True)
-class PretrainConfig:
+class PretrainConfig(Checked):
     """Section ``pretrain``: PPO on the tracking environment, one run per latent variant."""
 
-    seed: int
-    device: str
-    iterations: int
-    num_steps_per_env: int
-    checkpoint_interval: int
-    policy: PolicyConfig
-    ppo: PpoConfig
-
-    def __post_init__(self) -> None:
-        _require(self.iterations >= 1, "params key 'pretrain.iterations' must be >= 1")
-        _require(self.num_steps_per_env >= 1,
-                 "params key 'pretrain.num_steps_per_env' must be >= 1")
-        _require(self.checkpoint_interval >= 1,
-                 "params key 'pretrain.checkpoint_interval' must be >= 1")
+    seed: int = param("seed of the policy and the environment")
+    device: str = param("torch device (cpu, cuda)")
+    iterations: int = param("PPO iterations", ge=1)
+    num_steps_per_env: int = param("policy steps per robot per rollout", ge=1)
+    checkpoint_interval: int = param("iterations between resumable checkpoints", ge=1)
+    policy: PolicyConfig = param("actor and critic")
+    ppo: PpoConfig = param("PPO")
 
 
 @dataclass(frozen=True)
-class FinetuneConfig:
+class FinetuneConfig(Checked):
     """Section ``finetune``: Algorithm 1 (BMI) from the SCAE policy and decoder."""
 
-    seed: int
-    iterations: int
-    ppo_iterations: int
-    decoder_epochs: int
-    decoder_minibatches: int
-    decoder_learning_rate: float
-    beta: float
-    decoder_stop_loss: float
-
-    def __post_init__(self) -> None:
-        _require(self.iterations >= 1, "params key 'finetune.iterations' must be >= 1")
-        _require(self.decoder_stop_loss >= 0,
-                 "params key 'finetune.decoder_stop_loss' must be >= 0 (0 = never stop)")
-        _require(self.ppo_iterations >= 1, "params key 'finetune.ppo_iterations' must be >= 1")
-        _require(self.decoder_epochs >= 1, "params key 'finetune.decoder_epochs' must be >= 1")
-        _require(self.decoder_minibatches >= 1,
-                 "params key 'finetune.decoder_minibatches' must be >= 1")
-        _require(self.decoder_learning_rate > 0,
-                 "params key 'finetune.decoder_learning_rate' must be > 0")
-        _require(self.beta >= 0, "params key 'finetune.beta' must be >= 0")
+    seed: int = param("seed of the fine-tuning run")
+    iterations: int = param("K, outer iterations", ge=1)
+    ppo_iterations: int = param("M1, PPO iterations per outer iteration", ge=1)
+    decoder_epochs: int = param("decoder passes over D per outer iteration", ge=1)
+    decoder_minibatches: int = param("decoder minibatches per pass", ge=1)
+    decoder_learning_rate: float = param("the decoder's Adam learning rate", gt=0)
+    beta: float = param("weight of the decoder's latent-consistency term", ge=0)
+    decoder_stop_loss: float = param(
+        "the decoder freezes once its robot-state loss is below this (0 = never)", ge=0)
 
 
 @dataclass(frozen=True)
-class EvaluateConfig:
+class EvaluateConfig(Checked):
     """Section ``evaluate``: episodes, the robustness variant, metric thresholds, outputs."""
 
-    seed: int
-    episodes_per_motion: int
-    episode_length_s: float
-    added_base_mass: float
-    observation_noise: bool
-    kick_height: float
-    jump_height: float
-    saturation: float
-    video: bool
-
-    def __post_init__(self) -> None:
-        _require(self.episodes_per_motion >= 1,
-                 "params key 'evaluate.episodes_per_motion' must be >= 1")
-        _require(self.episode_length_s > 0, "params key 'evaluate.episode_length_s' must be > 0")
-        _require(self.kick_height > 0, "params key 'evaluate.kick_height' must be > 0")
-        _require(self.jump_height > 0, "params key 'evaluate.jump_height' must be > 0")
-        _require(0 < self.saturation <= 1, "params key 'evaluate.saturation' must be in (0, 1]")
+    seed: int = param("seed of the evaluation episodes")
+    episodes_per_motion: int = param("episodes per motion", ge=1)
+    episode_length_s: float = param("episode length (s)", gt=0)
+    added_base_mass: float = param("kg on the base in the robustness episodes")
+    observation_noise: bool = param("add the observation noise in evaluation")
+    kick_height: float = param("kicking foot's sole above this = kicking (m)", gt=0)
+    jump_height: float = param("both soles above this = airborne (m)", gt=0)
+    saturation: float = param("|torque| at this share of its limit = saturated", gt=0, le=1)
+    video: bool = param("a GIF per motion per policy (needs EGL or OSMesa)")
 
 
 SECTIONS: dict[str, type] = {
@@ -581,6 +537,26 @@ SECTIONS: dict[str, type] = {
     "evaluate": EvaluateConfig,
 }
 """Every params section and its config class."""
+
+
+def describe(cls: type | None = None, prefix: str = "") -> list[tuple[str, str, str]]:
+    """Every params key under ``cls`` (all sections when None): ``(key path, bounds,
+    description)``; a mapping's entries appear as ``<name>``."""
+    if cls is None:
+        return [row for name, c in SECTIONS.items() for row in describe(c, name)]
+    hints, rows = typing.get_type_hints(cls), []
+    for f in dataclasses.fields(cls):
+        key, tp = _join(prefix, f.name), hints[f.name]
+        bounds = " and ".join(x for x in (bounds_text(f.metadata), _items_text(f.metadata)) if x)
+        if typing.get_origin(tp) is Literal:
+            bounds = "one of " + ", ".join(typing.get_args(tp))
+        rows.append((key, bounds, f.metadata["doc"]))
+        inner = typing.get_args(tp)[-1] if typing.get_origin(tp) in (list, dict) else tp
+        if dataclasses.is_dataclass(inner):
+            sub = key + (".<name>" if typing.get_origin(tp) is dict
+                         else "[]" if typing.get_origin(tp) is list else "")
+            rows += describe(inner, sub)  # type: ignore[arg-type]
+    return rows
 
 
 def validate_params(data: dict[str, Any], source: str) -> dict[str, Any]:

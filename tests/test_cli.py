@@ -26,6 +26,15 @@ def test_profile_apply_copies_a_validated_profile(tmp_path: Path) -> None:
     assert {line.split()[0] for line in listing.splitlines()} == {"cpu", "long", "paper", "smoke"}
 
 
+def test_profile_describe_lists_every_key_with_bounds_and_description(tmp_path: Path) -> None:
+    proc = _bmi(tmp_path, "profile", "describe")
+    assert proc.returncode == 0, proc.stderr
+    lines = {line.split()[0]: line for line in proc.stdout.splitlines()}
+    assert lines["train_latent.variants.<name>.beta"].endswith(
+        "weight of the state-consistency loss (0: FLD) [>= 0]")
+    assert "env.rewards.<name>.weight" in lines and "fetch.dataset" in lines
+
+
 def test_profile_apply_rejects_unknown_and_invalid_profiles(tmp_path: Path) -> None:
     shutil.copytree(ROOT / "profiles", tmp_path / "profiles")
     proc = _bmi(tmp_path, "profile", "apply", "gpu")

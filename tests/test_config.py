@@ -1,11 +1,19 @@
 from __future__ import annotations
 
+import dataclasses
+import math
+import typing
+
 import pytest
 import yaml
 
 from bmi.config import (
     SECTIONS,
+    AdaptiveToleranceConfig,
+    Checked,
+    Invalid,
     TrainLatentConfig,
+    describe,
     from_dict,
     load_section,
     read_params,
@@ -101,3 +109,96 @@ def test_load_section_reads_a_file(tmp_path, smoke_params: dict) -> None:
     assert load_section(TrainLatentConfig, path, "train_latent").horizon == 4
     with pytest.raises(BmiError, match="params file not found"):
         load_section(TrainLatentConfig, tmp_path / "nope.yaml", "train_latent")
+
+
+@pytest.mark.parametrize(("path", "value", "message"), [
+    # the key path names the mapping entry that is wrong, then the bounds and the field's doc
+    (("train_latent", "variants", "scae", "beta"), -1.0,
+     r"'train_latent.variants.scae.beta' must be >= 0, got -1.0 \(weight of the state-"),
+    (("train_latent", "decay"), 0.0, r"'train_latent.decay' must be in \(0, 1\], got 0.0"),
+    (("train_latent", "decay"), 1.5, r"'train_latent.decay' must be in \(0, 1\], got 1.5"),
+    (("train_latent", "model", "window"), 50, r"'train_latent.model.window' must be >= 3 and "
+                                              r"odd, got 50"),
+    (("train_latent", "model", "encoder_channels"), [64, 0],
+     r"'train_latent.model.encoder_channels' must be >= 1, got 0"),
+    (("train_latent", "model", "encoder_channels"), [],
+     r"'train_latent.model.encoder_channels' must have at least 1 item"),
+    (("train_latent", "model", "target_frame"), 99,
+     r"'train_latent.model.target_frame' must be in \[0, window\)"),
+    (("prepare", "min_base_height"), 2.0,
+     r"'prepare.min_base_height' must be < 'max_base_height'"),
+    (("env", "termination", "tracking", "height_error_end"), 0.6,
+     r"'env.termination.tracking.height_error_start' must be >= 'height_error_end'"),
+    (("env", "termination", "max_tilt"), 3.5,
+     r"'env.termination.max_tilt' must be in \(0, 3.14159\], got 3.5"),
+    (("env", "sampling", "uniform_floor"), -0.1,
+     r"'env.sampling.uniform_floor' must be in \[0, 1\], got -0.1"),
+    (("pretrain", "ppo", "gamma"), 0.0, r"'pretrain.ppo.gamma' must be in \(0, 1\]"),
+])
+def test_bounds_come_from_the_field_declarations(smoke_params: dict, path: tuple[str, ...],
+                                                 value: object, message: str) -> None:
+    node = smoke_params
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    with pytest.raises(BmiError, match=message):
+        validate_params(smoke_params, "p")
+
+
+def test_values_on_the_bounds_are_accepted(smoke_params: dict) -> None:
+    smoke_params["train_latent"]["decay"] = 1.0  # (0, 1]
+    smoke_params["env"]["sampling"]["uniform_floor"] = 0.0  # [0, 1]
+    smoke_params["train_latent"]["variants"]["scae"]["beta"] = 0.0  # >= 0
+    smoke_params["env"]["termination"]["max_tilt"] = math.pi
+    validate_params(smoke_params, "p")
+
+
+def test_direct_construction_checks_the_same_bounds() -> None:
+    with pytest.raises(Invalid, match=r"'ema' must be in \(0, 1\], got 0.0"):
+        AdaptiveToleranceConfig(True, 0.0)
+    assert AdaptiveToleranceConfig(True, 1.0).ema == 1.0
+
+
+def _leaf_keys(data: object, prefix: str, cls: type) -> set[str]:
+    """The key paths of a params mapping, mapping entries as <name> and list items as []."""
+    keys = set()
+    hints = typing.get_type_hints(cls)
+    for name, value in data.items():  # type: ignore[attr-defined]
+        key, tp = f"{prefix}.{name}", hints[name]
+        keys.add(key)
+        inner = typing.get_args(tp)[-1] if typing.get_origin(tp) in (list, dict) else tp
+        if dataclasses.is_dataclass(inner):
+            if typing.get_origin(tp) is dict:
+                for v in value.values():
+                    keys |= _leaf_keys(v, f"{key}.<name>", inner)
+            elif typing.get_origin(tp) is list:
+                for v in value:
+                    keys |= _leaf_keys(v, f"{key}[]", inner)
+            else:
+                keys |= _leaf_keys(value, key, inner)
+    return keys
+
+
+def test_every_key_has_a_one_line_description(smoke_params: dict) -> None:
+    rows = describe()
+    described = {key for key, _, _ in rows}
+    cpu = profile("cpu")
+    cpu["prepare"]["extra_sources"] = [{"name": "x", "path": "y"}]
+    used = set().union(*(_leaf_keys(cpu[s], s, cls) for s, cls in SECTIONS.items()))
+    assert used <= described
+    assert len(rows) == len(described)
+    for key, _, doc in rows:
+        assert doc and "\n" not in doc and len(doc) <= 90, key
+    assert ("train_latent.decay", "in (0, 1]",
+            "alpha, loss weight decay per prediction step") in rows
+    assert ("pretrain.ppo.schedule", "one of adaptive, fixed",
+            "learning rate follows the KL, or fixed") in rows
+
+
+def test_a_field_without_a_declaration_is_a_bug() -> None:
+    @dataclasses.dataclass(frozen=True)
+    class Bad(Checked):
+        x: int
+
+    with pytest.raises(TypeError, match=r"Bad.x is not declared with param\(\)"):
+        Bad(1)

@@ -1,6 +1,9 @@
 """One evaluation episode as an MCAP file that opens in Foxglove.
 
-JSON messages with JSON schemas, sim time as log time (ns), zstd chunks with CRCs.
+Written with Foxglove's SDK (``foxglove-sdk``: its MCAP writer, zstd chunks with CRCs).
+Sim time is the log time (ns). The robot's own channels are JSON with the JSON schemas
+below; the 3D scene uses the SDK's typed, protobuf-encoded messages, so their schemas are
+Foxglove's published ones.
 Per policy step (one message each): ``/robot/state`` (base pose, joint positions,
 velocities, torques), ``/robot/latent_state`` and ``/reference/state`` (the 27-d states,
 to plot joints against the reference), ``/action`` (action and PD targets), ``/contacts``,
@@ -12,14 +15,15 @@ shows the robot moving. Written under a temporary name and renamed when finished
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
-from mcap.writer import CompressionType, Writer
+from foxglove import Channel, Context, open_mcap
+from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 
 from bmi.eval import foxglove
 from bmi.io import atomic_path
@@ -71,16 +75,16 @@ SCHEMAS: dict[str, dict[str, Any]] = {
                               "offset": _ARRAY}),
     "bmi.Reward": _obj({"total": _NUM, "terms": {"type": "object",
                                                   "additionalProperties": _NUM}}),
-    "foxglove.FrameTransforms": foxglove.FRAME_TRANSFORMS,
-    "foxglove.SceneUpdate": foxglove.SCENE_UPDATE,
 }
+"""The JSON schemas of the robot's own channels."""
 TOPICS: dict[str, str] = {
     "/robot/state": "bmi.RobotState", "/robot/latent_state": "bmi.LatentState",
     "/reference/state": "bmi.LatentState", "/action": "bmi.Action",
     "/contacts": "bmi.Contacts", "/latent": "bmi.LatentParams", "/reward": "bmi.Reward",
     "/tf": "foxglove.FrameTransforms", "/scene": "foxglove.SceneUpdate",
 }
-"""Topic -> schema name. ``/scene`` has one message, every other topic one per step."""
+"""Topic -> schema name (``foxglove.*``: the SDK's). ``/scene`` has one message, every other
+topic one per step."""
 
 
 def _v3(v: np.ndarray) -> dict[str, float]:
@@ -120,26 +124,23 @@ def write_episode(path: Path, model: mujoco.MjModel, ep: EpisodeArrays,
                   metadata: dict[str, str]) -> None:
     """Write ``path`` (atomically); ``metadata`` goes into an MCAP metadata record."""
     data = mujoco.MjData(model)
-    with atomic_path(path) as tmp, open(tmp, "wb") as stream:
-        writer = Writer(stream, compression=CompressionType.ZSTD, enable_crcs=True)
-        writer.start(profile="", library="bmi")
-        schema_ids = {name: writer.register_schema(name, "jsonschema",
-                                                   json.dumps(schema).encode())
-                      for name, schema in SCHEMAS.items()}
-        channels = {topic: writer.register_channel(topic, "json", schema_ids[name])
-                    for topic, name in TOPICS.items()}
-
-        def emit(topic: str, ns: int, message: dict[str, Any]) -> None:
-            writer.add_message(channels[topic], log_time=ns, publish_time=ns,
-                               data=json.dumps(message, separators=(",", ":")).encode())
-
-        emit("/scene", 0, foxglove.scene(model, 0))
+    context = Context()  # this file's own channels, not the SDK's global ones
+    options = MCAPWriteOptions(compression=MCAPCompression.Zstd, compression_threads=0,
+                               calculate_chunk_crcs=True)
+    with atomic_path(path) as tmp:
+        writer = open_mcap(tmp, allow_overwrite=True, context=context, writer_options=options)
+        scene = SceneUpdateChannel("/scene", context=context)
+        tf = FrameTransformsChannel("/tf", context=context)
+        channels = {topic: Channel(topic, schema={"title": name, **SCHEMAS[name]},
+                                   message_encoding="json", context=context)
+                    for topic, name in TOPICS.items() if name in SCHEMAS}
+        scene.log(foxglove.scene(model, 0), log_time=0)
         for t in range(len(ep.qpos)):
             ns = round((t + 1) * ep.dt * 1e9)
             for topic, message in step_messages(ep, t).items():
-                emit(topic, ns, message)
+                channels[topic].log(message, log_time=ns)
             data.qpos[:] = ep.qpos[t]
             mujoco.mj_kinematics(model, data)
-            emit("/tf", ns, foxglove.frame_transforms(model, data, ns))
-        writer.add_metadata("bmi", metadata)
-        writer.finish()
+            tf.log(foxglove.frame_transforms(model, data, ns), log_time=ns)
+        writer.write_metadata("bmi", metadata)
+        writer.close()

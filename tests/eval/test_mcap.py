@@ -1,12 +1,15 @@
-"""MCAP episodes read back: summary, CRCs, Foxglove schema names, counts, values."""
+"""MCAP episodes read back: summary, CRCs, Foxglove's published schemas, counts, values."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
+import foxglove.messages
 import numpy as np
 import pytest
+from google.protobuf import descriptor_pb2, descriptor_pool, json_format, message_factory
 from mcap.reader import make_reader
 
 from bmi.eval.mcap_log import TOPICS, EpisodeArrays, write_episode
@@ -60,14 +63,54 @@ def test_file_is_complete_and_crc_valid(written: tuple[Path, EpisodeArrays]) -> 
     assert len(messages) == 8 * len(ep.qpos) + 1
 
 
-def test_decoded_values_equal_the_rollout(written: tuple[Path, EpisodeArrays]) -> None:
-    path, ep = written
+def _published(name: str) -> Any:
+    """Foxglove's published schema ``name`` (as foxglove-sdk ships it): a message class."""
+    schema = getattr(foxglove.messages, name.removeprefix("foxglove.")).get_schema()
+    assert (schema.name, schema.encoding) == (name, "protobuf")
+    files = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    pool = descriptor_pool.DescriptorPool()
+    for file in files.file:
+        pool.Add(file)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(name)), schema.data
+
+
+def _read(path: Path) -> dict[str, list[tuple[int, dict]]]:
+    """Every message by topic: JSON channels parsed, Foxglove channels decoded with the
+    published schema (the file's schema record must be that schema, byte for byte)."""
     by_topic: dict[str, list[tuple[int, dict]]] = {}
     with open(path, "rb") as f:
         for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-            by_topic.setdefault(channel.topic, []).append(
-                (message.log_time, json.loads(message.data)))
-            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            if schema.name.startswith("foxglove."):
+                cls, data = _published(schema.name)
+                assert (schema.encoding, channel.message_encoding) == ("protobuf", "protobuf")
+                assert schema.data == data, schema.name
+                decoded = cls.FromString(message.data)
+                value = json_format.MessageToDict(decoded, preserving_proto_field_name=True,
+                                                  always_print_fields_with_no_presence=True)
+            else:
+                assert (schema.encoding, channel.message_encoding) == ("jsonschema", "json")
+                value = json.loads(message.data)
+            by_topic.setdefault(channel.topic, []).append((message.log_time, value))
+    return by_topic
+
+
+def test_foxglove_messages_decode_with_the_published_schemas(
+        written: tuple[Path, EpisodeArrays]) -> None:
+    by_topic = _read(written[0])
+    entity = by_topic["/scene"][0][1]["entities"][0]
+    # every field of foxglove.SceneEntity is there, the ones we leave empty included
+    assert {"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows",
+            "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"} <= set(entity)
+    assert entity["frame_locked"] is True
+    transform = by_topic["/tf"][0][1]["transforms"][0]
+    assert {"timestamp", "parent_frame_id", "child_frame_id", "translation",
+            "rotation"} <= set(transform)
+    assert transform["timestamp"] == "1970-01-01T00:00:00.020Z"  # sim time 0.02 s
+
+
+def test_decoded_values_equal_the_rollout(written: tuple[Path, EpisodeArrays]) -> None:
+    path, ep = written
+    by_topic = _read(path)
     times = [t for t, _ in by_topic["/robot/state"]]
     assert times == [round((k + 1) * 0.02 * 1e9) for k in range(len(ep.qpos))]
     for k, (_, msg) in enumerate(by_topic["/robot/state"]):
