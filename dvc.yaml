@@ -80,7 +80,9 @@ stages:
       - bmi/latent/model.py
       - bmi/latent/sequence.py
       - bmi/latent/trainer.py
+      - bmi/latent/windows.py
       - bmi/robot
+      - bmi/writer.py
       - artifacts/prepare
     params:
       - train_latent.seed
@@ -130,10 +132,9 @@ stages:
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
-      - bmi/latent/losses.py
       - bmi/latent/model.py
       - bmi/latent/plots.py
-      - bmi/latent/trainer.py
+      - bmi/latent/windows.py
       - bmi/robot/__init__.py
       - bmi/robot/constants.py
       - artifacts/prepare
@@ -169,19 +170,18 @@ stages:
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
-      - bmi/latent/losses.py
       - bmi/latent/model.py
       - bmi/latent/sequence.py
-      - bmi/latent/trainer.py
+      - bmi/latent/windows.py
       - bmi/rl/__init__.py
       - bmi/rl/checkpoint.py
       - bmi/rl/episodes.py
       - bmi/rl/loop.py
       - bmi/rl/ppo.py
       - bmi/rl/summary.py
-      - bmi/rl/writer.py
       - bmi/robot
       - bmi/sim
+      - bmi/writer.py
       - artifacts/train_latent/${item.variant}/model.pt
       - artifacts/build_buffer/${item.variant}/buffer.pt
     params:  # run settings (bmi.config.RUN_SETTINGS) left out
@@ -235,13 +235,13 @@ stages:
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
-      - bmi/latent/losses.py
       - bmi/latent/model.py
       - bmi/latent/sequence.py
-      - bmi/latent/trainer.py
+      - bmi/latent/windows.py
       - bmi/rl
       - bmi/robot
       - bmi/sim
+      - bmi/writer.py
       - artifacts/pretrain/scae/policy.pt
       - artifacts/train_latent/scae/model.pt
       - artifacts/build_buffer/scae/buffer.pt
@@ -313,10 +313,9 @@ stages:
         - bmi/latent/buffer.py
         - bmi/latent/checkpoint.py
         - bmi/latent/dft_conv.py
-        - bmi/latent/losses.py
         - bmi/latent/model.py
         - bmi/latent/sequence.py
-        - bmi/latent/trainer.py
+        - bmi/latent/windows.py
         - bmi/rl/__init__.py
         - bmi/rl/checkpoint.py
         - bmi/rl/ppo.py
@@ -366,6 +365,7 @@ stages:
       - bmi/config.py
       - bmi/errors.py
       - bmi/io.py
+      - bmi/markdown.py
       - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
@@ -383,10 +383,9 @@ stages:
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
-      - bmi/latent/losses.py
       - bmi/latent/model.py
       - bmi/latent/sequence.py
-      - bmi/latent/trainer.py
+      - bmi/latent/windows.py
       - bmi/robot
       - artifacts/prepare
       - artifacts/evaluate/fld/metrics.json

@@ -127,6 +127,21 @@ def load_tensors(path: str | Path, what: str = "file") -> Any:
             from None
 
 
+def load_format(path: str | Path, what: str, fmt: str) -> dict[str, Any]:
+    """``load_tensors`` of a file this project wrote: a mapping whose ``format`` is ``fmt``."""
+    data = load_tensors(path, what=what)
+    if not isinstance(data, dict) or data.get("format") != fmt:
+        raise BmiError(f"{path}: not a {what} (expected format {fmt})")
+    return data
+
+
+def malformed(path: str | Path, what: str, exc: BaseException) -> BmiError:
+    """The error for a ``what`` file whose contents do not fit: its first line of ``exc``."""
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return BmiError(f"{path}: malformed {what}: {first}")
+
+
+
 def sha256(path: str | Path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as f:

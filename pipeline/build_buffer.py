@@ -10,7 +10,7 @@ from bmi.io import atomic_dir, sha256, write_json, write_yaml
 from bmi.latent.buffer import build_buffer
 from bmi.latent.checkpoint import load_latent_model
 from bmi.latent.plots import latent_manifold, phase_circles
-from bmi.latent.trainer import gather_groups
+from bmi.latent.windows import gather_groups
 from bmi.stage import parser, run
 
 

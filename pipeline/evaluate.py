@@ -38,7 +38,7 @@ from bmi.latent.checkpoint import load_latent_model
 from bmi.perf import tune_allocator
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
-from bmi.robot.constants import EFFORT_LIMIT, JOINT_NAMES
+from bmi.robot.constants import BASE_BODY, EFFORT_LIMIT, JOINT_NAMES
 from bmi.robot.kinematics import load_model
 from bmi.stage import parser, run
 
@@ -102,13 +102,15 @@ def main(argv: list[str] | None = None) -> None:
     torch.manual_seed(cfg.seed)
     env = TrackingEnv(eval_env_config(env_cfg, cfg, len(rows)), latent, buffer, seed=cfg.seed,
                       end_on_tracking=False)
-    alg = make_ppo(env, pre, "cpu")
+    alg = make_ppo(env, pre, pre.device)
     ckpt_io.restore(alg, policy_data, args.policy, optimizer=False, env=env)
     env.tolerances.freeze()  # the trained tolerances and curriculum threshold, held fixed
     env.curriculum.freeze()
     policy = alg.get_policy().eval()
     nominal = run_episodes(env, policy, rows, labels, 0.0)
+    base_mass = {"nominal": float(env.sim.body_mass(BASE_BODY).mean())}  # as simulated
     robust = run_episodes(env, policy, rows, labels, cfg.added_base_mass)
+    base_mass["robust"] = float(env.sim.body_mass(BASE_BODY).mean())
     env.close()
 
     model = load_model()
@@ -147,6 +149,7 @@ def main(argv: list[str] | None = None) -> None:
     result = {"policy": args.name, "episodes_per_motion": cfg.episodes_per_motion,
               "table1": _table1(per_motion), "table1_decoded": _table1(decoded),
               "tracking_height_threshold": env.curriculum.threshold,
+              "base_mass_kg": base_mass,
               "mean": overall, "motions": per_motion, "decoded": decoded}
     with atomic_dir(args.out / "mcap") as folder:
         for motion in motions:

@@ -19,7 +19,6 @@ tighten the height curriculum far beyond what the policy sustains (measured: 0.4
 from __future__ import annotations
 
 import copy
-import time
 from pathlib import Path
 
 import torch
@@ -51,8 +50,8 @@ from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
 from bmi.rl.summary import summarize
-from bmi.rl.writer import MetricsWriter
-from bmi.stage import parser, run
+from bmi.stage import Progress, parser, run
+from bmi.writer import MetricsWriter
 
 DISTANCE_SAMPLES = 2048
 """Buffer rows (with their own phases) on which the decodings are compared."""
@@ -88,7 +87,7 @@ def main(argv: list[str] | None = None) -> None:
     alg.train_mode()
     history: list[dict[str, float]] = []
     stopped_at: int | None = None
-    start = time.perf_counter()
+    progress = Progress("bmi", cfg.iterations)
     with MetricsWriter(args.out) as writer:
         for k in range(cfg.iterations):
             # ---------------------------------------------- policy learning (M1)
@@ -113,11 +112,10 @@ def main(argv: list[str] | None = None) -> None:
                                  "decoder/frozen": float(frozen)}
             history.append(metrics)
             writer.log(k, metrics)
-            left = (time.perf_counter() - start) / (k + 1) * (cfg.iterations - k - 1)
-            print(f"[bmi] it {k + 1}/{cfg.iterations}  {metrics['env_steps_per_s']:.0f} steps/s  "
-                  f"reward {metrics['mean_reward']:.3f}  "
-                  f"decoder motion {losses['decoder/motion']:.4f} "
-                  f"latent {losses['decoder/latent']:.4f}  ~{left:.0f}s left", flush=True)
+            progress.print(k + 1, f"{metrics['env_steps_per_s']:.0f} steps/s  "
+                                  f"reward {metrics['mean_reward']:.3f}  "
+                                  f"decoder motion {losses['decoder/motion']:.4f} "
+                                  f"latent {losses['decoder/latent']:.4f}")
     env.close()
 
     rows = torch.randperm(len(buffer.motion_id), generator=generator)[:DISTANCE_SAMPLES]
@@ -146,7 +144,7 @@ def main(argv: list[str] | None = None) -> None:
     ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations,
                         ckpt_io.without_timings(history), ckpt_io.fingerprint(meta),
                         meta | resolved, env.learning_state())
-    print(f"[bmi] done in {time.perf_counter() - start:.0f}s: decoder changed "
+    print(f"[bmi] done in {progress.elapsed():.0f}s: decoder changed "
           f"{summary['decoder_changed']}, encoder changed {summary['encoder_changed']}, "
           f"latent distance {distance['latent']:.4g}")
 

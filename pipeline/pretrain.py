@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import shutil
 import signal
-import time
 from pathlib import Path
 
 import torch
@@ -28,8 +27,8 @@ from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
 from bmi.rl.summary import summarize
-from bmi.rl.writer import MetricsWriter
-from bmi.stage import parser, run
+from bmi.stage import Progress, parser, run
+from bmi.writer import MetricsWriter
 
 
 class _Stop:
@@ -77,6 +76,7 @@ def main(argv: list[str] | None = None) -> None:
         history = list(data["history"])
         if "rng" in data["meta"]:
             torch.set_rng_state(data["meta"]["rng"])
+        env.spread_time_outs()  # a fresh batch would otherwise time out all at once
         print(f"[{args.variant}] resuming from {path} (iteration {data['iteration']})")
     resumed_from = len(history)
 
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> None:
     tracker = EpisodeTracker(env.num_envs)
     obs = env.get_observations().to(cfg.device)
     alg.train_mode()
-    start = time.perf_counter()
+    progress = Progress(args.variant, cfg.iterations, first=resumed_from)
     with MetricsWriter(args.out) as writer:
         for step, row in enumerate(history):
             writer.log(step, row)
@@ -94,11 +94,9 @@ def main(argv: list[str] | None = None) -> None:
             history.append(metrics)
             writer.log(it, metrics)
             done = it + 1
-            left = (time.perf_counter() - start) / (done - resumed_from) * (cfg.iterations - done)
-            print(f"[{args.variant}] it {done}/{cfg.iterations}  "
-                  f"{metrics['env_steps_per_s']:.0f} steps/s  "
-                  f"reward {metrics['mean_reward']:.3f}  "
-                  f"episode {metrics['mean_episode_length']:.1f}  ~{left:.0f}s left", flush=True)
+            progress.print(done, f"{metrics['env_steps_per_s']:.0f} steps/s  "
+                                 f"reward {metrics['mean_reward']:.3f}  "
+                                 f"episode {metrics['mean_episode_length']:.1f}")
             if done < cfg.iterations and (done % cfg.checkpoint_interval == 0 or stop.requested):
                 path = args.checkpoints / f"iter_{done}.pt"
                 ckpt_io.save_policy(path, alg, done, history, run_id,
@@ -118,7 +116,7 @@ def main(argv: list[str] | None = None) -> None:
     write_json(args.out / "summary.json", summary)
     ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations,
                         ckpt_io.without_timings(history), run_id, meta, env.learning_state())
-    print(f"[{args.variant}] done in {time.perf_counter() - start:.0f}s: reward "
+    print(f"[{args.variant}] done in {progress.elapsed():.0f}s: reward "
           f"{summary['mean_reward_first']} -> {summary['mean_reward_last']}, episode length "
           f"{summary['mean_episode_length_first']} -> {summary['mean_episode_length_last']}")
 

@@ -24,6 +24,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from bmi import markdown
 from bmi.config import EvaluateConfig, load_section
 from bmi.data.prepared import PreparedDataset
 from bmi.errors import BmiError
@@ -107,18 +108,14 @@ def fidelity_table(reference: dict[str, dict[str, float]],
     return pd.DataFrame(rows)
 
 
-def _markdown(table: pd.DataFrame, title: str, note: str) -> str:
-    cols = list(table.columns)
-    lines = [f"# {title}", "", note, "", "| " + " | ".join(cols) + " |",
-             "|" + "---|" * len(cols)]
-    for _, row in table.iterrows():
-        cells = []
-        for c in cols:
-            v = row[c]
-            cells.append("" if v is None or (isinstance(v, float) and pd.isna(v))
-                         else f"{v:.3f}" if isinstance(v, float) else str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+def _markdown(frame: pd.DataFrame, title: str, note: str) -> str:
+    def cell(v: object) -> str:
+        if v is None or (isinstance(v, float) and pd.isna(v)):
+            return ""
+        return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+    rows = [[cell(row[c]) for c in frame.columns] for _, row in frame.iterrows()]
+    return f"# {title}\n\n{note}\n\n" + markdown.table(list(frame.columns), rows) + "\n"
 
 
 def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int],

@@ -10,7 +10,6 @@ dataset's (``bmi.eval.fidelity``), on ``train_latent.fidelity``'s episodes: with
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import torch
@@ -33,7 +32,8 @@ from bmi.latent.model import PeriodicAutoencoder
 from bmi.latent.trainer import train_latent
 from bmi.perf import tune_allocator
 from bmi.robot.kinematics import load_model
-from bmi.stage import parser, run
+from bmi.stage import Progress, parser, run
+from bmi.writer import MetricsWriter
 
 FIDELITY_BATCH = 1024
 """Windows encoded at once for the buffer of the fidelity measurement."""
@@ -71,23 +71,14 @@ def main(argv: list[str] | None = None) -> None:
     resolved = {k: v for k, v in to_dict(cfg).items() if k != "variants"}
     resolved.update(variant=args.variant, beta=beta)
 
-    from dvclive import Live  # imported here: it is slow to import
-
     args.out.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    with Live(dir=str(args.out / "live"), dvcyaml=None, save_dvc_exp=False,
-              report=None) as live:
+    progress = Progress(args.variant, cfg.iterations)
+    with MetricsWriter(args.out, tensorboard=False, skip=("windows_per_s",)) as writer:
         def log(iteration: int, metrics: dict[str, float]) -> None:
-            for key, value in metrics.items():
-                if key != "windows_per_s":
-                    live.log_metric(key, value)
-            live.next_step()
-            elapsed = time.perf_counter() - start
-            left = elapsed / (iteration + 1) * (cfg.iterations - iteration - 1)
-            print(f"[{args.variant}] it {iteration + 1}/{cfg.iterations}  "
-                  f"{metrics['windows_per_s']:.0f} windows/s  "
-                  f"motion {metrics['eval/motion_error']:.4f}  "
-                  f"latent {metrics['eval/latent_error']:.4f}  ~{left:.0f}s left", flush=True)
+            writer.log(iteration, metrics)
+            progress.print(iteration + 1, f"{metrics['windows_per_s']:.0f} windows/s  "
+                                          f"motion {metrics['eval/motion_error']:.4f}  "
+                                          f"latent {metrics['eval/latent_error']:.4f}")
 
         model, history = train_latent(data, cfg, beta, log)
     final = history[-1]
@@ -102,7 +93,7 @@ def main(argv: list[str] | None = None) -> None:
     })
     save_latent_model(args.out / "model.pt", model, mean, std, args.variant, beta,
                       {"train_latent": resolved})
-    print(f"[{args.variant}] done in {time.perf_counter() - start:.0f}s: motion error "
+    print(f"[{args.variant}] done in {progress.elapsed():.0f}s: motion error "
           f"{final['eval/motion_error']:.4f}, latent error {final['eval/latent_error']:.4f}; "
           f"decoded / dataset: {fidelity}")
 

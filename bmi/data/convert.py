@@ -43,25 +43,6 @@ def raw_to_full(raw: torch.Tensor) -> torch.Tensor:
     )
 
 
-def full_to_raw(full: torch.Tensor) -> torch.Tensor:
-    """Inverse of ``raw_to_full``. Shape: ``(..., 52) -> (..., 52)``."""
-    idx = torch.tensor(MODEL_TO_DATASET)
-    quat = full[..., fmt.BASE_QUAT]
-    return torch.cat(
-        [
-            full[..., fmt.BASE_POS],
-            quat[..., 1:4],
-            quat[..., 0:1],
-            full[..., fmt.BASE_LIN_VEL],
-            full[..., fmt.BASE_ANG_VEL],
-            full[..., fmt.PROJECTED_GRAVITY],
-            full[..., fmt.JOINT_POS][..., idx],
-            full[..., fmt.JOINT_VEL][..., idx],
-        ],
-        dim=-1,
-    )
-
-
 def full_to_latent(full: torch.Tensor) -> torch.Tensor:
     """The 27-d latent state (v, w, g, q) of full states. Shape: ``(..., 52) -> (..., 27)``."""
     return full[..., fmt.LATENT_FROM_FULL]

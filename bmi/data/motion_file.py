@@ -29,6 +29,16 @@ def _first_index(mask: torch.Tensor) -> tuple[int, ...]:
     return tuple(int(i) for i in torch.nonzero(mask)[0])
 
 
+def _check_unit(v: torch.Tensor, tol: float, path: Path, what: str) -> None:
+    """``v (T, S, k)`` must have unit norm within ``tol``; else ``what`` at the first frame."""
+    norm = v.norm(dim=-1)
+    bad = (norm - 1.0).abs() > tol
+    if bad.any():
+        t, s = _first_index(bad)
+        raise BmiError(f"{path}: {what} at trajectory {t}, step {s}: "
+                       f"norm {float(norm[t, s]):.4g}")
+
+
 def validate_motion(data: object, path: Path, checks: MotionChecks) -> torch.Tensor:
     """Check a loaded object; return it as a float32 tensor ``[trajectories, steps, 52]``.
 
@@ -52,18 +62,10 @@ def validate_motion(data: object, path: Path, checks: MotionChecks) -> torch.Ten
         t, s, c = _first_index(bad)
         raise BmiError(f"{path}: non-finite value (NaN or inf) at trajectory {t}, step {s}, "
                        f"column {c} ({int(bad.sum())} in all)")
-    norm = x[..., fmt.BASE_QUAT].norm(dim=-1)
-    bad = (norm - 1.0).abs() > checks.quat_norm_tol
-    if bad.any():
-        t, s = _first_index(bad)
-        raise BmiError(f"{path}: base quaternion (columns 3:7) is not unit length at "
-                       f"trajectory {t}, step {s}: norm {float(norm[t, s]):.4g}")
-    gnorm = x[..., fmt.PROJECTED_GRAVITY].norm(dim=-1)
-    bad = (gnorm - 1.0).abs() > checks.quat_norm_tol
-    if bad.any():
-        t, s = _first_index(bad)
-        raise BmiError(f"{path}: projected gravity (columns 13:16) is not a unit vector at "
-                       f"trajectory {t}, step {s}: norm {float(gnorm[t, s]):.4g}")
+    _check_unit(x[..., fmt.BASE_QUAT], checks.quat_norm_tol, path,
+                "base quaternion (columns 3:7) is not unit length")
+    _check_unit(x[..., fmt.PROJECTED_GRAVITY], checks.quat_norm_tol, path,
+                "projected gravity (columns 13:16) is not a unit vector")
     z = x[..., 2]
     bad = (z < checks.min_base_height) | (z > checks.max_base_height)
     if bad.any():

@@ -16,10 +16,9 @@ import numpy as np
 import torch
 
 from bmi.data.prepared import PreparedDataset
-from bmi.errors import BmiError
-from bmi.io import load_tensors, save_tensors
+from bmi.io import load_format, malformed, save_tensors
 from bmi.latent.model import LatentParams, PeriodicAutoencoder
-from bmi.latent.trainer import gather_groups, group_starts
+from bmi.latent.windows import gather_groups, group_starts
 
 FORMAT = "bmi.latent_buffer/2"
 
@@ -58,9 +57,7 @@ class LatentBuffer:
     @staticmethod
     def load(path: str | Path) -> LatentBuffer:
         path = Path(path)
-        data = load_tensors(path, what="latent buffer")
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise BmiError(f"{path}: not a latent buffer (expected format {FORMAT})")
+        data = load_format(path, "latent buffer", FORMAT)
         try:
             params = LatentParams(*(data[k] for k in LatentParams._fields))
             n = params.phase.shape[0]
@@ -71,7 +68,7 @@ class LatentBuffer:
                                 data["start_frame"], list(data["motion_names"]),
                                 str(data["model_sha256"]), str(data["encoder_digest"]))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            raise BmiError(f"{path}: malformed latent buffer: {exc}") from None
+            raise malformed(path, "latent buffer", exc) from None
 
 
 @torch.no_grad()

@@ -13,8 +13,7 @@ from typing import Any
 
 import torch
 
-from bmi.errors import BmiError
-from bmi.io import load_tensors, save_tensors
+from bmi.io import load_format, malformed, save_tensors
 from bmi.latent.model import PeriodicAutoencoder
 
 FORMAT = "bmi.latent_model/2"
@@ -32,9 +31,6 @@ class LatentCheckpoint:
     variant: str
     beta: float
     config: dict[str, Any]
-
-    def normalize(self, states: torch.Tensor) -> torch.Tensor:
-        return (states - self.mean) / self.std
 
     def denormalize(self, states: torch.Tensor) -> torch.Tensor:
         return states * self.std + self.mean
@@ -64,9 +60,7 @@ def save_latent_model(path: Path, model: PeriodicAutoencoder, mean: torch.Tensor
 def load_latent_model(path: str | Path) -> LatentCheckpoint:
     """Load a checkpoint written by ``save_latent_model``; the model is in eval mode."""
     path = Path(path)
-    data = load_tensors(path, what="latent model checkpoint")
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise BmiError(f"{path}: not a latent model checkpoint (expected format {FORMAT})")
+    data = load_format(path, "latent model checkpoint", FORMAT)
     try:
         arch = {k: data["architecture"][k] for k in _ARCH_KEYS}
         model = PeriodicAutoencoder(**arch)
@@ -77,6 +71,5 @@ def load_latent_model(path: str | Path) -> LatentCheckpoint:
         ckpt = LatentCheckpoint(model.eval(), mean, std, str(data["variant"]),
                                 float(data["beta"]), dict(data["config"]))
     except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as exc:
-        first = str(exc).strip().splitlines()[0]
-        raise BmiError(f"{path}: malformed latent model checkpoint: {first}") from None
+        raise malformed(path, "latent model checkpoint", exc) from None
     return ckpt

@@ -16,7 +16,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
 import torch
 
 from bmi.config import TrainLatentConfig
@@ -24,21 +23,7 @@ from bmi.data.prepared import PreparedDataset
 from bmi.errors import BmiError
 from bmi.latent.losses import multi_step_loss, sample_offsets
 from bmi.latent.model import PeriodicAutoencoder
-
-
-def group_starts(data: PreparedDataset, length: int, stride: int = 1) -> np.ndarray:
-    """First frame of every group of ``length`` consecutive frames within one trajectory."""
-    starts = [first + np.arange(0, n - length + 1, stride)
-              for _, _, first, n in data.segments() if n >= length]
-    if not starts:
-        raise BmiError(f"no trajectory holds {length} frames (window + horizon); "
-                       "lower train_latent.horizon or use longer motions")
-    return np.concatenate(starts)
-
-
-def gather_groups(states: torch.Tensor, starts: torch.Tensor, length: int) -> torch.Tensor:
-    """Shape: ``states (frames, d)``, ``starts (B,)`` -> ``(B, length, d)``."""
-    return states[starts[:, None] + torch.arange(length)]
+from bmi.latent.windows import gather_groups, group_starts
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from rsl_rl.algorithms import PPO
 
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
-from bmi.io import load_tensors, save_tensors
+from bmi.io import load_format, save_tensors
 
 FORMAT = "bmi.policy/2"
 TIMINGS = ("env_steps_per_s", "collect_s", "update_s")
@@ -56,9 +56,7 @@ def without_timings(history: list[dict[str, float]]) -> list[dict[str, float]]:
 
 def load_policy(path: Path) -> dict[str, Any]:
     """Read and check a policy checkpoint."""
-    data = load_tensors(path, what="policy checkpoint")
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise BmiError(f"{path}: not a policy checkpoint (expected format {FORMAT})")
+    data = load_format(path, "policy checkpoint", FORMAT)
     missing = [k for k in (*_KEYS, "iteration", "history", "fingerprint", "meta", "env_state")
                if k not in data]
     if missing:

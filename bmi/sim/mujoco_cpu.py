@@ -89,11 +89,6 @@ class MujocoCpuSimulator:
         return self._state[:, 1 + self.nq:]
 
     @property
-    def time(self) -> np.ndarray:
-        """``(N,)`` simulated time since each robot's reset, s."""
-        return self._state[:, 0]
-
-    @property
     def sensordata(self) -> np.ndarray:
         """``(N, nsensordata)``, see the module docstring."""
         return self._sensordata

@@ -7,7 +7,8 @@ backend would implement the same on a GPU):
 - ``reset(env_ids, qpos, qvel)``: put a subset of robots in given states;
 - ``step(targets)``: hold PD targets ``(N, nu)`` for ``decimation`` physics steps and
   return which robots diverged;
-- ``set_body_mass(env_ids, body, mass)``: per-robot mass (domain randomisation);
+- ``set_body_mass(env_ids, body, mass)``: per-robot mass (domain randomisation), and
+  ``body_mass(body)`` ``(N,)``, the masses the physics uses (the evaluation records it);
 - ``add_base_velocity(env_ids, dv)``: an instantaneous push;
 - read-only views ``qpos (N, nq)``, ``qvel (N, nv)``, ``sensordata (N, nsensordata)``
   and ``sensor(name)``, the column slice of one sensor in ``sensordata``.
@@ -46,6 +47,8 @@ class Simulator(Protocol):
     def step(self, targets: np.ndarray) -> np.ndarray: ...
 
     def set_body_mass(self, env_ids: np.ndarray, body: str, mass: np.ndarray) -> None: ...
+
+    def body_mass(self, body: str) -> np.ndarray: ...
 
     def add_base_velocity(self, env_ids: np.ndarray, dv: np.ndarray) -> None: ...
 

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import torch
 
-from bmi.data.convert import FULL_NAMES, LATENT_NAMES, full_to_latent, full_to_raw, raw_to_full
+from bmi.data.convert import FULL_NAMES, LATENT_NAMES, full_to_latent, raw_to_full
 from bmi.robot import DATASET_JOINT_ORDER, DATASET_TO_MODEL, JOINT_NAMES
 
 
@@ -25,7 +25,7 @@ def test_raw_to_full_by_hand() -> None:
     assert full[7:16].tolist() == list(range(7, 16))
     assert full[16 + 5].item() == 16 + 9  # right_hip_yaw position
     assert full[34 + 10].item() == 34 + 5  # left_shoulder_pitch velocity
-    assert torch.equal(full_to_raw(full[None])[0], raw[0])
+    assert sorted(full.tolist()) == list(range(52))  # a permutation: nothing lost or doubled
     assert torch.equal(full_to_latent(full), full[7:34])
     assert len(FULL_NAMES) == 52 and len(LATENT_NAMES) == 27
     assert FULL_NAMES[16 + 5] == "q_right_hip_yaw"

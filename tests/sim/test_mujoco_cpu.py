@@ -47,7 +47,13 @@ def test_step_advances_time_and_shapes(model: mujoco.MjModel) -> None:
     for _ in range(3):
         diverged = sim.step(np.tile(default_joint_pos(), (3, 1)))
         assert diverged.shape == (3,) and not diverged.any()
-    np.testing.assert_allclose(sim.time, 0.06)
+    # 3 policy steps = 12 physics steps of MuJoCo itself, robot by robot
+    ref = mujoco.MjData(model)
+    ref.qpos[:], ref.qvel[:] = qpos[0], qvel[0]
+    ref.ctrl[:] = default_joint_pos()
+    for _ in range(12):
+        mujoco.mj_step(model, ref)
+    np.testing.assert_allclose(sim.qpos[0], ref.qpos, atol=1e-9)
     torque = sim.sensordata[:, sim.sensor("left_knee_torque")]
     assert np.all(torque < -1.0)  # landed: gravity bends the knee, the servo pushes back
     assert np.all(sim.sensordata[:, sim.sensor("left_foot_touch")] > 0)
@@ -72,7 +78,7 @@ def test_reset_of_a_subset_leaves_the_others(model: mujoco.MjModel) -> None:
     new = qpos[:1].copy()
     new[0, 0] = 5.0
     sim.reset(np.array([2]), new, qvel[:1])
-    assert sim.qpos[2, 0] == 5.0 and sim.time[2] == 0.0
+    assert sim.qpos[2, 0] == 5.0
     np.testing.assert_array_equal(sim.qpos[[0, 1, 3]], before[[0, 1, 3]])
     with pytest.raises(BmiError, match="reset of 1 robots needs qpos"):
         sim.reset(np.array([0]), qpos, qvel)

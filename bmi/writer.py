@@ -1,4 +1,4 @@
-"""Training metrics to dvclive (DVC plots) and TensorBoard at once."""
+"""Training metrics to dvclive (DVC plots) and TensorBoard at once, for every training stage."""
 
 from __future__ import annotations
 
@@ -11,28 +11,36 @@ class MetricsWriter:
     """``log(step, metrics)`` writes every finite scalar to both backends.
 
     dvclive goes to ``<folder>/live`` (``plots/metrics/<name>.tsv``), TensorBoard to
-    ``<folder>/tensorboard``. Keys keep their ``/`` groups (``Episode_Reward/torque``).
+    ``<folder>/tensorboard`` unless ``tensorboard`` is False. Keys keep their ``/`` groups
+    (``Episode_Reward/torque``). Keys in ``skip`` (timings) go to neither.
     """
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, tensorboard: bool = True,
+                 skip: tuple[str, ...] = ("iteration",)) -> None:
         from dvclive import Live  # slow imports, here only
-        from torch.utils.tensorboard import SummaryWriter
 
         self.live = Live(dir=str(folder / "live"), dvcyaml=None, save_dvc_exp=False,
                          report=None)
-        self.tb = SummaryWriter(log_dir=str(folder / "tensorboard"), flush_secs=30)
+        self.skip = skip
+        self.tb = None
+        if tensorboard:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.tb = SummaryWriter(log_dir=str(folder / "tensorboard"), flush_secs=30)
 
     def log(self, step: int, metrics: dict[str, float]) -> None:
         self.live.step = step
         for key, value in metrics.items():
-            if key != "iteration" and math.isfinite(value):
+            if key not in self.skip and math.isfinite(value):
                 self.live.log_metric(key, value)
-                self.tb.add_scalar(key, value, step)
+                if self.tb is not None:
+                    self.tb.add_scalar(key, value, step)
         self.live.next_step()
 
     def close(self) -> None:
         self.live.end()
-        self.tb.close()
+        if self.tb is not None:
+            self.tb.close()
 
     def __enter__(self) -> MetricsWriter:
         return self
