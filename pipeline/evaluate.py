@@ -34,7 +34,7 @@ from bmi.eval.reference import reference_metrics
 from bmi.eval.rollout import Episode, dataset_targets, run_episodes
 from bmi.io import atomic_dir, sha256, write_json
 from bmi.latent.buffer import LatentBuffer, pick_rows
-from bmi.latent.checkpoint import load_latent_model
+from bmi.latent.checkpoint import LatentCheckpoint, load_latent_model
 from bmi.perf import tune_allocator
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
@@ -49,6 +49,23 @@ def eval_env_config(env: EnvConfig, cfg: EvaluateConfig, num_envs: int) -> EnvCo
                              added_base_mass=(0.0, 0.0), push_interval_s=0.0)
     return dataclasses.replace(env, num_envs=num_envs, domain_rand=dr,
                                episode_length_s=cfg.episode_length_s)
+
+
+def evaluation_env(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfig,
+                   latent: LatentCheckpoint, buffer: LatentBuffer, policy_data: dict[str, Any],
+                   policy_path: Path, num_envs: int) -> tuple[TrackingEnv, torch.nn.Module]:
+    """The evaluation environment (``eval_env_config``; tracking failures recorded, not
+    ending episodes) with the trained policy and the environment's trained learning state,
+    held fixed: the tolerances and the curriculum's threshold do not move while evaluating.
+    Returns the environment and the deterministic policy (the actor's mean)."""
+    torch.manual_seed(cfg.seed)
+    env = TrackingEnv(eval_env_config(env_cfg, cfg, num_envs), latent, buffer, seed=cfg.seed,
+                      end_on_tracking=False)
+    alg = make_ppo(env, pre, pre.device)
+    ckpt_io.restore(alg, policy_data, policy_path, optimizer=False, env=env)
+    env.tolerances.freeze()
+    env.curriculum.freeze()
+    return env, alg.get_policy().eval()
 
 
 def episode_metrics(ep: Episode, heights: np.ndarray, cfg: EvaluateConfig, foot: int,
@@ -99,14 +116,8 @@ def main(argv: list[str] | None = None) -> None:
         picked = pick_rows(buffer, motion, cfg.episodes_per_motion)
         rows += picked
         labels += [motion] * len(picked)
-    torch.manual_seed(cfg.seed)
-    env = TrackingEnv(eval_env_config(env_cfg, cfg, len(rows)), latent, buffer, seed=cfg.seed,
-                      end_on_tracking=False)
-    alg = make_ppo(env, pre, pre.device)
-    ckpt_io.restore(alg, policy_data, args.policy, optimizer=False, env=env)
-    env.tolerances.freeze()  # the trained tolerances and curriculum threshold, held fixed
-    env.curriculum.freeze()
-    policy = alg.get_policy().eval()
+    env, policy = evaluation_env(env_cfg, cfg, pre, latent, buffer, policy_data, args.policy,
+                                 len(rows))
     nominal = run_episodes(env, policy, rows, labels, 0.0)
     base_mass = {"nominal": float(env.sim.body_mass(BASE_BODY).mean())}  # as simulated
     robust = run_episodes(env, policy, rows, labels, cfg.added_base_mass)

@@ -147,6 +147,13 @@ def test_nan_and_huge_actions_keep_everything_finite(ckpt: LatentCheckpoint,
                                                      buffer: LatentBuffer) -> None:
     env = TrackingEnv(env_config(num_envs=4), ckpt, buffer, seed=5)
     bad = torch.tensor([float("nan"), float("inf"), -float("inf"), 1e30]).repeat(4, 5)[:, :18]
+    env.step(bad)
+    # NaN -> 0, +-inf and huge values -> +-action_clip; PD target = default + scale * action
+    clip, scale = env.cfg.action_clip, env.cfg.action_scale
+    assert env.action[0, :4].tolist() == [0.0, clip, -clip, clip]
+    np.testing.assert_allclose(env.post_physics.pd_target[0, :4],
+                               env.default_joint_pos[:4].numpy()
+                               + scale * np.array([0.0, clip, -clip, clip]))
     for action in (bad, torch.full((4, 18), 1e9), torch.full((4, 18), float("nan"))):
         for _ in range(5):
             obs, rew, _, _ = env.step(action)
@@ -294,4 +301,27 @@ def test_evaluation_episodes_carry_the_added_mass(ckpt: LatentCheckpoint,
     assert [e.row for e in episodes] == [0, 5] and [len(e.arrays.qpos) for e in episodes] == [3, 3]
     run_episodes(env, lambda obs: torch.zeros(2, 18), [0, 5], ["a", "b"], 0.0)
     np.testing.assert_allclose(env.sim.body_mass("base"), base)
+    env.close()
+
+
+def test_pushes_set_the_base_velocity_every_interval(ckpt: LatentCheckpoint,
+                                                     buffer: LatentBuffer) -> None:
+    cfg = _no_tracking(_quiet(num_envs=64))
+    dr = dataclasses.replace(cfg.domain_rand, push_interval_s=0.04, max_push_vel=0.5)
+    env = TrackingEnv(dataclasses.replace(cfg, domain_rand=dr), ckpt, buffer, seed=3)
+    assert env.push_interval == 2  # policy steps
+    # a push *sets* the horizontal base velocity (legged_gym), uniform in +-max_push_vel
+    qpos, qvel = env.sim.qpos.copy(), env.sim.qvel.copy()
+    qvel[:, :3] = [3.0, -3.0, 0.7]
+    env.sim.reset(np.arange(64), qpos, qvel)
+    env._push()
+    v = env.sim.qvel
+    assert np.abs(v[:, :2]).max() <= 0.5 and v[:, :2].std() > 0.2
+    assert v[:, :2].mean() == pytest.approx(0.0, abs=0.1)
+    np.testing.assert_array_equal(v[:, 2], 0.7)  # vertical untouched
+    calls = []
+    env._push = lambda: calls.append(env.common_step_counter)  # type: ignore[method-assign]
+    for _ in range(6):
+        env.step(torch.zeros(64, 18))
+    assert calls == [2, 4, 6]
     env.close()

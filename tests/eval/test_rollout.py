@@ -1,13 +1,18 @@
-"""dataset_targets: the dataset frames an evaluation episode is compared with."""
+"""Evaluation rollouts: episode bookkeeping, the frozen learning state, and the dataset
+frames an evaluation episode is compared with."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
+import torch
 
-from bmi.eval.rollout import dataset_targets
+from bmi.config import EvaluateConfig
+from bmi.eval.rollout import dataset_targets, run_episodes
+from tests.env.conftest import tiny_buffer, tiny_checkpoint
 
 
 def _data() -> SimpleNamespace:
@@ -32,3 +37,95 @@ def test_targets_stop_at_the_end_of_the_windows_trajectory() -> None:
     np.testing.assert_array_equal(got[:, 0], np.arange(14, 20))
     got = dataset_targets(_data(), buffer, row=2, target_frame=5, steps=100)
     np.testing.assert_array_equal(got[:, 0], np.arange(25, 30))  # the dataset's end
+
+
+# ---------------------------------------------------------------- run_episodes
+def _eval_env(ckpt, buffer, **env_overrides):  # noqa: ANN001, ANN202
+    from bmi.config import from_dict
+    from bmi.env.tracking_env import TrackingEnv
+    from pipeline.evaluate import eval_env_config
+    from tests.conftest import profile
+    from tests.env.conftest import env_config
+
+    ev = from_dict(EvaluateConfig, profile("smoke")["evaluate"] | {"episode_length_s": 0.2},
+                   "evaluate")
+    return TrackingEnv(eval_env_config(env_config(**env_overrides), ev, 4), ckpt, buffer,
+                       seed=0, end_on_tracking=False)
+
+
+class _Zero(torch.nn.Module):
+    def forward(self, obs):  # noqa: ANN001, ANN201
+        return torch.zeros(len(obs["policy"]), 18)
+
+
+def test_episodes_that_time_out_are_full_length_and_did_not_fall() -> None:
+    ckpt = tiny_checkpoint()
+    buffer = tiny_buffer(ckpt)
+    env = _eval_env(ckpt, buffer)
+    rows = [0, 5, 9, 12]
+    assert env.max_episode_length == 10  # 0.2 s at 50 Hz
+    # what the first step tracks: the reference decoded at each window's own phase
+    env.restart(torch.arange(4), torch.tensor(rows), buffer.params.phase[rows])
+    first_target = env.target.numpy().copy()
+    episodes = run_episodes(env, _Zero(), rows, ["run", "jog", "run", "jog"], 0.0)
+    assert [len(e.arrays.qpos) for e in episodes] == [10] * 4
+    assert [e.fell for e in episodes] == [False] * 4
+    assert [e.row for e in episodes] == rows and episodes[1].motion == "jog"
+    for i, e in enumerate(episodes):
+        np.testing.assert_array_equal(e.arrays.target[0], first_target[i])
+        assert e.arrays.latent.shape == (10, 4, ckpt.model.latent_channels)
+        np.testing.assert_allclose(e.arrays.latent[0, 0], buffer.params.phase[rows[i]])
+        assert e.tracking_failed.shape == (10,)
+    env.close()
+
+
+def test_episodes_end_at_their_first_fall() -> None:
+    ckpt = tiny_checkpoint()
+    buffer = tiny_buffer(ckpt)
+    params = profile_env_termination(min_base_height=5.0)  # every base is "too low"
+    env = _eval_env(ckpt, buffer, termination=params)
+    episodes = run_episodes(env, _Zero(), [1, 2, 3, 4], ["run"] * 4, 0.0)
+    assert [len(e.arrays.qpos) for e in episodes] == [1] * 4  # fell on the first step
+    assert all(e.fell for e in episodes)
+    env.close()
+
+
+def profile_env_termination(**overrides: float) -> dict:
+    from tests.env.conftest import env_params
+
+    return env_params()["termination"] | overrides
+
+
+def test_evaluation_holds_the_trained_threshold_and_tolerances(tmp_path: Path) -> None:
+    """The policy's saved learning state is loaded and does not move while evaluating,
+    however the episodes end."""
+    from bmi.config import PretrainConfig, from_dict
+    from bmi.rl import checkpoint as ckpt_io
+    from bmi.rl.ppo import make_ppo
+    from pipeline.evaluate import evaluation_env
+    from tests.conftest import profile
+    from tests.env.conftest import env_config
+
+    ckpt = tiny_checkpoint()
+    buffer = tiny_buffer(ckpt)
+    smoke = profile("smoke")
+    pre = from_dict(PretrainConfig, smoke["pretrain"], "pretrain")
+    ev = from_dict(EvaluateConfig, smoke["evaluate"] | {"episode_length_s": 0.2}, "evaluate")
+    cfg = env_config(adaptive_tolerance={"enabled": True, "ema": 0.5})
+    trained = _eval_env(ckpt, buffer, adaptive_tolerance={"enabled": True, "ema": 0.5})
+    alg = make_ppo(trained, pre, "cpu")
+    state = trained.learning_state()
+    state["curriculum"] = {"mean_length": 0.1, "threshold": 0.33}
+    state["tolerances"]["tolerance"]["track_lin_vel"] = 2.5
+    path = tmp_path / "policy.pt"
+    ckpt_io.save_policy(path, alg, 1, [], "f" * 64, {}, state)
+    trained.close()
+
+    env, policy = evaluation_env(cfg, ev, pre, ckpt, buffer, ckpt_io.load_policy(path), path, 4)
+    assert env.curriculum.threshold == 0.33
+    assert env.tolerances.tolerance["track_lin_vel"] == 2.5
+    run_episodes(env, policy, [0, 1, 2, 3], ["run"] * 4, 0.0)  # 4 full-length episodes end
+    assert env.curriculum.threshold == 0.33 and env.curriculum.mean_length == 0.1
+    assert env.tolerances.tolerance["track_lin_vel"] == 2.5
+    assert not env.end_on_tracking
+    env.close()
