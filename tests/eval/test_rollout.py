@@ -40,7 +40,7 @@ def test_targets_stop_at_the_end_of_the_windows_trajectory() -> None:
 
 
 # ---------------------------------------------------------------- run_episodes
-def _eval_env(ckpt, buffer, **env_overrides):  # noqa: ANN001, ANN202
+def _eval_env(ckpt, buffer, **env_overrides):
     from bmi.config import from_dict
     from bmi.env.tracking_env import TrackingEnv
     from pipeline.evaluate import eval_env_config
@@ -54,7 +54,7 @@ def _eval_env(ckpt, buffer, **env_overrides):  # noqa: ANN001, ANN202
 
 
 class _Zero(torch.nn.Module):
-    def forward(self, obs):  # noqa: ANN001, ANN201
+    def forward(self, obs):
         return torch.zeros(len(obs["policy"]), 18)
 
 
