@@ -6,6 +6,7 @@
     bmi data check PATH...        # the checks prepare runs, on any motion files
     bmi view motion NAME          # replay a dataset motion (viewer, or GIF + PNG headless)
     bmi view latent --motion NAME # replay a decoded latent sample of that motion
+    bmi view live FILE.mcap       # stream an evaluation rollout live to the Foxglove app
 """
 
 from __future__ import annotations
@@ -106,6 +107,13 @@ def _view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _live(args: argparse.Namespace) -> int:
+    from bmi.view.live import serve
+
+    serve(Path(args.file), args.port, args.speed, args.loop)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bmi", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -124,7 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="thresholds come from its prepare section (default: ./params.yaml, "
                             "else the packaged default profile)")
     check.set_defaults(func=_data_check)
-    view = sub.add_parser("view", help="replay a dataset motion or a decoded latent sample")
+    view = sub.add_parser("view", help="replay a dataset motion, a decoded latent sample or "
+                          "an evaluation rollout")
     view_sub = view.add_subparsers(dest="what", required=True)
     vm = view_sub.add_parser("motion", help="a dataset motion, kinematically")
     vm.add_argument("name")
@@ -146,6 +155,13 @@ def build_parser() -> argparse.ArgumentParser:
                        "strip is written beside it")
         p.add_argument("--every", type=int, default=2, help="render every n-th frame")
         p.set_defaults(func=_view)
+    live = view_sub.add_parser("live", help="stream an evaluation MCAP file to Foxglove "
+                               "(WebSocket server)")
+    live.add_argument("file", help="e.g. artifacts/evaluate/bmi/mcap/kick.mcap")
+    live.add_argument("--port", type=int, default=8765)
+    live.add_argument("--speed", type=float, default=1.0, help="x real time (0: at once)")
+    live.add_argument("--loop", action="store_true", help="start over at the end")
+    live.set_defaults(func=_live)
     return parser
 
 

@@ -152,3 +152,52 @@ def test_video_switch_writes_a_gif_per_motion_or_says_why(tmp_path: Path) -> Non
     else:
         assert sorted(p.name for p in (tmp_path / "on").glob("*.gif")) == ["jump.gif",
                                                                           "kick.gif"]
+
+
+def test_live_replay_sends_every_message_unchanged_and_paced(
+        written: tuple[Path, EpisodeArrays], tmp_path: Path) -> None:
+    """``bmi view live``'s replay, recorded by an MCAP sink instead of the WebSocket
+    server: the same topics, schemas, log times and bytes; waits follow the log times."""
+    import foxglove
+
+    from bmi.view.live import replay_mcap
+
+    source, ep = written
+    context = foxglove.Context()
+    copy = tmp_path / "copy.mcap"
+    writer = foxglove.open_mcap(copy, context=context)
+    waits: list[float] = []
+    sent = replay_mcap(source, context, speed=1.0, sleep=waits.append)  # no real sleep
+    writer.close()
+
+    def messages(path: Path) -> list[tuple]:
+        with open(path, "rb") as f:
+            return [(c.topic, s.name, s.encoding, s.data, m.log_time, m.data)
+                    for s, c, m in make_reader(f).iter_messages(log_time_order=True)]
+
+    assert messages(copy) == messages(source) and sent == 8 * len(ep.qpos) + 1
+    # each message waits until its log time (real time since the first, /scene at 0):
+    # the last step's messages are due 7 x 0.02 s after it
+    assert 0.1 < max(waits) <= len(ep.qpos) * ep.dt
+
+
+def test_live_replay_of_a_missing_or_broken_file_names_it(tmp_path: Path) -> None:
+    import foxglove
+
+    from bmi.errors import BmiError
+    from bmi.view.live import replay_mcap
+
+    with pytest.raises(BmiError, match="nope.mcap: MCAP file not found"):
+        replay_mcap(tmp_path / "nope.mcap", foxglove.Context())
+    (tmp_path / "bad.mcap").write_bytes(b"\x89MCAP0\r\n garbage")
+    with pytest.raises(BmiError, match="bad.mcap: not a readable MCAP file"):
+        replay_mcap(tmp_path / "bad.mcap", foxglove.Context(), speed=0)
+
+
+def test_live_server_starts_on_a_free_port_and_stops(written: tuple[Path, EpisodeArrays]
+                                                     ) -> None:
+    import foxglove
+
+    server = foxglove.start_server(port=0, context=foxglove.Context())
+    assert server.port > 0
+    server.stop()
