@@ -114,55 +114,34 @@ TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
 
 
 # ---------------------------------------------------------------- tracking (r^T)
+TermFn = Callable[..., torch.Tensor]
+
+
 def gaussian(error: torch.Tensor, tolerance: float) -> torch.Tensor:
     """``exp(-error / tolerance)`` for squared errors ``error``; computed as
     ``exp(-(1 / tolerance) error)``, the paper's form with its ``sigma = 1 / tolerance``."""
     return torch.exp(-(1.0 / tolerance) * error)
 
 
-def track_lin_vel(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-lin_vel_error(d) / tolerance)``."""
-    return gaussian(lin_vel_error(d), tolerance)
+def _tracking_term(name: str, error: Callable[[StepData], torch.Tensor]) -> TermFn:
+    """The tracking term ``name(d, tolerance) = exp(-error(d) / tolerance)``."""
+    def term(d: StepData, tolerance: float) -> torch.Tensor:
+        return gaussian(error(d), tolerance)
+
+    term.__name__ = term.__qualname__ = name
+    term.__doc__ = f"``exp(-{error.__name__}(d) / tolerance)``."
+    return term
 
 
-def track_ang_vel(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-ang_vel_error(d) / tolerance)``."""
-    return gaussian(ang_vel_error(d), tolerance)
-
-
-def track_gravity(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-gravity_error(d) / tolerance)``."""
-    return gaussian(gravity_error(d), tolerance)
-
-
-def track_joint_pos_leg(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-joint_pos_leg_error(d) / tolerance)``."""
-    return gaussian(joint_pos_leg_error(d), tolerance)
-
-
-def track_joint_pos_arm(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-joint_pos_arm_error(d) / tolerance)``."""
-    return gaussian(joint_pos_arm_error(d), tolerance)
-
-
-def track_joint_pos_leg_l(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-joint_pos_leg_l_error(d) / tolerance)``."""
-    return gaussian(joint_pos_leg_l_error(d), tolerance)
-
-
-def track_joint_pos_leg_r(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-joint_pos_leg_r_error(d) / tolerance)``."""
-    return gaussian(joint_pos_leg_r_error(d), tolerance)
-
-
-def track_joint_pos_arm_l(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-joint_pos_arm_l_error(d) / tolerance)``."""
-    return gaussian(joint_pos_arm_l_error(d), tolerance)
-
-
-def track_joint_pos_arm_r(d: StepData, tolerance: float) -> torch.Tensor:
-    """``exp(-joint_pos_arm_r_error(d) / tolerance)``."""
-    return gaussian(joint_pos_arm_r_error(d), tolerance)
+track_lin_vel = _tracking_term("track_lin_vel", lin_vel_error)
+track_ang_vel = _tracking_term("track_ang_vel", ang_vel_error)
+track_gravity = _tracking_term("track_gravity", gravity_error)
+track_joint_pos_leg = _tracking_term("track_joint_pos_leg", joint_pos_leg_error)
+track_joint_pos_arm = _tracking_term("track_joint_pos_arm", joint_pos_arm_error)
+track_joint_pos_leg_l = _tracking_term("track_joint_pos_leg_l", joint_pos_leg_l_error)
+track_joint_pos_leg_r = _tracking_term("track_joint_pos_leg_r", joint_pos_leg_r_error)
+track_joint_pos_arm_l = _tracking_term("track_joint_pos_arm_l", joint_pos_arm_l_error)
+track_joint_pos_arm_r = _tracking_term("track_joint_pos_arm_r", joint_pos_arm_r_error)
 
 
 # ---------------------------------------------------------------- regularisation (r^R)
@@ -181,7 +160,6 @@ def torque(d: StepData) -> torch.Tensor:
     return d.torque.square().sum(-1)
 
 
-TermFn = Callable[..., torch.Tensor]
 TERMS: dict[str, TermFn] = {f.__name__: f for f in (
     track_lin_vel, track_ang_vel, track_gravity, track_joint_pos_leg, track_joint_pos_arm,
     track_joint_pos_leg_l, track_joint_pos_leg_r, track_joint_pos_arm_l, track_joint_pos_arm_r,

@@ -325,3 +325,17 @@ def test_pushes_set_the_base_velocity_every_interval(ckpt: LatentCheckpoint,
         env.step(torch.zeros(64, 18))
     assert calls == [2, 4, 6]
     env.close()
+
+
+def test_a_fall_on_the_last_step_is_no_time_out(ckpt: LatentCheckpoint,
+                                                buffer: LatentBuffer) -> None:
+    """PPO bootstraps time-outs only: an episode that ends by a fall on its last step is
+    terminated, not timed out."""
+    cfg = _no_tracking(_quiet(num_envs=3, episode_length_s=0.02))  # one policy step
+    low = dataclasses.replace(cfg.termination, min_base_height=5.0)  # every base too low
+    env = TrackingEnv(dataclasses.replace(cfg, termination=low), ckpt, buffer, seed=2)
+    _, _, dones, extras = env.step(torch.zeros(3, 18))
+    assert dones.all() and not extras["time_outs"].any()
+    assert extras["log"]["Episode_Termination/fall"] == 3.0
+    assert extras["log"]["Episode_Termination/time_out"] == 0.0
+    env.close()
