@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -81,4 +82,25 @@ def test_the_environment_rewards_with_the_current_tolerance(ckpt: LatentCheckpoi
     expected = torch.exp(-e / after["track_lin_vel"]) * env.dt
     torch.testing.assert_close(env.last_terms[:, k], expected)
     assert math.isfinite(float(env.last_terms.sum()))
+    env.close()
+
+
+def test_a_diverged_robot_does_not_move_the_tolerances(ckpt: LatentCheckpoint,
+                                                      buffer: LatentBuffer) -> None:
+    cfg = env_config(num_envs=3)
+    dr = dataclasses.replace(cfg.domain_rand, observation_noise=False, push_interval_s=0.0)
+    cfg = dataclasses.replace(cfg, domain_rand=dr,
+                              adaptive_tolerance=AdaptiveToleranceConfig(True, 1.0))
+    env = TrackingEnv(cfg, ckpt, buffer, seed=0)
+    qpos, qvel = env.sim.qpos.copy(), env.sim.qvel.copy()
+    qvel[1, 6:] = 1e12  # robot 1 diverges in the next step
+    env.sim.reset(np.array([1]), qpos[1:2], qvel[1:2])
+    target = env.target.clone()
+    env.step(torch.zeros(3, 18))
+    tracked = env.tracked
+    assert tracked.valid.tolist() == [True, False, True]
+    # ema 1: the tolerance becomes the mean squared error of the valid robots 0 and 2
+    err = (tracked.state[:, :3] - target[:, :3]).square().sum(-1)
+    assert env.tolerances.tolerance["track_lin_vel"] == pytest.approx(
+        float(err[[0, 2]].mean()), rel=1e-5)
     env.close()
