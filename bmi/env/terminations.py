@@ -64,6 +64,19 @@ def body_height_error(d: TerminationData, threshold: float) -> torch.Tensor:
     return ((d.body_heights - d.target_body_heights).abs() > threshold).any(dim=1)
 
 
+# ---------------------------------------------------------------- bookkeeping
+def termination_counts(fell: torch.Tensor, terminated: torch.Tensor, time_outs: torch.Tensor,
+                       diverged: torch.Tensor) -> dict[str, int]:
+    """How many episodes ended by each cause, each counted once: a diverged simulation
+    first (its state is meaningless), then a fall, then a tracking failure (terminated,
+    neither diverged nor fallen); time-outs are the episodes that ended by none of them.
+    All inputs ``(N,)`` bool."""
+    return {"diverged": int(diverged.sum()),
+            "fall": int((fell & ~diverged).sum()),
+            "tracking": int((terminated & ~fell & ~diverged).sum()),
+            "time_out": int(time_outs.sum())}
+
+
 class HeightCurriculum:
     """The ``body_height_error`` threshold, tightened as episodes lengthen.
 

@@ -407,12 +407,8 @@ class TrackingEnv(VecEnv):
             log[f"Episode_Reward/{name}"] = float(sums[done_ids].mean()) / \
                 self.cfg.episode_length_s
             sums[done_ids] = 0.0
-        fall = fell & ~diverged
-        tracking = terminated & ~fell & ~diverged
-        log["Episode_Termination/fall"] = float(fall.sum())
-        log["Episode_Termination/tracking"] = float(tracking.sum())
-        log["Episode_Termination/time_out"] = float(time_outs.sum())
-        log["Episode_Termination/diverged"] = float(n_div)
+        log |= {f"Episode_Termination/{cause}": float(count) for cause, count in
+                T.termination_counts(fell, terminated, time_outs, diverged).items()}
         # learning state: curriculum and sampler see every finished episode
         lengths = self.episode_length_buf[done_ids].float() / self.max_episode_length
         self.curriculum.update(lengths)

@@ -158,3 +158,14 @@ def test_spread_time_outs_cuts_only_the_first_episodes_and_keeps_lengths_true(
             assert env.time_limit[i] == 5 and env.episode_length_buf[i] == 0
     assert ended_at == {0: 2, 1: 4, 2: 5}
     env.close()
+
+
+def test_each_ended_episode_is_counted_under_one_cause() -> None:
+    #          fell   fell+div  tracking  time-out  div    running
+    fell = torch.tensor([True, True, False, False, False, False])
+    diverged = torch.tensor([False, True, False, False, True, False])
+    tracking = torch.tensor([False, False, True, False, False, False])
+    terminated = fell | diverged | tracking
+    time_outs = torch.tensor([False, False, False, True, False, False])
+    assert T.termination_counts(fell, terminated, time_outs, diverged) == {
+        "diverged": 2, "fall": 1, "tracking": 1, "time_out": 1}

@@ -175,6 +175,9 @@ def test_diverged_robot_is_reset_alone_and_counted(ckpt: LatentCheckpoint,
     assert dones.tolist() == [False, True, False]
     assert extras["log"]["Sim/diverged"] == 1.0 and extras["log"]["Sim/diverged_total"] == 1.0
     assert extras["log"]["Episode_Termination/diverged"] == 1.0
+    # counted once, as diverged: not also as a fall (its zeroed state is "too low")
+    assert extras["log"]["Episode_Termination/fall"] == 0.0
+    assert extras["log"]["Episode_Termination/tracking"] == 0.0
     assert rew[1] == 0.0 and torch.isfinite(obs["policy"]).all()
     assert env.episode_length_buf.tolist() == [int(length[0]) + 1, 0, int(length[2]) + 1]
     _, _, dones, extras = env.step(torch.zeros(3, 18))
