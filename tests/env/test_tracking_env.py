@@ -342,3 +342,22 @@ def test_a_fall_on_the_last_step_is_no_time_out(ckpt: LatentCheckpoint,
     assert extras["log"]["Episode_Termination/fall"] == 3.0
     assert extras["log"]["Episode_Termination/time_out"] == 0.0
     env.close()
+
+
+def test_finished_episodes_feed_the_curriculum_and_the_sampler(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    cfg = _no_tracking(_quiet(num_envs=3, episode_length_s=0.1))  # 5 steps, then time-outs
+    env = TrackingEnv(cfg, ckpt, buffer, seed=8)
+    a_len, a_fail = cfg.termination.tracking.length_ema, cfg.sampling.failure_ema
+    cells = env.cell.clone()
+    for _ in range(5):
+        _, _, dones, extras = env.step(torch.zeros(3, 18))
+    assert extras["time_outs"].all()
+    # three full-length episodes (length fraction 1.0) into the EMA, from 0
+    assert env.curriculum.mean_length == pytest.approx(1 - (1 - a_len) ** 3)
+    # none failed: each episode's cell moves from 1 towards 0 by the EMA weight
+    expected = torch.ones(env.sampler.num_cells)
+    for c in cells.tolist():
+        expected[c] += a_fail * (0.0 - expected[c])
+    torch.testing.assert_close(env.sampler.failure_rate, expected)
+    env.close()
