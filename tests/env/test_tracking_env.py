@@ -361,3 +361,20 @@ def test_finished_episodes_feed_the_curriculum_and_the_sampler(
         expected[c] += a_fail * (0.0 - expected[c])
     torch.testing.assert_close(env.sampler.failure_rate, expected)
     env.close()
+
+
+def test_a_restarted_robot_starts_with_zero_actions(ckpt: LatentCheckpoint,
+                                                    buffer: LatentBuffer) -> None:
+    cfg = _no_tracking(_quiet(num_envs=2, episode_length_s=0.1))  # 5 steps, then time-outs
+    env = TrackingEnv(cfg, ckpt, buffer, seed=1)
+    for _ in range(5):
+        obs, _, dones, _ = env.step(torch.full((2, 18), 0.3))
+    assert dones.all()
+    assert not env.action.any() and not env.last_action.any()
+    assert not obs["policy"][:, env.obs_layout["last_action"]].any()
+    # the new episode's first action rate is against zero: -w |a - 0|^2 dt
+    env.step(torch.full((2, 18), 0.2))
+    k = [t.name for t in env.terms].index("action_rate")
+    w = cfg.rewards["action_rate"].weight
+    torch.testing.assert_close(env.last_terms[:, k], torch.full((2,), w * 18 * 0.04 * env.dt))
+    env.close()
