@@ -257,7 +257,6 @@ class TrackingEnv(VecEnv):
         self.reference_bodies.restart(env_ids, self.target[env_ids])
         self._reset_robots(env_ids)
         self._read_state(env_ids)
-        self.joint_vel[env_ids] = 0.0
         for sums in self.episode_sums.values():
             sums[env_ids] = 0.0
         self.obs = self._observations()
