@@ -143,8 +143,11 @@ def test_spread_time_outs_cuts_only_the_first_episodes_and_keeps_lengths_true(
     env = TrackingEnv(dataclasses.replace(cfg, domain_rand=dr, termination=term), ckpt,
                       buffer, seed=3)
     assert env.max_episode_length == 5 and env.time_limit.tolist() == [5, 5, 5]
-    env.spread_time_outs()
-    assert ((env.time_limit >= 1) & (env.time_limit <= 5)).all()
+    draws = []
+    for _ in range(40):  # 120 draws: every limit 1 .. 5 comes up, nothing else
+        env.spread_time_outs()
+        draws += env.time_limit.tolist()
+    assert set(draws) == {1, 2, 3, 4, 5}
     env.time_limit = torch.tensor([2, 4, 5])  # known limits for the bookkeeping below
     ended_at: dict[int, int] = {}
     for step in range(1, 6):

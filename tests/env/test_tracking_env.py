@@ -227,12 +227,24 @@ def test_tracked_step_pairs_the_target_latent_with_the_state(ckpt: LatentCheckpo
 
 def test_critic_sees_the_decoded_target_when_asked(ckpt: LatentCheckpoint,
                                                   buffer: LatentBuffer) -> None:
-    env = TrackingEnv(dataclasses.replace(_quiet(num_envs=3), critic_target=True), ckpt,
-                      buffer, seed=11)
-    obs = env.step(torch.zeros(3, 18))[0]
+    cfg = dataclasses.replace(_quiet(num_envs=3), critic_target=True)
+    cfg = dataclasses.replace(cfg, domain_rand=dataclasses.replace(
+        cfg.domain_rand, added_base_mass=(-1.0, 1.0)))
+    env = TrackingEnv(cfg, ckpt, buffer, seed=11)
+    for _ in range(10):  # the robots land
+        obs, _, dones, _ = env.step(torch.zeros(3, 18))
+    assert not dones.any()
     assert obs["policy"].shape == (3, 103) and obs["critic"].shape == (3, 107 + 27)
     torch.testing.assert_close(obs["critic"][:, 107:], env.target)
+    # privileged: base height, the robot's added mass, left and right foot contacts
     torch.testing.assert_close(obs["critic"][:, 103], torch.from_numpy(env.sim.qpos[:, 2]).float())
+    torch.testing.assert_close(obs["critic"][:, 104], env.added_base_mass.float())
+    assert env.added_base_mass.abs().min() > 0
+    touch = [env.sim.sensordata[:, env.sim.sensor(f"{f}_touch")][:, 0] > 0
+             for f in ("left_foot", "right_foot")]
+    torch.testing.assert_close(obs["critic"][:, 105:107],
+                               torch.from_numpy(np.stack(touch, 1)).float())
+    assert obs["critic"][:, 105:107].any()  # standing: a foot touches the floor
     env.close()
 
 
