@@ -288,6 +288,15 @@ def test_episode_reward_logs_are_episode_sums_over_the_episode_length_s(
     for k, term in enumerate(env.terms):
         assert extras["log"][f"Episode_Reward/{term.name}"] == pytest.approx(
             float(sums[:, k].mean()) / 0.1, rel=1e-5)
+    # the next episodes' sums start from zero
+    sums = torch.zeros(3, len(env.terms))
+    for step in range(5):
+        _, _, dones, extras = env.step(torch.full((3, 18), -0.1 * step))
+        sums += env.last_terms
+    assert dones.all()
+    for k, term in enumerate(env.terms):
+        assert extras["log"][f"Episode_Reward/{term.name}"] == pytest.approx(
+            float(sums[:, k].mean()) / 0.1, rel=1e-5)
     env.close()
 
 
