@@ -16,6 +16,7 @@ from bmi.env.tracking_env import _RESET_CLEARANCE, TrackingEnv
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.sequence import advance_phase
 from bmi.robot.kinematics import lowest_foot_point
 from tests.env.conftest import env_config, env_params, tiny_buffer, tiny_checkpoint
 
@@ -75,14 +76,27 @@ def _to_base(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
+def test_both_observation_groups_are_clipped(ckpt: LatentCheckpoint,
+                                            buffer: LatentBuffer) -> None:
+    cfg = _quiet(num_envs=4)
+    cfg = dataclasses.replace(cfg, observation=dataclasses.replace(cfg.observation, clip=0.5))
+    env = TrackingEnv(cfg, ckpt, buffer, seed=2)
+    for group in ("policy", "critic"):
+        obs = env.obs[group]
+        assert obs.abs().max() == 0.5 and (obs.abs() == 0.5).sum() > 4, group
+    env.close()
+
+
 def test_noise_levels_follow_the_table(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
     env = TrackingEnv(env_config(num_envs=64), ckpt, buffer, seed=2)
     noise = env.obs["policy"] - env.obs["critic"][:, :103]
     lay = env.obs_layout
     for name, level in (("lin_vel", 0.2), ("ang_vel", 0.05), ("gravity", 0.05),
                         ("joint_pos", 0.01), ("joint_vel", 0.075)):
-        part = noise[:, lay[name]].abs()
-        assert part.max() <= level + 1e-6 and part.max() > 0.8 * level, name
+        part = noise[:, lay[name]]
+        assert part.abs().max() <= level + 1e-6 and part.abs().max() > 0.8 * level, name
+        # uniform in [-level, level]: both signs, mean near 0
+        assert part.min() < -0.8 * level and abs(float(part.mean())) < 0.1 * level, name
     for name in ("last_action", "phase_sin", "phase_cos", "frequency", "amplitude", "offset"):
         assert noise[:, lay[name]].abs().max() == 0, name
     env.close()
@@ -371,9 +385,14 @@ def test_finished_episodes_feed_the_curriculum_and_the_sampler(
     env = TrackingEnv(cfg, ckpt, buffer, seed=8)
     a_len, a_fail = cfg.termination.tracking.length_ema, cfg.sampling.failure_ema
     cells = env.cell.clone()
-    for _ in range(5):
-        _, _, dones, extras = env.step(torch.zeros(3, 18))
+    for _ in range(4):
+        env.step(torch.zeros(3, 18))
+    refs = env.references
+    continued = advance_phase(refs.phase, refs.frequency, env.dt)
+    _, _, _, extras = env.step(torch.zeros(3, 18))
     assert extras["time_outs"].all()
+    # every finished robot drew a new reference: its phase is not the old one's next
+    assert ((refs.phase - continued).abs() > 1e-4).all(dim=1).all()
     # three full-length episodes (length fraction 1.0) into the EMA, from 0
     assert env.curriculum.mean_length == pytest.approx(1 - (1 - a_len) ** 3)
     # none failed: each episode's cell moves from 1 towards 0 by the EMA weight
