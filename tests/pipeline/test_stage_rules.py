@@ -109,3 +109,21 @@ def test_table1_rows_come_from_each_source() -> None:
     assert f.loc[("kick", "dataset"), "leg_amplitude_ratio"] == 1.0
     assert math.isnan(f.loc[("jump", "bmi"), "leg_amplitude_ratio"])  # a zero base: no ratio
     assert f.loc[("kick", "decoded_bmi"), "kick_time_pct"] == 31.0
+
+
+def test_the_evaluation_env_is_the_training_env_without_randomisation() -> None:
+    from bmi.config import EnvConfig
+    from pipeline.evaluate import eval_env_config
+
+    env = from_dict(EnvConfig, profile("cpu")["env"], "env")
+    ev = from_dict(EvaluateConfig, profile("cpu")["evaluate"] | {"episode_length_s": 7.0},
+                   "evaluate")
+    cfg = eval_env_config(env, ev, 26)
+    assert cfg.num_envs == 26 and cfg.episode_length_s == 7.0
+    dr = cfg.domain_rand
+    assert dr.push_interval_s == 0.0 and dr.added_base_mass == (0.0, 0.0)
+    assert dr.observation_noise is ev.observation_noise is False
+    assert env.domain_rand.push_interval_s > 0 and env.domain_rand.observation_noise
+    # everything else as trained: rewards, terminations, observation scales
+    assert (cfg.rewards, cfg.termination, cfg.observation) == (
+        env.rewards, env.termination, env.observation)
