@@ -9,7 +9,7 @@ import pytest
 import torch
 import yaml
 
-from bmi.env.tracking_env import TrackedStep
+from bmi.env.tracking_env import TrackedStep, TrackingEnv
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import load_latent_model
 from bmi.rl import checkpoint as ckpt_io
@@ -27,6 +27,17 @@ from tests.env.conftest import tiny_checkpoint, write_latent_files
 
 @pytest.fixture(scope="module")
 def stage_outputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    spread: list[int] = []
+    original = TrackingEnv.spread_time_outs
+    with pytest.MonkeyPatch.context() as patch:  # count the calls of the fine-tuning run
+        patch.setattr(TrackingEnv, "spread_time_outs",
+                      lambda env: spread.append(env.common_step_counter) or original(env))
+        outputs = _stage_outputs(tmp_path_factory)
+    outputs["spread"] = spread
+    return outputs
+
+
+def _stage_outputs(tmp_path_factory: pytest.TempPathFactory) -> dict:
     tmp = tmp_path_factory.mktemp("bmi")
     write_latent_files(tmp)
     data = profile("smoke")
@@ -56,6 +67,11 @@ def test_encoder_bit_identical_decoder_changed(stage_outputs: dict[str, Path]) -
     assert summary["latent_distance"] > 0 and summary["motion_distance"] > 0
     for key in ("decoder_motion_loss_first", "decoder_latent_loss_last", "mean_reward_last"):
         assert key in summary
+
+
+def test_the_pretrained_robots_time_outs_are_spread(stage_outputs: dict) -> None:
+    # pretraining (fresh) spreads nothing; fine-tuning once, before its first step
+    assert stage_outputs["spread"] == [0]
 
 
 def test_outputs_load_like_any_other(stage_outputs: dict[str, Path]) -> None:

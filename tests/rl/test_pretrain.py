@@ -70,10 +70,17 @@ def test_smoke_run_writes_policy_summary_and_curves(inputs: dict[str, Path],
 
 def test_longer_run_resumes_and_other_params_do_not(inputs: dict[str, Path],
                                                    tmp_path: Path,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:
+                                                   capsys: pytest.CaptureFixture[str],
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    spread: list[int] = []
+    original = TrackingEnv.spread_time_outs
+    monkeypatch.setattr(TrackingEnv, "spread_time_outs",
+                        lambda env: spread.append(env.common_step_counter) or original(env))
     main(_args(inputs, tmp_path, _params(tmp_path, iterations=2, checkpoint_interval=1)))
+    assert spread == []  # a fresh run starts every episode together, at full length
     main(_args(inputs, tmp_path, _params(tmp_path, iterations=4, checkpoint_interval=1)))
     assert "resuming from" in capsys.readouterr().out
+    assert spread == [0]  # a resumed one spreads its time-outs before its first step
     summary = json.loads((tmp_path / "out/summary.json").read_text())
     assert summary["iterations"] == 4 and summary["resumed_from"] == 2
     assert len(ckpt_io.load_policy(tmp_path / "out/policy.pt")["history"]) == 4
