@@ -18,6 +18,7 @@ def test_kick_metrics_hand_computed() -> None:
     h[:, 1] = [0, 0.1, 0.2, 0.06, 0, 0, 0.1, 0, 0, 0]
     h[[1, 2, 3], 0] = 0.01
     h[6, 0] = 0.03
+    h[8, 1] = 0.05  # at the threshold: not above it, no kick
     out = M.kick_metrics(h, foot=1, threshold=0.05)
     assert out["kick_time_pct"] == pytest.approx(40.0)  # steps 1, 2, 3, 6
     assert out["kick_count"] == 2.0
@@ -28,8 +29,8 @@ def test_kick_metrics_hand_computed() -> None:
 
 
 def test_jump_time_and_kicking_foot() -> None:
-    h = np.array([[0.0, 0.0], [0.03, 0.05], [0.1, 0.01], [0.04, 0.04]])
-    assert M.jump_time_pct(h, 0.02) == pytest.approx(50.0)
+    h = np.array([[0.0, 0.0], [0.03, 0.05], [0.1, 0.01], [0.04, 0.04], [0.02, 0.3]])
+    assert M.jump_time_pct(h, 0.02) == pytest.approx(40.0)  # steps 1, 3; 4 is on the line
     assert M.kicking_foot(np.array([[0.0, 0.1], [0.02, 0.0]])) == 1
     assert math.isnan(M.jump_time_pct(np.zeros((0, 2)), 0.02))
 
