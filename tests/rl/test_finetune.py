@@ -87,6 +87,7 @@ def test_outputs_load_like_any_other(stage_outputs: dict[str, Path]) -> None:
 
 def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
     ckpt = tiny_checkpoint()
+    ckpt.model.target_frame = 20  # not the window's last frame: the loss must use this one
     freeze_all_but_decoder(ckpt.model)
     g = torch.Generator().manual_seed(0)
     n, c = 16, ckpt.model.latent_channels
@@ -97,8 +98,9 @@ def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
     state = s_hat + 0.1  # every dimension 0.1 off: motion term = 27 * 0.01
     total, motion, latent = decoder_loss(ckpt, *params, state, beta=0.0)
     assert motion.item() == pytest.approx(0.27, rel=1e-4) and total.item() == motion.item()
-    _, _, latent_b = decoder_loss(ckpt, *params, state, beta=5.0)
-    assert latent_b.item() == pytest.approx(latent.item())
+    total_b, _, latent_b = decoder_loss(ckpt, *params, state, beta=5.0)
+    assert latent_b.item() == pytest.approx(latent.item()) and latent.item() > 0
+    assert total_b.item() == pytest.approx(motion.item() + 5.0 * latent.item())
     pairs = PairBuffer.empty()
     pairs.add(TrackedStep(*params, state, torch.ones(n, dtype=torch.bool)))
     pairs.add(TrackedStep(*params, state, torch.arange(n) < 4))  # 4 valid of 16
@@ -107,7 +109,10 @@ def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
                if not k.startswith("decoder_")}
     decoder = [p.clone() for p in decoder_parameters(ckpt.model)]
     opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-3)
-    losses = update_decoder(ckpt, opt, pairs, epochs=1, minibatches=2, beta=1.0, generator=g)
+    steps = []
+    opt.register_step_post_hook(lambda *_: steps.append(1))
+    losses = update_decoder(ckpt, opt, pairs, epochs=2, minibatches=3, beta=1.0, generator=g)
+    assert len(steps) == 6  # M2 = epochs x minibatches Adam steps
     assert set(losses) == {"decoder/loss", "decoder/motion", "decoder/latent"}
     for k, v in ckpt.model.state_dict().items():
         if k in encoder:
