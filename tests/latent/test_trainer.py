@@ -98,3 +98,37 @@ def test_bad_checkpoints(tmp_path: Path) -> None:
         load_latent_model(tmp_path / "other.pt")
     with pytest.raises(BmiError, match="other.pt: not a latent buffer"):
         LatentBuffer.load(tmp_path / "other.pt")
+
+
+def test_each_iteration_draws_its_groups_and_makes_epochs_x_minibatches_updates(
+        data: PreparedDataset, smoke_params: dict, monkeypatch) -> None:
+    real = trainer.multi_step_loss
+    batches: list[tuple[int, ...]] = []
+
+    def recording(model, groups, horizon, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003
+        if kwargs.get("measure_latent") is not True:  # training, not the evaluation
+            batches.append(tuple(groups.shape))
+        return real(model, groups, horizon, *args, **kwargs)
+
+    monkeypatch.setattr(trainer, "multi_step_loss", recording)
+    smoke_params["train_latent"] |= {"iterations": 2, "epochs": 2, "minibatches": 3,
+                                     "samples_per_iteration": 12}
+    c = cfg(smoke_params)
+    trainer.train_latent(data, c, beta=1.0)
+    length = c.model.window + c.horizon
+    # 2 iterations x 2 epochs x 3 minibatches of 12 / 3 groups, each window + N frames
+    assert batches == [(4, length, 27)] * 12
+
+
+def test_groups_stay_within_one_trajectory_by_hand() -> None:
+    from types import SimpleNamespace
+
+    from bmi.latent.windows import gather_groups, group_starts
+
+    # three trajectories of 5, 3 and 6 frames, one after the other
+    fake = SimpleNamespace(segments=lambda: [(0, 0, 0, 5), (0, 1, 5, 3), (1, 0, 8, 6)])
+    assert group_starts(fake, 4).tolist() == [0, 1, 8, 9, 10]
+    assert group_starts(fake, 4, stride=2).tolist() == [0, 8, 10]
+    states = torch.arange(14.0)[:, None].repeat(1, 2)
+    got = gather_groups(states, torch.tensor([1, 9]), 4)
+    assert got.shape == (2, 4, 2) and got[1, :, 0].tolist() == [9, 10, 11, 12]
