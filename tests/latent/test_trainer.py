@@ -105,7 +105,7 @@ def test_each_iteration_draws_its_groups_and_makes_epochs_x_minibatches_updates(
     real = trainer.multi_step_loss
     batches: list[tuple[int, ...]] = []
 
-    def recording(model, groups, horizon, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003
+    def recording(model, groups, horizon, *args, **kwargs):
         if kwargs.get("measure_latent") is not True:  # training, not the evaluation
             batches.append(tuple(groups.shape))
         return real(model, groups, horizon, *args, **kwargs)
