@@ -418,3 +418,23 @@ def test_a_restarted_robot_starts_with_zero_actions(ckpt: LatentCheckpoint,
     w = cfg.rewards["action_rate"].weight
     torch.testing.assert_close(env.last_terms[:, k], torch.full((2,), w * 18 * 0.04 * env.dt))
     env.close()
+
+
+def test_restart_starts_chosen_windows_and_refreshes_the_state(ckpt: LatentCheckpoint,
+                                                               buffer: LatentBuffer) -> None:
+    from bmi.env.state import robot_state
+
+    env = TrackingEnv(_no_tracking(_quiet(num_envs=3)), ckpt, buffer, seed=12)
+    for _ in range(3):
+        env.step(torch.full((3, 18), 0.2))
+    rows = torch.tensor([7, 8, 9])
+    env.restart(torch.tensor([0, 2]), rows[[0, 2]], buffer.params.phase[rows[[0, 2]]])
+    assert env.references.row[[0, 2]].tolist() == [7, 9]
+    torch.testing.assert_close(env.references.phase[[0, 2]], buffer.params.phase[[7, 9]])
+    fresh = robot_state(torch.from_numpy(env.sim.qpos), torch.from_numpy(env.sim.qvel)).float()
+    torch.testing.assert_close(env.state, fresh)  # what the policy sees next is the restart
+    scale = env.cfg.observation.lin_vel_scale
+    torch.testing.assert_close(env.obs["policy"][:, env.obs_layout["lin_vel"]],
+                               fresh[:, layout.LIN_VEL] * scale)
+    assert env.episode_length_buf[[0, 2]].tolist() == [0, 0] and env.episode_length_buf[1] == 3
+    env.close()
