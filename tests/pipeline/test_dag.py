@@ -170,7 +170,8 @@ def test_plots_render_both_variants(repo: Path) -> None:
 
 
 @pytest.mark.parametrize(("section", "key", "value", "message"), [
-    ("train_latent", "learning_rate", -1.0, "params key 'train_latent.learning_rate' must be > 0"),
+    ("train_latent", "learning_rate", -1.0,
+     "params key 'train_latent.learning_rate' must be > 0, got -1.0 (Adam's learning rate)"),
     ("train_latent", "lr", 1.0, "unknown params key 'train_latent.lr'"),
 ])
 def test_bad_params_stop_with_one_line(repo: Path, section: str, key: str, value: object,
