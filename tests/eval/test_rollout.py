@@ -10,9 +10,16 @@ import numpy as np
 import pandas as pd
 import torch
 
-from bmi.config import EvaluateConfig
+from bmi.config import EvaluateConfig, PretrainConfig, from_dict
+from bmi.env.tracking_env import TrackingEnv
 from bmi.eval.rollout import dataset_targets, run_episodes
-from tests.env.conftest import tiny_buffer, tiny_checkpoint
+from bmi.latent.buffer import LatentBuffer
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.ppo import make_ppo
+from pipeline.evaluate import eval_env_config, evaluation_env
+from tests.conftest import profile
+from tests.env.conftest import env_config, env_params, tiny_buffer, tiny_checkpoint
 
 
 def _data() -> SimpleNamespace:
@@ -40,21 +47,20 @@ def test_targets_stop_at_the_end_of_the_windows_trajectory() -> None:
 
 
 # ---------------------------------------------------------------- run_episodes
-def _eval_env(ckpt, buffer, **env_overrides):
-    from bmi.config import from_dict
-    from bmi.env.tracking_env import TrackingEnv
-    from pipeline.evaluate import eval_env_config
-    from tests.conftest import profile
-    from tests.env.conftest import env_config
+def _evaluate_cfg() -> EvaluateConfig:
+    """The smoke profile's evaluation, 0.2 s (10 policy steps) an episode."""
+    return from_dict(EvaluateConfig, profile("smoke")["evaluate"] | {"episode_length_s": 0.2},
+                     "evaluate")
 
-    ev = from_dict(EvaluateConfig, profile("smoke")["evaluate"] | {"episode_length_s": 0.2},
-                   "evaluate")
-    return TrackingEnv(eval_env_config(env_config(**env_overrides), ev, 4), ckpt, buffer,
-                       seed=0, end_on_tracking=False)
+
+def _eval_env(ckpt: LatentCheckpoint, buffer: LatentBuffer, **env_overrides: object
+              ) -> TrackingEnv:
+    return TrackingEnv(eval_env_config(env_config(**env_overrides), _evaluate_cfg(), 4), ckpt,
+                       buffer, seed=0, end_on_tracking=False)
 
 
 class _Zero(torch.nn.Module):
-    def forward(self, obs):
+    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
         return torch.zeros(len(obs["policy"]), 18)
 
 
@@ -82,7 +88,7 @@ def test_episodes_that_time_out_are_full_length_and_did_not_fall() -> None:
 def test_episodes_end_at_their_first_fall() -> None:
     ckpt = tiny_checkpoint()
     buffer = tiny_buffer(ckpt)
-    params = profile_env_termination(min_base_height=5.0)  # every base is "too low"
+    params = env_params()["termination"] | {"min_base_height": 5.0}  # every base "too low"
     env = _eval_env(ckpt, buffer, termination=params)
     episodes = run_episodes(env, _Zero(), [1, 2, 3, 4], ["run"] * 4, 0.0)
     assert [len(e.arrays.qpos) for e in episodes] == [1] * 4  # fell on the first step
@@ -90,27 +96,12 @@ def test_episodes_end_at_their_first_fall() -> None:
     env.close()
 
 
-def profile_env_termination(**overrides: float) -> dict:
-    from tests.env.conftest import env_params
-
-    return env_params()["termination"] | overrides
-
-
 def test_evaluation_holds_the_trained_threshold_and_tolerances(tmp_path: Path) -> None:
     """The policy's saved learning state is loaded and does not move while evaluating,
     however the episodes end."""
-    from bmi.config import PretrainConfig, from_dict
-    from bmi.rl import checkpoint as ckpt_io
-    from bmi.rl.ppo import make_ppo
-    from pipeline.evaluate import evaluation_env
-    from tests.conftest import profile
-    from tests.env.conftest import env_config
-
     ckpt = tiny_checkpoint()
     buffer = tiny_buffer(ckpt)
-    smoke = profile("smoke")
-    pre = from_dict(PretrainConfig, smoke["pretrain"], "pretrain")
-    ev = from_dict(EvaluateConfig, smoke["evaluate"] | {"episode_length_s": 0.2}, "evaluate")
+    pre = from_dict(PretrainConfig, profile("smoke")["pretrain"], "pretrain")
     cfg = env_config(adaptive_tolerance={"enabled": True, "ema": 0.5})
     trained = _eval_env(ckpt, buffer, adaptive_tolerance={"enabled": True, "ema": 0.5})
     alg = make_ppo(trained, pre, "cpu")
@@ -121,7 +112,8 @@ def test_evaluation_holds_the_trained_threshold_and_tolerances(tmp_path: Path) -
     ckpt_io.save_policy(path, alg, 1, [], "f" * 64, {}, state)
     trained.close()
 
-    env, policy = evaluation_env(cfg, ev, pre, ckpt, buffer, ckpt_io.load_policy(path), path, 4)
+    env, policy = evaluation_env(cfg, _evaluate_cfg(), pre, ckpt, buffer,
+                                 ckpt_io.load_policy(path), path, 4)
     assert env.curriculum.threshold == 0.33
     assert env.tolerances.tolerance["track_lin_vel"] == 2.5
     run_episodes(env, policy, [0, 1, 2, 3], ["run"] * 4, 0.0)  # 4 full-length episodes end
