@@ -177,6 +177,7 @@ stages:
       - bmi/rl/checkpoint.py
       - bmi/rl/episodes.py
       - bmi/rl/loop.py
+      - bmi/rl/distributed.py
       - bmi/rl/ppo.py
       - bmi/rl/summary.py
       - bmi/robot
@@ -186,6 +187,8 @@ stages:
       - artifacts/build_buffer/${item.variant}/buffer.pt
     params:  # run settings (bmi.config.RUN_SETTINGS) left out
       - env.num_envs
+      - env.backend
+      - env.warp
       - env.decimation
       - env.episode_length_s
       - env.action_scale
@@ -200,6 +203,7 @@ stages:
       - env.rewards
       - pretrain.seed
       - pretrain.device
+      - pretrain.nproc_per_node
       - pretrain.iterations
       - pretrain.num_steps_per_env
       - pretrain.policy
@@ -247,6 +251,8 @@ stages:
       - artifacts/build_buffer/scae/buffer.pt
     params:  # run settings (bmi.config.RUN_SETTINGS) left out
       - env.num_envs
+      - env.backend
+      - env.warp
       - env.decimation
       - env.episode_length_s
       - env.action_scale
@@ -261,6 +267,7 @@ stages:
       - env.rewards
       - pretrain.seed
       - pretrain.device
+      - pretrain.nproc_per_node
       - pretrain.iterations
       - pretrain.num_steps_per_env
       - pretrain.policy
@@ -318,6 +325,7 @@ stages:
         - bmi/latent/windows.py
         - bmi/rl/__init__.py
         - bmi/rl/checkpoint.py
+        - bmi/rl/distributed.py
         - bmi/rl/ppo.py
         - bmi/robot
         - bmi/sim
@@ -329,6 +337,8 @@ stages:
         - ${item.buffer}
       params:  # run settings (bmi.config.RUN_SETTINGS) left out
         - env.num_envs
+        - env.backend
+        - env.warp
         - env.decimation
         - env.episode_length_s
         - env.action_scale
@@ -343,6 +353,7 @@ stages:
         - env.rewards
         - pretrain.seed
         - pretrain.device
+        - pretrain.nproc_per_node
         - pretrain.iterations
         - pretrain.num_steps_per_env
         - pretrain.policy

@@ -46,7 +46,8 @@ from bmi.latent.checkpoint import LatentCheckpoint, load_latent_model
 from bmi.latent.model import LatentParams, PeriodicAutoencoder
 from bmi.perf import tune_allocator
 from bmi.robot.kinematics import default_joint_pos, floor_height, load_model
-from bmi.sim.mujoco_cpu import MujocoCpuSimulator
+from bmi.sim.make import make_simulator
+from bmi.sim.simulator import Simulator
 
 TARGET_RATIO = 0.3
 
@@ -70,21 +71,31 @@ def _random_latent(params: Path, rows: int = 4096) -> tuple[LatentCheckpoint, La
     return ckpt, buffer
 
 
-def _physics_round(sim: MujocoCpuSimulator, start: tuple[np.ndarray, np.ndarray],
-                   targets: np.ndarray, steps: int) -> float:
-    sim.reset(np.arange(sim.num_envs), *start)
+def _physics_round(sim: Simulator, start: tuple[torch.Tensor, torch.Tensor],
+                   targets: torch.Tensor, steps: int) -> float:
+    sim.reset(torch.arange(sim.num_envs), *start)
+    _sync(sim.device)
     begin = time.perf_counter()
     for _ in range(steps):
         sim.step(targets)
+    _sync(sim.device)
     return sim.num_envs * steps / (time.perf_counter() - begin)
+
+
+def _sync(device: torch.device) -> None:
+    """Wait for the device's queued work (CUDA is asynchronous), so timings are true."""
+    if device.type == "cuda":
+        torch.cuda.synchronize(device)
 
 
 def _env_round(env: TrackingEnv, steps: int, generator: torch.Generator) -> float:
     actions = [torch.randn(env.num_envs, env.num_actions, generator=generator)
                for _ in range(steps)]
+    _sync(env.sim.device)
     begin = time.perf_counter()
     for a in actions:
         env.step(a)
+    _sync(env.sim.device)
     return env.num_envs * steps / (time.perf_counter() - begin)
 
 
@@ -92,12 +103,13 @@ def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds
             steps: int) -> dict[str, float | int]:
     env = TrackingEnv(cfg, ckpt, buffer, seed=0)
     model = load_model()
-    sim = MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation, cfg.nthread)
+    sim = make_simulator(model, cfg)
     qpos = model.qpos0.copy()
     qpos[7:] = default_joint_pos()
     qpos[2] = floor_height(model, mujoco.MjData(model), qpos, 0.002)
-    start = (np.tile(qpos, (cfg.num_envs, 1)), np.zeros((cfg.num_envs, model.nv)))
-    targets = np.tile(default_joint_pos(), (cfg.num_envs, 1))
+    start = (torch.from_numpy(np.tile(qpos, (cfg.num_envs, 1))),
+             torch.zeros(cfg.num_envs, model.nv, dtype=torch.float64))
+    targets = torch.from_numpy(np.tile(default_joint_pos(), (cfg.num_envs, 1)))
     generator = torch.Generator().manual_seed(0)
     _physics_round(sim, start, targets, 5)  # warm-up
     _env_round(env, 5, generator)
@@ -109,7 +121,8 @@ def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds
     env.close()
     sim.close()
     p, e = statistics.median(physics), statistics.median(full)
-    return {"num_envs": cfg.num_envs, "nthread": sim.nthread, "decimation": cfg.decimation,
+    return {"num_envs": cfg.num_envs, "backend": cfg.backend, "device": str(sim.device),
+            "nthread": getattr(sim, "nthread", 0), "decimation": cfg.decimation,
             "rounds": rounds, "steps_per_round": steps,
             "physics_steps_per_s": round(p, 1), "env_steps_per_s": round(e, 1),
             "ratio": round(e / p, 3), "diverged": diverged}

@@ -435,11 +435,25 @@ class AdaptiveToleranceConfig(Checked):
 
 
 @dataclass(frozen=True)
+class WarpConfig(Checked):
+    """The MuJoCo Warp simulator (``env.backend: warp``, ``bmi.sim.mujoco_warp``)."""
+
+    device: str = param("Warp device: cuda, cuda:N, or cpu (slow: tests)")
+    nconmax: int = param("contacts per robot the buffers hold (overflow = diverged)", ge=1)
+    njmax: int = param("constraint rows per robot the buffers hold (overflow = diverged)",
+                       ge=1)
+    cuda_graph: bool = param("replay the decimation loop as a captured CUDA graph")
+
+
+@dataclass(frozen=True)
 class EnvConfig(Checked):
     """Section ``env``: the latent-conditioned tracking environment."""
 
     num_envs: int = param("robots simulated together", ge=1)
-    nthread: int = param("physics threads (0 = one per core)", ge=0)
+    backend: Literal["cpu", "warp"] = param("simulator: MuJoCo's threaded CPU rollout or "
+                                            "MuJoCo Warp")
+    nthread: int = param("physics threads of the cpu backend (0 = one per core)", ge=0)
+    warp: WarpConfig = param("the warp backend's device and buffer sizes")
     decimation: int = param("physics steps (dt 0.005 s) per policy step", ge=1)
     episode_length_s: float = param("episode time limit (s)", gt=0)
     action_scale: float = param("PD target = default pose + action_scale * action", gt=0)
@@ -489,6 +503,8 @@ class PretrainConfig(Checked):
 
     seed: int = param("seed of the policy and the environment")
     device: str = param("torch device (cpu, cuda)")
+    nproc_per_node: int = param("training processes (torchrun, one per GPU), each with "
+                                "num_envs / nproc_per_node robots", ge=1)
     iterations: int = param("PPO iterations", ge=1)
     num_steps_per_env: int = param("policy steps per robot per rollout", ge=1)
     checkpoint_interval: int = param("iterations between resumable checkpoints", ge=1)

@@ -48,3 +48,16 @@ class MetricsWriter:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
+
+
+class NullWriter:
+    """A ``MetricsWriter`` that writes nothing (the processes of a multi-GPU run but rank 0)."""
+
+    def log(self, step: int, metrics: dict[str, float]) -> None:
+        pass
+
+    def __enter__(self) -> NullWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        pass

@@ -46,12 +46,13 @@ from bmi.rl.bmi_decoder import (
     parameters_equal,
     update_decoder,
 )
+from bmi.rl.distributed import init_distributed, process_env_config, relaunch
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
 from bmi.rl.summary import summarize
 from bmi.stage import Progress, parser, run
-from bmi.writer import MetricsWriter
+from bmi.writer import MetricsWriter, NullWriter
 
 DISTANCE_SAMPLES = 2048
 """Buffer rows (with their own phases) on which the decodings are compared."""
@@ -69,26 +70,31 @@ def main(argv: list[str] | None = None) -> None:
     cfg = load_section(FinetuneConfig, args.params, "finetune")
     latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
     policy = ckpt_io.load_policy(args.policy)
+    relaunch(pre.nproc_per_node, __file__, argv)  # G > 1: this script again on G processes
+    ddp = init_distributed(pre.device)
+    device = ddp.device(pre.device)
     tune_allocator()
 
     original = copy.deepcopy(latent)
-    torch.manual_seed(cfg.seed)
-    generator = torch.Generator().manual_seed(cfg.seed)
-    env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
-    alg = make_ppo(env, pre, pre.device)
-    ckpt_io.restore(alg, policy, args.policy, env=env)
+    torch.manual_seed(ddp.seed(cfg.seed))
+    generator = torch.Generator().manual_seed(ddp.seed(cfg.seed))
+    env = TrackingEnv(process_env_config(env_cfg, ddp), latent, buffer,
+                      seed=ddp.seed(cfg.seed))
+    alg = make_ppo(env, pre, device, ddp)
+    ckpt_io.restore(alg, policy, args.policy, env=env)  # the same file on every process
     env.spread_time_outs()  # the pretrained robots survive: no burst of time-outs
     freeze_all_but_decoder(latent.model)
     optimizer = torch.optim.Adam(decoder_parameters(latent.model), lr=cfg.decoder_learning_rate)
 
-    args.out.mkdir(parents=True, exist_ok=True)
+    if ddp.is_main:
+        args.out.mkdir(parents=True, exist_ok=True)
     tracker = EpisodeTracker(env.num_envs)
-    obs = env.get_observations().to(pre.device)
+    obs = env.get_observations().to(device)
     alg.train_mode()
     history: list[dict[str, float]] = []
     stopped_at: int | None = None
     progress = Progress("bmi", cfg.iterations)
-    with MetricsWriter(args.out) as writer:
+    with MetricsWriter(args.out) if ddp.is_main else NullWriter() as writer:
         for k in range(cfg.iterations):
             # ---------------------------------------------- policy learning (M1)
             pairs = PairBuffer.empty()
@@ -99,24 +105,28 @@ def main(argv: list[str] | None = None) -> None:
             # ---------------------------------------------- decoder update (M2)
             if stopped_at is None:
                 losses = update_decoder(latent, optimizer, pairs, cfg.decoder_epochs,
-                                        cfg.decoder_minibatches, cfg.beta, generator)
+                                        cfg.decoder_minibatches, cfg.beta, generator, ddp)
                 if losses["decoder/motion"] < cfg.decoder_stop_loss:
                     stopped_at = k + 1
                     print(f"[bmi] decoder loss {losses['decoder/motion']:.3f} < "
                           f"{cfg.decoder_stop_loss}: decoder frozen after outer iteration "
                           f"{stopped_at}", flush=True)
             else:  # frozen: D's loss is still measured, nothing learns
-                losses = decoder_losses(latent, pairs, cfg.beta)
+                losses = decoder_losses(latent, pairs, cfg.beta, ddp)
             frozen = stopped_at is not None and stopped_at <= k
             metrics |= losses | {"decoder/pairs": float(len(pairs)),
                                  "decoder/frozen": float(frozen)}
             history.append(metrics)
             writer.log(k, metrics)
-            progress.print(k + 1, f"{metrics['env_steps_per_s']:.0f} steps/s  "
-                                  f"reward {metrics['mean_reward']:.3f}  "
-                                  f"decoder motion {losses['decoder/motion']:.4f} "
-                                  f"latent {losses['decoder/latent']:.4f}")
+            if ddp.is_main:
+                progress.print(k + 1, f"{metrics['env_steps_per_s']:.0f} steps/s  "
+                                      f"reward {metrics['mean_reward']:.3f}  "
+                                      f"decoder motion {losses['decoder/motion']:.4f} "
+                                      f"latent {losses['decoder/latent']:.4f}")
     env.close()
+    ddp.close()
+    if not ddp.is_main:
+        return
 
     rows = torch.randperm(len(buffer.motion_id), generator=generator)[:DISTANCE_SAMPLES]
     samples = tuple(x[rows] for x in buffer.params)

@@ -23,12 +23,13 @@ from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import load_latent_model
 from bmi.perf import tune_allocator
 from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.distributed import init_distributed, process_env_config, relaunch
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
 from bmi.rl.summary import summarize
 from bmi.stage import Progress, parser, run
-from bmi.writer import MetricsWriter
+from bmi.writer import MetricsWriter, NullWriter
 
 
 class _Stop:
@@ -54,12 +55,16 @@ def main(argv: list[str] | None = None) -> None:
     env_cfg = load_section(EnvConfig, args.params, "env")
     cfg = load_section(PretrainConfig, args.params, "pretrain")
     latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+    relaunch(cfg.nproc_per_node, __file__, argv)  # G > 1: this script again on G processes
+    ddp = init_distributed(cfg.device)
+    device = ddp.device(cfg.device)
     tune_allocator()
     stop = _Stop()
 
-    torch.manual_seed(cfg.seed)
-    env = TrackingEnv(env_cfg, latent, buffer, seed=cfg.seed)
-    alg = make_ppo(env, cfg, cfg.device)
+    torch.manual_seed(ddp.seed(cfg.seed))
+    env = TrackingEnv(process_env_config(env_cfg, ddp), latent, buffer,
+                      seed=ddp.seed(cfg.seed))
+    alg = make_ppo(env, cfg, device, ddp)
     resolved = {"env": result_dict("env", env_cfg), "pretrain": result_dict("pretrain", cfg)}
     run_id = ckpt_io.fingerprint({
         "variant": args.variant, "env": resolved["env"],
@@ -74,19 +79,22 @@ def main(argv: list[str] | None = None) -> None:
         path, data = found
         ckpt_io.restore(alg, data, path, env=env)
         history = list(data["history"])
-        if "rng" in data["meta"]:
+        if "rng" in data["meta"] and ddp.is_main:  # rank 0's; the others draw anew
             torch.set_rng_state(data["meta"]["rng"])
+        else:
+            torch.manual_seed(ddp.seed(cfg.seed) + 1_000_003 * data["iteration"])
         env.spread_time_outs()  # a fresh batch would otherwise time out all at once
         print(f"[{args.variant}] resuming from {path} (iteration {data['iteration']})")
     resumed_from = len(history)
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    shutil.rmtree(args.out / "tensorboard", ignore_errors=True)  # the history is logged anew
+    if ddp.is_main:
+        args.out.mkdir(parents=True, exist_ok=True)
+        shutil.rmtree(args.out / "tensorboard", ignore_errors=True)  # logged anew
     tracker = EpisodeTracker(env.num_envs)
-    obs = env.get_observations().to(cfg.device)
+    obs = env.get_observations().to(device)
     alg.train_mode()
     progress = Progress(args.variant, cfg.iterations, first=resumed_from)
-    with MetricsWriter(args.out) as writer:
+    with MetricsWriter(args.out) if ddp.is_main else NullWriter() as writer:
         for step, row in enumerate(history):
             writer.log(step, row)
         for it in range(resumed_from, cfg.iterations):
@@ -94,18 +102,24 @@ def main(argv: list[str] | None = None) -> None:
             history.append(metrics)
             writer.log(it, metrics)
             done = it + 1
-            progress.print(done, f"{metrics['env_steps_per_s']:.0f} steps/s  "
-                                 f"reward {metrics['mean_reward']:.3f}  "
-                                 f"episode {metrics['mean_episode_length']:.1f}")
-            if done < cfg.iterations and (done % cfg.checkpoint_interval == 0 or stop.requested):
+            stopping = ddp.any(stop.requested)  # every process stops after the same one
+            if ddp.is_main:
+                progress.print(done, f"{metrics['env_steps_per_s']:.0f} steps/s  "
+                                     f"reward {metrics['mean_reward']:.3f}  "
+                                     f"episode {metrics['mean_episode_length']:.1f}")
+            if ddp.is_main and done < cfg.iterations and (
+                    done % cfg.checkpoint_interval == 0 or stopping):
                 path = args.checkpoints / f"iter_{done}.pt"
                 ckpt_io.save_policy(path, alg, done, history, run_id,
                                     meta | {"rng": torch.get_rng_state()}, env.learning_state())
                 ckpt_io.prune(args.checkpoints, keep=path)
-            if stop.requested:
+            if stopping:
                 raise BmiError(f"stopped by SIGTERM after iteration {done}; a checkpoint is in "
                                f"{args.checkpoints}: rerun to resume")
     env.close()
+    ddp.close()
+    if not ddp.is_main:
+        return
     final = args.checkpoints / f"iter_{cfg.iterations}.pt"  # a longer run continues from here
     ckpt_io.save_policy(final, alg, cfg.iterations, history, run_id,
                         meta | {"rng": torch.get_rng_state()}, env.learning_state())

@@ -52,7 +52,13 @@ build_buffer:
 
 env:
   num_envs: 4096
-  nthread: 0                    # physics threads; 0 = one per core
+  backend: warp                 # MuJoCo Warp on the GPU (bmi.sim.mujoco_warp); cpu: MuJoCo's rollout
+  nthread: 0                    # physics threads of the cpu backend; 0 = one per core
+  warp:                         # the warp backend (pip install '.[gpu]'); unused by cpu
+    device: cuda                # Warp device: cuda, cuda:N; cpu only for tests (slow)
+    nconmax: 32                 # contacts per robot (feet, torso, limbs on the floor)
+    njmax: 256                  # constraint rows per robot: a fall peaked at 66 on the cpu
+    cuda_graph: true            # replay the decimation loop as one captured CUDA graph
   decimation: 4                 # physics steps (dt 0.005 s) per policy step: 50 Hz
   episode_length_s: 20.0
   action_scale: 0.5             # PD target = default pose + action_scale * action (legged_gym)
@@ -111,6 +117,8 @@ env:
 pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
   seed: 0
   device: cuda
+  nproc_per_node: 1             # processes (GPUs) training together with torchrun; G > 1:
+                                # each simulates num_envs / G robots (bmi.rl.distributed)
   iterations: 3000
   num_steps_per_env: 24
   checkpoint_interval: 50       # iterations between resumable checkpoints

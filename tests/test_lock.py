@@ -43,13 +43,17 @@ def parse_lock(text: str) -> dict[str, tuple[str, list[str]]]:
     return pins
 
 
-def _requirements() -> list[Requirement]:
+def _requirements(*extras: str) -> list[Requirement]:
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    reqs = project["dependencies"] + project["optional-dependencies"]["dev"]
+    reqs = list(project["dependencies"])
+    for extra in ("dev", *extras):
+        reqs += project["optional-dependencies"][extra]
     return [Requirement(r) for r in reqs]
 
 
 LOCK = parse_lock((ROOT / "requirements.lock").read_text())
+GPU_LOCK = parse_lock((ROOT / "requirements-gpu.lock").read_text())
+"""bin/setup installs GPU_LOCK instead of LOCK with BMI_EXTRAS=gpu."""
 
 
 def test_parse_lock_by_hand() -> None:
@@ -61,25 +65,42 @@ def test_parse_lock_by_hand() -> None:
         parse_lock("numpy==1 \\\n    --hash=sha256:aa\nnumpy==2 \\\n    --hash=sha256:bb\n")
 
 
-def test_every_locked_package_has_hashes_and_torch_is_not_locked() -> None:
-    assert len(LOCK) > 50
-    for name, (_, hashes) in LOCK.items():
+@pytest.mark.parametrize("lock", [LOCK, GPU_LOCK], ids=["base", "gpu"])
+def test_every_locked_package_has_hashes_and_torch_is_not_locked(
+        lock: dict[str, tuple[str, list[str]]]) -> None:
+    assert len(lock) > 50
+    for name, (_, hashes) in lock.items():
         assert hashes and all(re.fullmatch(r"[0-9a-f]{64}", h) for h in hashes), name
-    assert not NOT_LOCKED & set(LOCK)
+    assert not NOT_LOCKED & set(lock)
     # resolved with torch's CPU build: none of the CUDA wheels PyPI's torch depends on
-    cuda = [n for n in LOCK if re.match(r"cuda-|nvidia-(cu|nccl|nvjitlink|nvtx|nvshmem)", n)]
+    cuda = [n for n in lock if re.match(r"cuda-|nvidia-(cu|nccl|nvjitlink|nvtx|nvshmem)", n)]
     assert not cuda, cuda
 
 
-def test_lock_satisfies_pyproject() -> None:
-    for req in _requirements():
+@pytest.mark.parametrize(("lock", "file", "extras"), [
+    (LOCK, "requirements.lock", ()), (GPU_LOCK, "requirements-gpu.lock", ("gpu",))],
+    ids=["base", "gpu"])
+def test_lock_satisfies_pyproject(lock: dict[str, tuple[str, list[str]]], file: str,
+                                  extras: tuple[str, ...]) -> None:
+    for req in _requirements(*extras):
         name = canonicalize_name(req.name)
         if name == "torch":
             continue
-        assert name in LOCK, f"requirements.lock lacks {name} (pyproject.toml: {req})"
-        version = LOCK[name][0]
+        assert name in lock, f"{file} lacks {name} (pyproject.toml: {req})"
+        version = lock[name][0]
         assert req.specifier.contains(version, prereleases=True), \
-            f"requirements.lock pins {name}=={version}, outside pyproject.toml's {req}"
+            f"{file} pins {name}=={version}, outside pyproject.toml's {req}"
+
+
+def test_gpu_lock_is_the_base_lock_plus_the_extra() -> None:
+    """Same pins and hashes for every package of the base lock; mujoco and mujoco-warp share
+    major.minor (mujoco-warp X.Y fails at import with another mujoco)."""
+    for name, pin in LOCK.items():
+        assert GPU_LOCK.get(name) == pin, f"requirements-gpu.lock moves {name}: {pin[0]}"
+    added = set(GPU_LOCK) - set(LOCK)
+    assert {"mujoco-warp", "warp-lang"} <= added
+    mujoco, mjw = (Version(GPU_LOCK[n][0]) for n in ("mujoco", "mujoco-warp"))
+    assert (mujoco.major, mujoco.minor) == (mjw.major, mjw.minor), (mujoco, mjw)
 
 
 def test_setup_torch_pin_satisfies_pyproject() -> None:
@@ -94,7 +115,9 @@ def test_setup_torch_pin_satisfies_pyproject() -> None:
 def test_the_venv_holds_exactly_the_lock() -> None:
     installed = {canonicalize_name(d.metadata["Name"]): d.version
                  for d in metadata.distributions()}
-    wrong = {n: (v, installed.get(n)) for n, (v, _) in LOCK.items() if installed.get(n) != v}
-    assert not wrong, f"installed versions differ from requirements.lock: {wrong}"
-    extra = sorted(set(installed) - set(LOCK) - NOT_LOCKED)
-    assert not extra, f"installed but not in requirements.lock: {extra}"
+    lock, file = ((GPU_LOCK, "requirements-gpu.lock") if "mujoco-warp" in installed
+                  else (LOCK, "requirements.lock"))  # BMI_EXTRAS=gpu
+    wrong = {n: (v, installed.get(n)) for n, (v, _) in lock.items() if installed.get(n) != v}
+    assert not wrong, f"installed versions differ from {file}: {wrong}"
+    extra = sorted(set(installed) - set(lock) - NOT_LOCKED)
+    assert not extra, f"installed but not in {file}: {extra}"

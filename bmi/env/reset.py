@@ -10,7 +10,6 @@ the floor.
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 import torch
 
 from bmi.env import layout
@@ -19,8 +18,8 @@ from bmi.robot.kinematics import pose_heights
 
 
 def reference_state(model: mujoco.MjModel, target: torch.Tensor,
-                    clearance: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(qpos (n, nq), qvel (n, nv))`` of robots started on targets ``(n, 27)``."""
+                    clearance: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(qpos (n, nq), qvel (n, nv))`` float64 of robots started on targets ``(n, 27)``."""
     target = target.double()
     n = len(target)
     quat = quat_from_gravity(target[:, layout.GRAVITY])
@@ -30,4 +29,4 @@ def reference_state(model: mujoco.MjModel, target: torch.Tensor,
     qpos[:, 2] = clearance - pose_heights(model, qpos)[0].min(axis=1)
     qvel = torch.cat([quat_rotate(quat, target[:, layout.LIN_VEL]), target[:, layout.ANG_VEL],
                       torch.zeros(n, model.nu, dtype=torch.float64)], dim=1)
-    return qpos, qvel.numpy()
+    return torch.from_numpy(qpos), qvel

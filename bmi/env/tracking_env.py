@@ -62,7 +62,7 @@ from bmi.robot.kinematics import (
     joint_qpos_index,
     load_model,
 )
-from bmi.sim.mujoco_cpu import MujocoCpuSimulator
+from bmi.sim.make import make_simulator
 from bmi.sim.simulator import Simulator
 
 _RESET_CLEARANCE = 0.002
@@ -70,13 +70,13 @@ _RESET_CLEARANCE = 0.002
 
 
 class PhysicsRecord(NamedTuple):
-    """The robots right after a step's physics, before any restart. NumPy, ``(N, ...)``."""
+    """The robots right after a step's physics, before any restart. CPU tensors, ``(N, ...)``."""
 
-    qpos: np.ndarray  # (N, 25)
-    qvel: np.ndarray  # (N, 24)
-    torque: np.ndarray  # (N, 18), applied in the last physics step
-    contacts: np.ndarray  # (N, 3) bool: torso, left foot, right foot
-    pd_target: np.ndarray  # (N, 18)
+    qpos: torch.Tensor  # (N, 25)
+    qvel: torch.Tensor  # (N, 24)
+    torque: torch.Tensor  # (N, 18), applied in the last physics step
+    contacts: torch.Tensor  # (N, 3) bool: torso, left foot, right foot
+    pd_target: torch.Tensor  # (N, 18)
 
 
 class TrackedStep(NamedTuple):
@@ -105,7 +105,7 @@ class TrackingEnv(VecEnv):
         buffer: latent parameters encoded by that model (checked).
         seed: seeds every random draw of the environment.
         device: where observations, rewards and dones are returned.
-        simulator: a ready simulator (default: the CPU backend from ``cfg``).
+        simulator: a ready simulator (default: ``cfg.backend``'s, ``bmi.sim.make``).
         end_on_tracking: whether tracking failures end episodes (training) or are only
             recorded (evaluation).
     """
@@ -126,8 +126,7 @@ class TrackingEnv(VecEnv):
         self.num_actions = model.nu
         self.terms = build_terms(cfg.rewards)
         self.tolerances = TrackingTolerances(self.terms, cfg.adaptive_tolerance)
-        self.sim = simulator or MujocoCpuSimulator(model, cfg.num_envs, cfg.decimation,
-                                                   cfg.nthread)
+        self.sim = simulator or make_simulator(model, cfg)
         self._model = model
         self.dt = self.sim.physics_dt * self.sim.decimation
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.dt)
@@ -187,8 +186,8 @@ class TrackingEnv(VecEnv):
         """Base mass = the model's + ``added (N,)`` kg, per robot."""
         base = float(self._model.body(BASE_BODY).mass[0])
         self.added_base_mass = added.to(torch.float64)
-        self.sim.set_body_mass(np.arange(self.num_envs), BASE_BODY,
-                               (base + self.added_base_mass).numpy())
+        self.sim.set_body_mass(torch.arange(self.num_envs), BASE_BODY,
+                               base + self.added_base_mass)
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor,
                                                     dict]:
@@ -204,7 +203,7 @@ class TrackingEnv(VecEnv):
         if self.push_interval and self.common_step_counter % self.push_interval == 0:
             self._push()
         # 3. physics
-        diverged = torch.from_numpy(self.sim.step(targets.numpy()))
+        diverged = self.sim.step(targets).cpu()
         # 4. robot state
         last_joint_vel = self.joint_vel
         self._read_state()
@@ -224,8 +223,8 @@ class TrackingEnv(VecEnv):
         extras = {"time_outs": time_outs.to(self.device),
                   "log": self._episode_log(done_ids, fell, terminated, time_outs, diverged)}
         self.post_physics = PhysicsRecord(
-            self.sim.qpos.copy(), self.sim.qvel.copy(), self.torque.numpy().copy(),
-            self.contacts.numpy().copy(), targets.numpy().copy())
+            self.sim.qpos.to("cpu", copy=True), self.sim.qvel.to("cpu", copy=True),
+            self.torque.clone(), self.contacts.clone(), targets.clone())
         refs = self.references
         self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
                                    refs.offset.clone(), self.state.clone(), ~diverged)
@@ -305,10 +304,9 @@ class TrackingEnv(VecEnv):
 
     def _read_state(self, env_ids: torch.Tensor | None = None) -> None:
         """Robot state from the simulator (all robots, or refresh only ``env_ids``)."""
-        rows = slice(None) if env_ids is None else env_ids.numpy()
-        qpos = torch.from_numpy(self.sim.qpos[rows])
-        qvel = torch.from_numpy(self.sim.qvel[rows])
-        sensors = torch.from_numpy(self.sim.sensordata[rows])
+        rows = slice(None) if env_ids is None else env_ids.to(self.sim.device)
+        qpos, qvel = self.sim.qpos[rows].cpu(), self.sim.qvel[rows].cpu()
+        sensors = self.sim.sensordata[rows].cpu()
         state = torch.nan_to_num(robot_state(qpos, qvel).float(), nan=0.0, posinf=0.0,
                                  neginf=0.0)
         joint_vel = torch.nan_to_num(qvel[:, 6:].float(), nan=0.0, posinf=0.0, neginf=0.0)
@@ -373,14 +371,14 @@ class TrackingEnv(VecEnv):
         v = self.cfg.domain_rand.max_push_vel
         new = (2 * torch.rand(self.num_envs, 2, generator=self.generator,
                               dtype=torch.float64) - 1) * v
-        dv = np.zeros((self.num_envs, 3))
-        dv[:, :2] = new.numpy() - self.sim.qvel[:, :2]
-        self.sim.add_base_velocity(np.arange(self.num_envs), dv)
+        dv = torch.zeros(self.num_envs, 3, dtype=torch.float64)
+        dv[:, :2] = new - self.sim.qvel[:, :2].cpu()
+        self.sim.add_base_velocity(torch.arange(self.num_envs), dv)
 
     def _reset_robots(self, env_ids: torch.Tensor) -> None:
         """Reference-state initialisation of ``env_ids`` from ``self.target``."""
         qpos, qvel = reference_state(self._model, self.target[env_ids], _RESET_CLEARANCE)
-        self.sim.reset(env_ids.numpy(), qpos, qvel)
+        self.sim.reset(env_ids, qpos, qvel)
         self.episode_length_buf[env_ids] = 0
         self.time_limit[env_ids] = self.max_episode_length
         self.action[env_ids] = 0.0

@@ -60,11 +60,8 @@ def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
             action = policy(obs)
         obs, reward, dones, extras = env.step(action)
         phys, tracked = env.post_physics, env.tracked
-        record["qpos"].append(phys.qpos)
-        record["qvel"].append(phys.qvel)
-        record["torque"].append(phys.torque)
-        record["contacts"].append(phys.contacts)
-        record["pd_target"].append(phys.pd_target)
+        for name in ("qpos", "qvel", "torque", "contacts", "pd_target"):
+            record[name].append(getattr(phys, name).numpy())
         record["state"].append(tracked.state.numpy())
         record["target"].append(target)
         record["action"].append(env.action.numpy().copy())

@@ -20,8 +20,10 @@ from dataclasses import dataclass
 import torch
 
 from bmi.env.tracking_env import TrackedStep, TrackingEnv
+from bmi.errors import BmiError
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import PeriodicAutoencoder
+from bmi.rl.distributed import Distributed
 
 
 @dataclass
@@ -85,32 +87,47 @@ def decoder_loss(checkpoint: LatentCheckpoint, phase: torch.Tensor, frequency: t
 
 def update_decoder(checkpoint: LatentCheckpoint, optimizer: torch.optim.Optimizer,
                    pairs: PairBuffer, epochs: int, minibatches: int, beta: float,
-                   generator: torch.Generator) -> dict[str, float]:
-    """M2 = ``epochs * minibatches`` Adam steps over D; mean losses of those steps."""
+                   generator: torch.Generator, ddp: Distributed | None = None
+                   ) -> dict[str, float]:
+    """M2 = ``epochs * minibatches`` Adam steps over D; mean losses of those steps.
+
+    Each epoch splits a fresh permutation of D into exactly ``minibatches`` parts (sizes
+    differ by one at most). With ``ddp`` on G > 1 processes, each holds its own D; the
+    gradients of every step and the returned losses are averaged over the processes, so
+    the decoders stay identical and every process takes the same stop decision."""
     data = tuple(x.clone() for x in pairs.tensors())  # normal tensors: rollouts ran in
     n = len(data[0])                                  # inference mode, autograd needs these
-    sums = {"decoder/loss": 0.0, "decoder/motion": 0.0, "decoder/latent": 0.0}
-    steps = 0
+    if n < minibatches:
+        raise BmiError(f"the decoder update has {n} valid pairs, fewer than "
+                       f"'finetune.decoder_minibatches' ({minibatches})")
+    params = decoder_parameters(checkpoint.model)
+    sums = torch.zeros(3, dtype=torch.float64)
     for _ in range(epochs):
         order = torch.randperm(n, generator=generator)
-        for idx in order.chunk(minibatches):
+        for idx in order.tensor_split(minibatches):
             total, motion, latent = decoder_loss(checkpoint, *(x[idx] for x in data), beta)
             optimizer.zero_grad()
             total.backward()
+            if ddp is not None:
+                ddp.all_reduce_mean([p.grad for p in params if p.grad is not None])
             optimizer.step()
-            for key, value in zip(sums, (total, motion, latent), strict=True):
-                sums[key] += float(value.detach())
-            steps += 1
-    return {k: v / steps for k, v in sums.items()}
+            sums += torch.stack([total, motion, latent]).detach().double()
+    if ddp is not None:
+        ddp.all_reduce_mean([sums])
+    means = (sums / (epochs * minibatches)).tolist()
+    return dict(zip(("decoder/loss", "decoder/motion", "decoder/latent"), means, strict=True))
 
 
 @torch.no_grad()
-def decoder_losses(checkpoint: LatentCheckpoint, pairs: PairBuffer, beta: float
-                   ) -> dict[str, float]:
-    """The losses of ``update_decoder`` over all of D, without learning."""
-    total, motion, latent = decoder_loss(checkpoint, *pairs.tensors(), beta)
-    return {"decoder/loss": float(total), "decoder/motion": float(motion),
-            "decoder/latent": float(latent)}
+def decoder_losses(checkpoint: LatentCheckpoint, pairs: PairBuffer, beta: float,
+                   ddp: Distributed | None = None) -> dict[str, float]:
+    """The losses of ``update_decoder`` over all of D, without learning (averaged over
+    the processes with ``ddp``)."""
+    losses = torch.stack(decoder_loss(checkpoint, *pairs.tensors(), beta)).double()
+    if ddp is not None:
+        ddp.all_reduce_mean([losses])
+    return dict(zip(("decoder/loss", "decoder/motion", "decoder/latent"), losses.tolist(),
+                    strict=True))
 
 
 @torch.no_grad()

@@ -14,6 +14,7 @@ from rsl_rl.algorithms import PPO
 from rsl_rl.env import VecEnv
 
 from bmi.config import PretrainConfig
+from bmi.rl.distributed import Distributed
 
 
 def train_config(cfg: PretrainConfig) -> dict[str, Any]:
@@ -41,7 +42,16 @@ def train_config(cfg: PretrainConfig) -> dict[str, Any]:
     }
 
 
-def make_ppo(env: VecEnv, cfg: PretrainConfig, device: str) -> PPO:
-    """Actor, critic, storage and optimiser for ``env`` (rsl-rl mutates its dict: a copy)."""
+def make_ppo(env: VecEnv, cfg: PretrainConfig, device: str,
+             ddp: Distributed | None = None) -> PPO:
+    """Actor, critic, storage and optimiser for ``env`` (rsl-rl mutates its dict: a copy).
+
+    With ``ddp`` on G > 1 processes, rsl-rl's ``multi_gpu`` config is filled and rank 0's
+    initial weights are copied to every process (``OnPolicyRunner`` does the same)."""
     train = copy.deepcopy(train_config(cfg))
-    return PPO.construct_algorithm(env.get_observations().to(device), env, train, device)
+    if ddp is not None:
+        train["multi_gpu"] = ddp.multi_gpu_cfg()
+    alg = PPO.construct_algorithm(env.get_observations().to(device), env, train, device)
+    if ddp is not None and ddp.enabled:
+        alg.broadcast_parameters()
+    return alg

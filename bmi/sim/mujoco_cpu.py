@@ -17,6 +17,11 @@ not advance by ``decimation * dt``, or whose state is not finite, is reported as
 ``sensordata`` holds the sensors of the last physics step of the last ``step`` (MuJoCo
 computes them at the start of that step: forces are the ones applied during it); after
 ``reset`` the reset robots' rows are recomputed at their new state.
+
+Tensors: the protocol speaks torch. The state lives in NumPy arrays that ``rollout``
+writes in place; ``qpos``, ``qvel`` and ``sensordata`` are float64 CPU tensors sharing
+their memory (``torch.from_numpy``, made once), and the arguments are read through
+``np.asarray`` (no copy for float64 CPU tensors).
 """
 
 from __future__ import annotations
@@ -27,11 +32,19 @@ import os
 
 import mujoco
 import numpy as np
+import torch
 from mujoco import rollout
 
 from bmi.errors import BmiError
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def _host(x: torch.Tensor | np.ndarray, dtype: type = np.float64) -> np.ndarray:
+    """``x`` as a NumPy array of ``dtype`` (shares memory when it already is one on the CPU)."""
+    if isinstance(x, torch.Tensor):
+        x = x.detach().cpu()
+    return np.asarray(x, dtype=dtype)
 
 
 class MujocoCpuSimulator:
@@ -68,30 +81,33 @@ class MujocoCpuSimulator:
         self._out_state = np.zeros((num_envs, decimation, nstate))
         self._out_sensor = np.zeros((num_envs, decimation, model.nsensordata))
         self._sensordata = np.zeros((num_envs, model.nsensordata))
+        self.device = torch.device("cpu")
+        self._state_t = torch.from_numpy(self._state)
+        self._sensordata_t = torch.from_numpy(self._sensordata)
         self._sensor_slices = {
             model.sensor(i).name: slice(int(model.sensor_adr[i]),
                                         int(model.sensor_adr[i] + model.sensor_dim[i]))
             for i in range(model.nsensor)}
         data = mujoco.MjData(model)
         mujoco.mj_resetData(model, data)
-        self.reset(np.arange(num_envs), np.tile(data.qpos, (num_envs, 1)),
-                   np.zeros((num_envs, self.nv)))
+        self.reset(torch.arange(num_envs), torch.from_numpy(np.tile(data.qpos, (num_envs, 1))),
+                   torch.zeros(num_envs, self.nv, dtype=torch.float64))
 
     # ----------------------------------------------------------------------- reading
     @property
-    def qpos(self) -> np.ndarray:
+    def qpos(self) -> torch.Tensor:
         """``(N, nq)`` view: base position, base quaternion w, x, y, z, joints."""
-        return self._state[:, 1:1 + self.nq]
+        return self._state_t[:, 1:1 + self.nq]
 
     @property
-    def qvel(self) -> np.ndarray:
+    def qvel(self) -> torch.Tensor:
         """``(N, nv)`` view: base linear velocity (world), angular (body), joints."""
-        return self._state[:, 1 + self.nq:]
+        return self._state_t[:, 1 + self.nq:]
 
     @property
-    def sensordata(self) -> np.ndarray:
+    def sensordata(self) -> torch.Tensor:
         """``(N, nsensordata)``, see the module docstring."""
-        return self._sensordata
+        return self._sensordata_t
 
     def sensor(self, name: str) -> slice:
         """Columns of sensor ``name`` in ``sensordata``."""
@@ -101,9 +117,10 @@ class MujocoCpuSimulator:
             raise BmiError(f"the model has no sensor {name!r}") from None
 
     # ----------------------------------------------------------------------- writing
-    def reset(self, env_ids: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
+    def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
         """Set robots ``env_ids`` to ``qpos (n, nq)``, ``qvel (n, nv)`` at time 0."""
-        env_ids = np.asarray(env_ids, dtype=np.int64)
+        env_ids = _host(env_ids, np.int64)
+        qpos, qvel = _host(qpos), _host(qvel)
         if qpos.shape != (len(env_ids), self.nq) or qvel.shape != (len(env_ids), self.nv):
             raise BmiError(f"reset of {len(env_ids)} robots needs qpos ({len(env_ids)}, "
                            f"{self.nq}) and qvel ({len(env_ids)}, {self.nv}), got "
@@ -122,12 +139,12 @@ class MujocoCpuSimulator:
             mujoco.mj_forward(m, d)
             self._sensordata[i] = d.sensordata
 
-    def set_body_mass(self, env_ids: np.ndarray, body: str, mass: np.ndarray) -> None:
+    def set_body_mass(self, env_ids: torch.Tensor, body: str, mass: torch.Tensor) -> None:
         """Set ``body``'s mass to ``mass (n,)`` kg in robots ``env_ids``."""
         body_id = mujoco.mj_name2id(self._base, mujoco.mjtObj.mjOBJ_BODY, body)
         if body_id < 0:
             raise BmiError(f"the model has no body {body!r}")
-        for i, value in zip(np.asarray(env_ids), np.asarray(mass, dtype=float), strict=True):
+        for i, value in zip(_host(env_ids, np.int64), _host(mass), strict=True):
             if not value > 0:
                 raise BmiError(f"body mass must be positive, got {value} for robot {i}")
             model = self._models[i]
@@ -135,23 +152,26 @@ class MujocoCpuSimulator:
             model.body_mass[body_id] = value
             model.body_inertia[body_id] = self._base.body_inertia[body_id] * scale
 
-    def body_mass(self, body: str) -> np.ndarray:
-        """``(N,)`` current mass of ``body`` in every robot, kg."""
+    def body_mass(self, body: str) -> torch.Tensor:
+        """``(N,)`` float64 current mass of ``body`` in every robot, kg."""
         body_id = mujoco.mj_name2id(self._base, mujoco.mjtObj.mjOBJ_BODY, body)
-        return np.array([m.body_mass[body_id] for m in self._models])
+        if body_id < 0:
+            raise BmiError(f"the model has no body {body!r}")
+        return torch.tensor([m.body_mass[body_id] for m in self._models], dtype=torch.float64)
 
-    def add_base_velocity(self, env_ids: np.ndarray, dv: np.ndarray) -> None:
+    def add_base_velocity(self, env_ids: torch.Tensor, dv: torch.Tensor) -> None:
         """Add ``dv (n, 3)`` m/s (world frame) to the free base's linear velocity."""
-        self._state[np.asarray(env_ids), 1 + self.nq:1 + self.nq + 3] += dv
+        self._state[_host(env_ids, np.int64), 1 + self.nq:1 + self.nq + 3] += _host(dv)
 
-    def step(self, targets: np.ndarray) -> np.ndarray:
+    def step(self, targets: torch.Tensor) -> torch.Tensor:
         """Hold PD ``targets (N, nu)`` for ``decimation`` physics steps.
 
         Returns ``(N,)`` bool, the robots that diverged (their state is not usable).
         """
-        if targets.shape != (self.num_envs, self.nu):
-            raise BmiError(f"targets must be ({self.num_envs}, {self.nu}), got {targets.shape}")
-        self._ctrl[:] = targets[:, None, :]
+        if tuple(targets.shape) != (self.num_envs, self.nu):
+            raise BmiError(f"targets must be ({self.num_envs}, {self.nu}), "
+                           f"got {tuple(targets.shape)}")
+        self._ctrl[:] = _host(targets)[:, None, :]
         start = self._state[:, 0].copy()
         self._warmstart[:] = 0.0
         self._pool.rollout(self._models, self._datas, self._state, self._ctrl,
@@ -161,8 +181,9 @@ class MujocoCpuSimulator:
         self._state[:] = self._out_state[:, -1]
         self._sensordata[:] = self._out_sensor[:, -1]
         expected = start + self.decimation * self.physics_dt
-        return ~(np.isfinite(self._state).all(axis=1)
-                 & np.isclose(self._state[:, 0], expected, rtol=0, atol=0.5 * self.physics_dt))
+        return torch.from_numpy(~(np.isfinite(self._state).all(axis=1)
+                                  & np.isclose(self._state[:, 0], expected, rtol=0,
+                                               atol=0.5 * self.physics_dt)))
 
     def close(self) -> None:
         """Stop the thread pool."""

@@ -1,24 +1,31 @@
 """The simulator interface: a batch of N robots stepped together.
 
-Everything is a NumPy array with the batch first. A backend implements this small
-surface (the CPU one is :class:`bmi.sim.mujoco_cpu.MujocoCpuSimulator`; a MuJoCo Warp
-backend would implement the same on a GPU):
+Everything is a torch tensor with the batch first, on the simulator's ``device``; a
+backend converts at its own edge. Two backends implement this small surface: the CPU one
+(:class:`bmi.sim.mujoco_cpu.MujocoCpuSimulator`, MuJoCo's threaded rollout, float64) and
+MuJoCo Warp (:class:`bmi.sim.mujoco_warp.MujocoWarpSimulator`, a GPU or Warp's CPU
+device, float32). ``bmi.sim.make_simulator`` builds the one ``env.backend`` names.
 
 - ``reset(env_ids, qpos, qvel)``: put a subset of robots in given states;
 - ``step(targets)``: hold PD targets ``(N, nu)`` for ``decimation`` physics steps and
-  return which robots diverged;
-- ``set_body_mass(env_ids, body, mass)``: per-robot mass (domain randomisation), and
-  ``body_mass(body)`` ``(N,)``, the masses the physics uses (the evaluation records it);
+  return ``(N,)`` bool, the robots that diverged (unstable accelerations, a non-finite
+  state, or, on Warp, a contact or constraint buffer overflow);
+- ``set_body_mass(env_ids, body, mass)``: per-robot mass (domain randomisation; the
+  body's inertia scales with it), and ``body_mass(body)`` ``(N,)`` float64, the masses the
+  physics uses (the evaluation records it);
 - ``add_base_velocity(env_ids, dv)``: an instantaneous push;
 - read-only views ``qpos (N, nq)``, ``qvel (N, nv)``, ``sensordata (N, nsensordata)``
-  and ``sensor(name)``, the column slice of one sensor in ``sensordata``.
+  and ``sensor(name)``, the column slice of one sensor in ``sensordata``. ``sensordata``
+  holds the sensors MuJoCo computed at the start of the last physics step (so forces are
+  those applied during it); after ``reset`` the reset robots' rows are recomputed at
+  their new state and the others keep theirs.
 """
 
 from __future__ import annotations
 
 from typing import Protocol
 
-import numpy as np
+import torch
 
 
 class Simulator(Protocol):
@@ -30,26 +37,27 @@ class Simulator(Protocol):
     nq: int
     nv: int
     nu: int
+    device: torch.device
 
     @property
-    def qpos(self) -> np.ndarray: ...
+    def qpos(self) -> torch.Tensor: ...
 
     @property
-    def qvel(self) -> np.ndarray: ...
+    def qvel(self) -> torch.Tensor: ...
 
     @property
-    def sensordata(self) -> np.ndarray: ...
+    def sensordata(self) -> torch.Tensor: ...
 
     def sensor(self, name: str) -> slice: ...
 
-    def reset(self, env_ids: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None: ...
+    def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None: ...
 
-    def step(self, targets: np.ndarray) -> np.ndarray: ...
+    def step(self, targets: torch.Tensor) -> torch.Tensor: ...
 
-    def set_body_mass(self, env_ids: np.ndarray, body: str, mass: np.ndarray) -> None: ...
+    def set_body_mass(self, env_ids: torch.Tensor, body: str, mass: torch.Tensor) -> None: ...
 
-    def body_mass(self, body: str) -> np.ndarray: ...
+    def body_mass(self, body: str) -> torch.Tensor: ...
 
-    def add_base_velocity(self, env_ids: np.ndarray, dv: np.ndarray) -> None: ...
+    def add_base_velocity(self, env_ids: torch.Tensor, dv: torch.Tensor) -> None: ...
 
     def close(self) -> None: ...

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
 import pytest
 import torch
 
@@ -92,9 +91,9 @@ def test_a_diverged_robot_does_not_move_the_tolerances(ckpt: LatentCheckpoint,
     cfg = dataclasses.replace(cfg, domain_rand=dr,
                               adaptive_tolerance=AdaptiveToleranceConfig(True, 1.0))
     env = TrackingEnv(cfg, ckpt, buffer, seed=0)
-    qpos, qvel = env.sim.qpos.copy(), env.sim.qvel.copy()
+    qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
     qvel[1, 6:] = 1e12  # robot 1 diverges in the next step
-    env.sim.reset(np.array([1]), qpos[1:2], qvel[1:2])
+    env.sim.reset(torch.tensor([1]), qpos[1:2], qvel[1:2])
     target = env.target.clone()
     env.step(torch.zeros(3, 18))
     tracked = env.tracked

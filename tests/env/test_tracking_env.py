@@ -46,7 +46,7 @@ def test_observation_entries_hand_computed(ckpt: LatentCheckpoint,
     action = torch.linspace(-1, 1, 18).expand(3, 18)
     obs = env.step(action)[0]["policy"]
     lay, o, refs = env.obs_layout, env.cfg.observation, env.references
-    qpos, qvel = torch.from_numpy(env.sim.qpos), torch.from_numpy(env.sim.qvel)
+    qpos, qvel = env.sim.qpos, env.sim.qvel
     quat = qpos[:, 3:7]
     # v: world-frame qvel[0:3] rotated into the base frame, by MuJoCo
     v_base = np.stack([_to_base(quat[i].numpy(), qvel[i, :3].numpy()) for i in range(3)])
@@ -114,7 +114,7 @@ def test_reset_starts_from_the_reference_state(ckpt: LatentCheckpoint,
     torch.testing.assert_close(state[:, layout.ANG_VEL], target[:, layout.ANG_VEL])
     data = mujoco.MjData(env._model)
     for i in range(4):
-        data.qpos[:] = env.sim.qpos[i]
+        data.qpos[:] = env.sim.qpos[i].numpy()
         mujoco.mj_kinematics(env._model, data)
         assert lowest_foot_point(env._model, data) == pytest.approx(_RESET_CLEARANCE, abs=1e-9)
     env.close()
@@ -165,7 +165,7 @@ def test_nan_and_huge_actions_keep_everything_finite(ckpt: LatentCheckpoint,
     # NaN -> 0, +-inf and huge values -> +-action_clip; PD target = default + scale * action
     clip, scale = env.cfg.action_clip, env.cfg.action_scale
     assert env.action[0, :4].tolist() == [0.0, clip, -clip, clip]
-    np.testing.assert_allclose(env.post_physics.pd_target[0, :4],
+    np.testing.assert_allclose(env.post_physics.pd_target[0, :4].numpy(),
                                env.default_joint_pos[:4].numpy()
                                + scale * np.array([0.0, clip, -clip, clip]))
     for action in (bad, torch.full((4, 18), 1e9), torch.full((4, 18), float("nan"))):
@@ -181,9 +181,9 @@ def test_diverged_robot_is_reset_alone_and_counted(ckpt: LatentCheckpoint,
     env = TrackingEnv(_quiet(num_envs=3), ckpt, buffer, seed=6)
     for _ in range(2):
         env.step(torch.zeros(3, 18))
-    qpos, qvel = env.sim.qpos.copy(), env.sim.qvel.copy()
+    qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
     qvel[1, 6:] = 1e12
-    env.sim.reset(np.array([1]), qpos[1:2], qvel[1:2])
+    env.sim.reset(torch.tensor([1]), qpos[1:2], qvel[1:2])
     length = env.episode_length_buf.clone()
     obs, rew, dones, extras = env.step(torch.zeros(3, 18))
     assert dones.tolist() == [False, True, False]
@@ -251,13 +251,12 @@ def test_critic_sees_the_decoded_target_when_asked(ckpt: LatentCheckpoint,
     assert obs["policy"].shape == (3, 103) and obs["critic"].shape == (3, 107 + 27)
     torch.testing.assert_close(obs["critic"][:, 107:], env.target)
     # privileged: base height, the robot's added mass, left and right foot contacts
-    torch.testing.assert_close(obs["critic"][:, 103], torch.from_numpy(env.sim.qpos[:, 2]).float())
+    torch.testing.assert_close(obs["critic"][:, 103], env.sim.qpos[:, 2].float())
     torch.testing.assert_close(obs["critic"][:, 104], env.added_base_mass.float())
     assert env.added_base_mass.abs().min() > 0
     touch = [env.sim.sensordata[:, env.sim.sensor(f"{f}_touch")][:, 0] > 0
              for f in ("left_foot", "right_foot")]
-    torch.testing.assert_close(obs["critic"][:, 105:107],
-                               torch.from_numpy(np.stack(touch, 1)).float())
+    torch.testing.assert_close(obs["critic"][:, 105:107], torch.stack(touch, 1).float())
     assert obs["critic"][:, 105:107].any()  # standing: a foot touches the floor
     env.close()
 
@@ -349,14 +348,14 @@ def test_pushes_set_the_base_velocity_every_interval(ckpt: LatentCheckpoint,
     env = TrackingEnv(dataclasses.replace(cfg, domain_rand=dr), ckpt, buffer, seed=3)
     assert env.push_interval == 2  # policy steps
     # a push *sets* the horizontal base velocity (legged_gym), uniform in +-max_push_vel
-    qpos, qvel = env.sim.qpos.copy(), env.sim.qvel.copy()
-    qvel[:, :3] = [3.0, -3.0, 0.7]
-    env.sim.reset(np.arange(64), qpos, qvel)
+    qpos, qvel = env.sim.qpos.clone(), env.sim.qvel.clone()
+    qvel[:, :3] = torch.tensor([3.0, -3.0, 0.7], dtype=torch.float64)
+    env.sim.reset(torch.arange(64), qpos, qvel)
     env._push()
     v = env.sim.qvel
-    assert np.abs(v[:, :2]).max() <= 0.5 and v[:, :2].std() > 0.2
-    assert v[:, :2].mean() == pytest.approx(0.0, abs=0.1)
-    np.testing.assert_array_equal(v[:, 2], 0.7)  # vertical untouched
+    assert v[:, :2].abs().max() <= 0.5 and v[:, :2].std() > 0.2
+    assert float(v[:, :2].mean()) == pytest.approx(0.0, abs=0.1)
+    assert (v[:, 2] == 0.7).all()  # vertical untouched
     calls = []
     env._push = lambda: calls.append(env.common_step_counter)  # type: ignore[method-assign]
     for _ in range(6):
@@ -431,7 +430,7 @@ def test_restart_starts_chosen_windows_and_refreshes_the_state(ckpt: LatentCheck
     env.restart(torch.tensor([0, 2]), rows[[0, 2]], buffer.params.phase[rows[[0, 2]]])
     assert env.references.row[[0, 2]].tolist() == [7, 9]
     torch.testing.assert_close(env.references.phase[[0, 2]], buffer.params.phase[[7, 9]])
-    fresh = robot_state(torch.from_numpy(env.sim.qpos), torch.from_numpy(env.sim.qvel)).float()
+    fresh = robot_state(env.sim.qpos, env.sim.qvel).float()
     torch.testing.assert_close(env.state, fresh)  # what the policy sees next is the restart
     scale = env.cfg.observation.lin_vel_scale
     torch.testing.assert_close(env.obs["policy"][:, env.obs_layout["lin_vel"]],

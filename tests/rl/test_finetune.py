@@ -10,6 +10,7 @@ import torch
 import yaml
 
 from bmi.env.tracking_env import TrackedStep, TrackingEnv
+from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import load_latent_model
 from bmi.rl import checkpoint as ckpt_io
@@ -119,6 +120,12 @@ def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
             assert torch.equal(v, encoder[k]), k
     assert any(not torch.equal(a, b) for a, b in zip(decoder, decoder_parameters(ckpt.model),
                                                       strict=True))
+    # 20 pairs in 6 minibatches (chunk(6) would make 5 of 4): exactly 6 steps an epoch
+    steps.clear()
+    update_decoder(ckpt, opt, pairs, epochs=2, minibatches=6, beta=1.0, generator=g)
+    assert len(steps) == 12
+    with pytest.raises(BmiError, match="20 valid pairs, fewer than 'finetune.decoder_minibat"):
+        update_decoder(ckpt, opt, pairs, epochs=1, minibatches=21, beta=1.0, generator=g)
 
 
 def test_decoder_freezes_for_good_below_the_stop_loss(stage_outputs: dict[str, Path]) -> None:

@@ -1,0 +1,168 @@
+"""Training on G processes: the shares by hand, and 2 gloo processes on the CPU simulator.
+
+The multi-process tests run what torchrun runs on G GPUs, on the CPU: two processes in a
+gloo group, each with its own seed and half of the robots. After a PPO iteration both
+hold the same actor (rank 0's initial weights were broadcast, the gradients averaged);
+after BMI's decoder update (each process with its own pairs) the same decoder.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+from pathlib import Path
+
+import pytest
+import torch
+import torch.multiprocessing as mp
+import yaml
+
+from bmi.config import EnvConfig, PretrainConfig, from_dict
+from bmi.env.tracking_env import TrackingEnv
+from bmi.errors import BmiError
+from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.bmi_decoder import (
+    PairBuffer,
+    decoder_parameters,
+    freeze_all_but_decoder,
+    update_decoder,
+)
+from bmi.rl.distributed import (
+    Distributed,
+    cpu_threads,
+    init_distributed,
+    process_env_config,
+    relaunch,
+)
+from bmi.rl.episodes import EpisodeTracker
+from bmi.rl.loop import ppo_iteration
+from bmi.rl.ppo import make_ppo
+from pipeline import pretrain
+from tests.conftest import profile
+from tests.env.conftest import tiny_buffer, tiny_checkpoint, write_latent_files
+
+
+def test_one_process_is_plain_training() -> None:
+    one = Distributed()
+    assert not one.enabled and one.is_main and one.multi_gpu_cfg() is None
+    assert one.device("cuda") == "cuda" and one.seed(7) == 7 and one.share(10) == 10
+    one.all_reduce_mean([torch.ones(2)])  # no process group needed
+    assert one.any(True) and not one.any(False)
+    cfg = from_dict(EnvConfig, profile("smoke")["env"], "env")
+    assert process_env_config(cfg, one) is cfg
+
+
+def test_shares_of_two_processes_by_hand() -> None:
+    second = Distributed(world_size=2, rank=1, local_rank=1)
+    assert second.enabled and not second.is_main
+    assert second.device("cuda") == "cuda:1" and second.device("cpu") == "cpu"
+    assert second.seed(7) == 8 and second.share(256) == 128
+    assert second.multi_gpu_cfg() == {"global_rank": 1, "local_rank": 1, "world_size": 2}
+    with pytest.raises(BmiError, match=r"'env.num_envs' \(255\) must be a multiple of "
+                                       r"'pretrain.nproc_per_node' \(2\)"):
+        second.share(255)
+    env = from_dict(EnvConfig, profile("smoke")["env"] | {"num_envs": 16, "nthread": 0},
+                    "env")
+    mine = process_env_config(env, second)
+    assert mine.num_envs == 8 and mine.warp.device == "cuda:1"
+    assert mine.nthread == max(1, len(os.sched_getaffinity(0)) // 2)
+    assert cpu_threads(3, 2) == 3
+
+
+def test_one_process_needs_no_launcher(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("WORLD_SIZE", raising=False)
+    assert init_distributed("cpu") == Distributed()
+    relaunch(1, "pipeline/pretrain.py", [])  # returns: nothing to start
+    monkeypatch.setenv("LOCAL_RANK", "0")
+    relaunch(2, "pipeline/pretrain.py", [])  # already under torchrun: returns
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _worker(rank: int, port: int, out: str) -> None:
+    """One of two training processes (what torchrun starts), on the CPU with gloo."""
+    os.environ.update({"MASTER_ADDR": "127.0.0.1", "MASTER_PORT": str(port),
+                       "WORLD_SIZE": "2", "RANK": str(rank), "LOCAL_RANK": str(rank),
+                       "LOCAL_WORLD_SIZE": "2"})
+    ddp = init_distributed("cpu")
+    data = profile("smoke")
+    env_cfg = from_dict(EnvConfig, data["env"] | {"num_envs": 8}, "env")
+    pre = from_dict(PretrainConfig, data["pretrain"], "pretrain")
+    ckpt = tiny_checkpoint()
+    torch.manual_seed(ddp.seed(0))  # different initial weights on each rank
+    env = TrackingEnv(process_env_config(env_cfg, ddp), ckpt, tiny_buffer(ckpt),
+                      seed=ddp.seed(0))
+    alg = make_ppo(env, pre, "cpu", ddp)
+    initial = {k: v.clone() for k, v in alg.actor.state_dict().items()}
+    alg.train_mode()
+    pairs = PairBuffer.empty()
+    obs = env.get_observations()
+    ppo_iteration(env, alg, obs, pre.num_steps_per_env, EpisodeTracker(env.num_envs), 0,
+                  on_step=pairs.add_from)
+    freeze_all_but_decoder(ckpt.model)
+    opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-2)
+    losses = update_decoder(ckpt, opt, pairs, 2, 2, 1.0, torch.Generator().manual_seed(rank),
+                            ddp)
+    torch.save({"initial": initial, "actor": alg.actor.state_dict(),
+                "decoder": [p.detach().clone() for p in decoder_parameters(ckpt.model)],
+                "losses": losses, "states": torch.cat(pairs.state), "num_envs": env.num_envs},
+               Path(out) / f"rank{rank}.pt")
+    env.close()
+    ddp.close()
+
+
+@pytest.mark.slow
+def test_two_gloo_processes_hold_the_same_actor_and_decoder(tmp_path: Path) -> None:
+    mp.start_processes(_worker, args=(_free_port(), str(tmp_path)), nprocs=2,
+                       start_method="spawn")
+    r0, r1 = (torch.load(tmp_path / f"rank{r}.pt", weights_only=True) for r in (0, 1))
+    assert r0["num_envs"] == r1["num_envs"] == 4  # each its half of the 8 robots
+    for key, value in r0["initial"].items():  # rank 0's initial weights, everywhere
+        assert torch.equal(value, r1["initial"][key]), key
+    changed = False
+    for key, value in r0["actor"].items():
+        assert torch.equal(value, r1["actor"][key]), key
+        changed |= not torch.equal(value, r0["initial"][key])
+    assert changed  # the update moved the actor: equal because the gradients were averaged
+    # different robots (seeds), different pairs; one decoder and the same losses
+    assert not torch.equal(r0["states"], r1["states"])
+    for a, b in zip(r0["decoder"], r1["decoder"], strict=True):
+        assert torch.equal(a, b)
+    assert r0["losses"] == r1["losses"]
+
+
+@pytest.mark.slow
+def test_pretrain_stage_on_two_processes_writes_once_and_resumes(
+        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """One stage command (DVC's) starts torchrun itself; rank 0 writes; resume works."""
+    files = write_latent_files(tmp_path)
+    data = profile("smoke")
+
+    def run(iterations: int) -> None:
+        data["pretrain"] |= {"nproc_per_node": 2, "iterations": iterations,
+                             "checkpoint_interval": 1}
+        params = tmp_path / "params.yaml"
+        params.write_text(yaml.safe_dump(data))
+        with pytest.raises(SystemExit) as exit_code:
+            pretrain.main(["--params", str(params), "--variant", "scae",
+                           "--model", str(files["model"]), "--buffer", str(files["buffer"]),
+                           "--out", str(tmp_path / "out"),
+                           "--checkpoints", str(tmp_path / "ckpt")])
+        assert exit_code.value.code == 0, capfd.readouterr()
+
+    run(2)
+    text = capfd.readouterr().out
+    assert "starting 2 processes" in text
+    assert text.count("[scae] done in") == 1  # rank 0 alone reports and writes
+    summary = json.loads((tmp_path / "out/summary.json").read_text())
+    assert summary["iterations"] == 2
+    run(3)
+    assert "resuming from" in capfd.readouterr().out
+    policy = ckpt_io.load_policy(tmp_path / "out/policy.pt")
+    assert policy["iteration"] == 3 and len(policy["history"]) == 3
+    assert json.loads((tmp_path / "out/summary.json").read_text())["resumed_from"] == 2
