@@ -116,13 +116,13 @@ def load_tensors(path: str | Path, what: str = "file") -> Any:
             warnings.simplefilter("ignore", UserWarning)
             return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "unpickling failed"
+        first = first_line(exc, "unpickling failed")
         raise BmiError(
             f"{path}: refused to load: the {what} holds objects other than tensors "
             f"(a pickle that could run code is never loaded): {first}"
         ) from None
     except Exception as exc:  # a malformed file can fail inside the unpickler in many ways
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = first_line(exc)
         raise BmiError(f"{path}: not a readable torch file (truncated or corrupt?): {first}") \
             from None
 
@@ -135,11 +135,15 @@ def load_format(path: str | Path, what: str, fmt: str) -> dict[str, Any]:
     return data
 
 
+def first_line(exc: BaseException, empty: str | None = None) -> str:
+    """The first line of ``exc``'s message (``empty``, or its type's name, when it has none)."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else (empty or type(exc).__name__)
+
+
 def malformed(path: str | Path, what: str, exc: BaseException) -> BmiError:
     """The error for a ``what`` file whose contents do not fit: its first line of ``exc``."""
-    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return BmiError(f"{path}: malformed {what}: {first}")
-
+    return BmiError(f"{path}: malformed {what}: {first_line(exc)}")
 
 
 def sha256(path: str | Path) -> str:

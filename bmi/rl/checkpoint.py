@@ -25,7 +25,7 @@ from rsl_rl.algorithms import PPO
 
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
-from bmi.io import load_format, save_tensors
+from bmi.io import first_line, load_format, save_tensors
 
 FORMAT = "bmi.policy/2"
 TIMINGS = ("env_steps_per_s", "collect_s", "update_s")
@@ -73,8 +73,8 @@ def restore(alg: PPO, data: dict[str, Any], path: Path, optimizer: bool = True,
         if env is not None:
             env.load_learning_state(data["env_state"])
     except (RuntimeError, KeyError, ValueError, TypeError, BmiError) as exc:
-        first = str(exc).strip().splitlines()[0]
-        raise BmiError(f"{path}: policy does not fit this configuration: {first}") from None
+        raise BmiError(f"{path}: policy does not fit this configuration: "
+                       f"{first_line(exc)}") from None
 
 
 def latest(folder: Path, run_fingerprint: str, max_iteration: int
