@@ -89,8 +89,8 @@ def _sync(device: torch.device) -> None:
 
 
 def _env_round(env: TrackingEnv, steps: int, generator: torch.Generator) -> float:
-    actions = [torch.randn(env.num_envs, env.num_actions, generator=generator)
-               for _ in range(steps)]
+    actions = [torch.randn(env.num_envs, env.num_actions, generator=generator,
+                           device=generator.device) for _ in range(steps)]
     _sync(env.sim.device)
     begin = time.perf_counter()
     for a in actions:
@@ -100,8 +100,10 @@ def _env_round(env: TrackingEnv, steps: int, generator: torch.Generator) -> floa
 
 
 def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds: int,
-            steps: int) -> dict[str, float | int]:
-    env = TrackingEnv(cfg, ckpt, buffer, seed=0)
+            steps: int, device: str = "cpu") -> dict[str, float | int | str]:
+    """Alternating rounds of the simulator alone and of the environment on ``device``."""
+    env = TrackingEnv(cfg, ckpt.to(device), buffer, seed=0, device=device)
+    env.record_physics = False  # as in training
     model = load_model()
     sim = make_simulator(model, cfg)
     qpos = model.qpos0.copy()
@@ -110,7 +112,9 @@ def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds
     start = (torch.from_numpy(np.tile(qpos, (cfg.num_envs, 1))),
              torch.zeros(cfg.num_envs, model.nv, dtype=torch.float64))
     targets = torch.from_numpy(np.tile(default_joint_pos(), (cfg.num_envs, 1)))
-    generator = torch.Generator().manual_seed(0)
+    start = tuple(x.to(sim.device) for x in start)
+    targets = targets.to(sim.device)
+    generator = torch.Generator(device=device).manual_seed(0)
     _physics_round(sim, start, targets, 5)  # warm-up
     _env_round(env, 5, generator)
     physics, full = [], []
@@ -129,8 +133,10 @@ def measure(cfg: EnvConfig, ckpt: LatentCheckpoint, buffer: LatentBuffer, rounds
 
 
 def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
-                     buffer: LatentBuffer, iterations: int) -> float:
-    """Median env steps/s of PPO iterations (collection + update), one warm-up first."""
+                     buffer: LatentBuffer, iterations: int, device: str = "cpu"
+                     ) -> dict[str, float]:
+    """Medians of PPO iterations (collection + update), one warm-up first: env steps/s
+    (``steps_per_s``) and seconds (``iteration_s``)."""
     from bmi.config import PretrainConfig
     from bmi.rl.episodes import EpisodeTracker
     from bmi.rl.loop import ppo_iteration
@@ -138,16 +144,19 @@ def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
 
     pre = load_section(PretrainConfig, params, "pretrain")
     torch.manual_seed(0)
-    env = TrackingEnv(cfg, ckpt, buffer, seed=0)
-    alg = make_ppo(env, pre, "cpu")
+    env = TrackingEnv(cfg, ckpt.to(device), buffer, seed=0, device=device)
+    env.record_physics = False
+    alg = make_ppo(env, pre, device)
     alg.train_mode()
-    obs, tracker, rates = env.get_observations(), EpisodeTracker(env.num_envs), []
+    obs, tracker = env.get_observations(), EpisodeTracker(env.num_envs)
+    rates, seconds = [], []
     for it in range(iterations + 1):
         obs, metrics = ppo_iteration(env, alg, obs, pre.num_steps_per_env, tracker, it)
         if it:
             rates.append(metrics["env_steps_per_s"])
+            seconds.append(metrics["collect_s"] + metrics["update_s"])
     env.close()
-    return statistics.median(rates)
+    return {"steps_per_s": statistics.median(rates), "iteration_s": statistics.median(seconds)}
 
 
 def main() -> None:
@@ -175,7 +184,8 @@ def main() -> None:
         ckpt, buffer = _random_latent(args.params)
     result = measure(cfg, ckpt, buffer, args.rounds, args.steps)
     if args.pretrain_iterations:
-        rate = measure_pretrain(cfg, args.params, ckpt, buffer, args.pretrain_iterations)
+        rate = measure_pretrain(cfg, args.params, ckpt, buffer,
+                                args.pretrain_iterations)["steps_per_s"]
         result["pretrain_iterations"] = args.pretrain_iterations
         result["pretrain_steps_per_s"] = round(rate, 1)
         result["pretrain_ratio"] = round(rate / result["physics_steps_per_s"], 3)

@@ -59,8 +59,8 @@ def evaluation_env(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfig,
     held fixed: the tolerances and the curriculum's threshold do not move while evaluating.
     Returns the environment and the deterministic policy (the actor's mean)."""
     torch.manual_seed(cfg.seed)
-    env = TrackingEnv(eval_env_config(env_cfg, cfg, num_envs), latent, buffer, seed=cfg.seed,
-                      end_on_tracking=False)
+    env = TrackingEnv(eval_env_config(env_cfg, cfg, num_envs), latent.to(pre.device), buffer,
+                      seed=cfg.seed, device=pre.device, end_on_tracking=False)
     alg = make_ppo(env, pre, pre.device)
     ckpt_io.restore(alg, policy_data, policy_path, optimizer=False, env=env)
     env.tolerances.freeze()

@@ -75,11 +75,13 @@ def main(argv: list[str] | None = None) -> None:
     device = ddp.device(pre.device)
     tune_allocator()
 
+    latent = latent.to(device)  # the decoder learns where the environment decodes
     original = copy.deepcopy(latent)
     torch.manual_seed(ddp.seed(cfg.seed))
     generator = torch.Generator().manual_seed(ddp.seed(cfg.seed))
     env = TrackingEnv(process_env_config(env_cfg, ddp), latent, buffer,
-                      seed=ddp.seed(cfg.seed))
+                      seed=ddp.seed(cfg.seed), device=device)
+    env.record_physics = False
     alg = make_ppo(env, pre, device, ddp)
     ckpt_io.restore(alg, policy, args.policy, env=env)  # the same file on every process
     env.spread_time_outs()  # the pretrained robots survive: no burst of time-outs
@@ -129,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
         return
 
     rows = torch.randperm(len(buffer.motion_id), generator=generator)[:DISTANCE_SAMPLES]
-    samples = tuple(x[rows] for x in buffer.params)
+    samples = tuple(x[rows].to(device) for x in buffer.params)
     distance = decoding_distance(original, latent, samples)
     summary = summarize(history, "bmi", 0) | {
         "decoder_changed": not parameters_equal(decoder_parameters(latent.model),

@@ -62,8 +62,9 @@ def main(argv: list[str] | None = None) -> None:
     stop = _Stop()
 
     torch.manual_seed(ddp.seed(cfg.seed))
-    env = TrackingEnv(process_env_config(env_cfg, ddp), latent, buffer,
-                      seed=ddp.seed(cfg.seed))
+    env = TrackingEnv(process_env_config(env_cfg, ddp), latent.to(device), buffer,
+                      seed=ddp.seed(cfg.seed), device=device)
+    env.record_physics = False
     alg = make_ppo(env, cfg, device, ddp)
     resolved = {"env": result_dict("env", env_cfg), "pretrain": result_dict("pretrain", cfg)}
     run_id = ckpt_io.fingerprint({

@@ -63,7 +63,8 @@ def observations(cfg: EnvConfig, d: ObservationData, default_joint_pos: torch.Te
         torch.cos(2 * math.pi * d.phase),
         d.theta,
     ], dim=1)
-    policy = (clean + (2 * torch.rand(clean.shape, generator=generator) - 1) * noise)
+    uniform = torch.rand(clean.shape, generator=generator, device=clean.device)
+    policy = clean + (2 * uniform - 1) * noise
     extra = [d.base_height[:, None], d.added_mass[:, None], d.foot_contacts.float()]
     if cfg.critic_target:
         extra.append(d.target)

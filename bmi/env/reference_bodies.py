@@ -11,7 +11,6 @@ those of ``bmi.robot.kinematics.TRACKED_BODIES`` at that pose.
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 import torch
 
 from bmi.env import layout
@@ -22,42 +21,41 @@ from bmi.robot.kinematics import TRACKED_BODIES, contact_or_flight, pose_heights
 class ReferenceBodies:
     """Reference base height and vertical velocity of N environments, and body heights.
 
-    ``heights``: ``(N, len(TRACKED_BODIES))`` m, for the targets last given to
-    ``advance`` or ``restart``.
+    ``heights``: ``(N, len(TRACKED_BODIES))`` float32 m, for the targets last given to
+    ``advance`` or ``restart``; all state on ``device``.
     """
 
     def __init__(self, model: mujoco.MjModel, num_envs: int, dt: float,
-                 clearance: float) -> None:
+                 clearance: float, device: torch.device | str = "cpu") -> None:
         self._model = model
         self.dt, self.clearance = dt, clearance
-        self.base_height = np.zeros(num_envs)
-        self.vertical_velocity = np.zeros(num_envs)
-        self.heights = torch.zeros(num_envs, len(TRACKED_BODIES))
+        self.base_height = torch.zeros(num_envs, dtype=torch.float64, device=device)
+        self.vertical_velocity = torch.zeros(num_envs, dtype=torch.float64, device=device)
+        self.heights = torch.zeros(num_envs, len(TRACKED_BODIES), device=device)
 
-    def _pose(self, target: torch.Tensor) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _pose(self, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Floor height ``(n,)``, body heights at base height 0 ``(n, B)``, world v_z ``(n,)``."""
         t = target.double()
         quat = quat_from_gravity(t[:, layout.GRAVITY])
-        qpos = np.zeros((len(t), self._model.nq))
-        qpos[:, 3:7] = quat.numpy()
-        qpos[:, 7:] = t[:, layout.JOINT_POS].numpy()
+        qpos = torch.zeros(len(t), self._model.nq, dtype=torch.float64, device=t.device)
+        qpos[:, 3:7] = quat
+        qpos[:, 7:] = t[:, layout.JOINT_POS]
         soles, bodies = pose_heights(self._model, qpos)
-        v_z = quat_rotate(quat, t[:, layout.LIN_VEL])[:, 2].numpy()
-        return -soles.min(axis=1), bodies, v_z
+        v_z = quat_rotate(quat, t[:, layout.LIN_VEL])[:, 2]
+        return -soles.amin(dim=1), bodies, v_z
 
     def restart(self, env_ids: torch.Tensor, target: torch.Tensor) -> None:
         """Put ``env_ids``' references on the floor at their targets ``(n, 27)``."""
         if len(env_ids) == 0:
             return
         floor, bodies, v_z = self._pose(target)
-        ids = env_ids.numpy()
-        self.base_height[ids] = floor + self.clearance
-        self.vertical_velocity[ids] = v_z
-        self.heights[env_ids] = torch.from_numpy(bodies + self.base_height[ids, None]).float()
+        self.base_height[env_ids] = floor + self.clearance
+        self.vertical_velocity[env_ids] = v_z
+        self.heights[env_ids] = (bodies + self.base_height[env_ids, None]).float()
 
     def advance(self, target: torch.Tensor) -> None:
         """One policy step of every reference to its new target ``(N, 27)``."""
         floor, bodies, v_z = self._pose(target)
         self.base_height, self.vertical_velocity = contact_or_flight(
             self.base_height, self.vertical_velocity, floor, v_z, self.dt)
-        self.heights = torch.from_numpy(bodies + self.base_height[:, None]).float()
+        self.heights = (bodies + self.base_height[:, None]).float()

@@ -19,14 +19,17 @@ from bmi.robot.kinematics import pose_heights
 
 def reference_state(model: mujoco.MjModel, target: torch.Tensor,
                     clearance: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """``(qpos (n, nq), qvel (n, nv))`` float64 of robots started on targets ``(n, 27)``."""
+    """``(qpos (n, nq), qvel (n, nv))`` float64 of robots started on targets ``(n, 27)``,
+    on the targets' device."""
     target = target.double()
     n = len(target)
     quat = quat_from_gravity(target[:, layout.GRAVITY])
-    low, high = (torch.from_numpy(model.jnt_range[1:, k]) for k in (0, 1))
+    low, high = (torch.from_numpy(model.jnt_range[1:, k]).to(target.device) for k in (0, 1))
     joints = torch.minimum(torch.maximum(target[:, layout.JOINT_POS], low), high)
-    qpos = torch.cat([torch.zeros(n, 3, dtype=torch.float64), quat, joints], dim=1).numpy()
-    qpos[:, 2] = clearance - pose_heights(model, qpos)[0].min(axis=1)
+    qpos = torch.cat([torch.zeros(n, 3, dtype=torch.float64, device=target.device), quat,
+                      joints], dim=1)
+    qpos[:, 2] = clearance - pose_heights(model, qpos)[0].amin(dim=1)
     qvel = torch.cat([quat_rotate(quat, target[:, layout.LIN_VEL]), target[:, layout.ANG_VEL],
-                      torch.zeros(n, model.nu, dtype=torch.float64)], dim=1)
-    return torch.from_numpy(qpos), qvel
+                      torch.zeros(n, model.nu, dtype=torch.float64, device=target.device)],
+                     dim=1)
+    return qpos, qvel

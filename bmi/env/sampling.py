@@ -27,30 +27,34 @@ from bmi.latent.buffer import LatentBuffer
 class ReferenceSampler:
     """Cells, failure rates and draws over one latent buffer; see the module docstring."""
 
-    def __init__(self, cfg: SamplingConfig, buffer: LatentBuffer) -> None:
+    def __init__(self, cfg: SamplingConfig, buffer: LatentBuffer,
+                 device: torch.device | str = "cpu") -> None:
         self.cfg = cfg
+        self.device = torch.device(device)
         self.motion_names = list(buffer.motion_names)
         if len(buffer.motion_id) == 0 or int(buffer.motion_id.max()) >= len(self.motion_names):
             raise BmiError(f"the latent buffer labels its rows with {len(self.motion_names)} "
                            "motion names but has rows of other motions (or none)")
         self.bins = cfg.phase_bins
-        self.motion_id = buffer.motion_id.long()
-        self.dominant = buffer.params.amplitude.argmax(dim=1)  # (W,)
+        self.motion_id = buffer.motion_id.long().to(self.device)
+        self.dominant = buffer.params.amplitude.argmax(dim=1).to(self.device)  # (W,)
         self.channels = buffer.params.amplitude.shape[1]
         self.num_cells = len(self.motion_names) * self.bins
-        self.failure_rate = torch.ones(self.num_cells)
+        self.failure_rate = torch.ones(self.num_cells)  # host: updated episode by episode
         self._rows_of = [(self.motion_id == m).nonzero().flatten()
                          for m in range(len(self.motion_names))]
-        self.row_pool = torch.arange(len(self.motion_id))
+        self.row_pool = torch.arange(len(self.motion_id), device=self.device)
 
     def restrict(self, rows: torch.Tensor | None) -> None:
         """Draw rows from these buffer rows only (None: all rows); uniform mode."""
         if rows is not None and len(rows) == 0:
             raise BmiError("cannot restrict the references to an empty set of buffer rows")
-        self.row_pool = torch.arange(len(self.motion_id)) if rows is None else rows
+        self.row_pool = (torch.arange(len(self.motion_id), device=self.device) if rows is None
+                         else rows.to(self.device))
 
     def cell(self, rows: torch.Tensor, phase: torch.Tensor) -> torch.Tensor:
         """Cell index ``motion * bins + bin`` of rows ``(n,)`` started at phases ``(n, c)``."""
+        rows, phase = rows.to(self.device), phase.to(self.device)
         dominant_phase = phase.gather(1, self.dominant[rows, None])[:, 0]
         b = ((dominant_phase + 0.5) * self.bins).floor().long().clamp(0, self.bins - 1)
         return self.motion_id[rows] * self.bins + b
@@ -63,21 +67,26 @@ class ReferenceSampler:
         return (1.0 - u) * shaped + u / self.num_cells
 
     def draw(self, n: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
-        """``n`` new references: buffer rows ``(n,)`` and initial phases ``(n, c)``."""
+        """``n`` new references: buffer rows ``(n,)`` and initial phases ``(n, c)``.
+
+        ``generator`` is on the sampler's device; so are the draws."""
+        dev = self.device
         if self.cfg.mode == "uniform":
-            pick = torch.randint(len(self.row_pool), (n,), generator=generator)
+            pick = torch.randint(len(self.row_pool), (n,), generator=generator, device=dev)
             rows = self.row_pool[pick]
-            return rows, torch.rand(n, self.channels, generator=generator) - 0.5
-        cells = torch.multinomial(self.probabilities(), n, replacement=True, generator=generator)
+            return rows, torch.rand(n, self.channels, generator=generator, device=dev) - 0.5
+        cells = torch.multinomial(self.probabilities().to(dev), n, replacement=True,
+                                  generator=generator)
         motions, bins = cells // self.bins, cells % self.bins
-        rows = torch.empty(n, dtype=torch.long)
+        rows = torch.empty(n, dtype=torch.long, device=dev)
         for m in motions.unique().tolist():
             at = (motions == m).nonzero().flatten()
             pool = self._rows_of[m]
-            rows[at] = pool[torch.randint(len(pool), (len(at),), generator=generator)]
-        phase = torch.rand(n, self.channels, generator=generator) - 0.5
-        within = torch.rand(n, generator=generator)
-        phase[torch.arange(n), self.dominant[rows]] = (bins + within) / self.bins - 0.5
+            rows[at] = pool[torch.randint(len(pool), (len(at),), generator=generator,
+                                          device=dev)]
+        phase = torch.rand(n, self.channels, generator=generator, device=dev) - 0.5
+        within = torch.rand(n, generator=generator, device=dev)
+        phase[torch.arange(n, device=dev), self.dominant[rows]] = (bins + within) / self.bins - 0.5
         return rows, phase
 
     def record(self, cells: torch.Tensor, failed: torch.Tensor) -> None:
@@ -92,7 +101,7 @@ class ReferenceSampler:
             weights = self.probabilities().view(len(self.motion_names), self.bins).sum(1)
         else:
             counts = torch.bincount(self.motion_id[self.row_pool],
-                                    minlength=len(self.motion_names)).float()
+                                    minlength=len(self.motion_names)).float().cpu()
             weights = counts / counts.sum()
         rates = self.failure_rate.view(len(self.motion_names), self.bins).mean(1)
         out = {}
@@ -109,4 +118,4 @@ class ReferenceSampler:
         if rate.shape != self.failure_rate.shape:
             raise BmiError(f"sampler state has {rate.shape[0]} cells, this buffer and params "
                            f"give {self.num_cells}")
-        self.failure_rate = rate.clone().float()
+        self.failure_rate = rate.clone().float().cpu()

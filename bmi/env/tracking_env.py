@@ -104,7 +104,9 @@ class TrackingEnv(VecEnv):
         checkpoint: the latent model whose decoder makes the references.
         buffer: latent parameters encoded by that model (checked).
         seed: seeds every random draw of the environment.
-        device: where observations, rewards and dones are returned.
+        device: where the environment computes (its state, rewards, references, the
+            decoder: ``checkpoint`` must be on it) and returns observations, rewards and
+            dones; the simulator may be elsewhere (its state is copied at its edge).
         simulator: a ready simulator (default: ``cfg.backend``'s, ``bmi.sim.make``).
         end_on_tracking: whether tracking failures end episodes (training) or are only
             recorded (evaluation).
@@ -120,6 +122,9 @@ class TrackingEnv(VecEnv):
         if checkpoint.model.state_dim != layout.STATE_DIM:
             raise BmiError(f"the latent model has state size {checkpoint.model.state_dim}, "
                            f"the environment needs {layout.STATE_DIM}")
+        if checkpoint.device != torch.empty(0, device=device).device:  # "cuda" is cuda:0
+            raise BmiError(f"the latent model is on {checkpoint.device}, the environment on "
+                           f"{device}: pass checkpoint.to(device)")
         self.cfg = cfg
         self.device = device
         self.num_envs = cfg.num_envs
@@ -132,15 +137,16 @@ class TrackingEnv(VecEnv):
         self.max_episode_length = math.ceil(cfg.episode_length_s / self.dt)
         self.push_interval = (round(cfg.domain_rand.push_interval_s / self.dt)
                               if cfg.domain_rand.push_interval_s > 0 else 0)
-        self.generator = torch.Generator().manual_seed(seed)
-        self.references = LatentReferences(checkpoint, buffer, self.num_envs, self.dt)
-        self.sampler = ReferenceSampler(cfg.sampling, buffer)
-        self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, _RESET_CLEARANCE)
+        self.generator = torch.Generator(device=device).manual_seed(seed)
+        self.references = LatentReferences(checkpoint, buffer, self.num_envs, self.dt, device)
+        self.sampler = ReferenceSampler(cfg.sampling, buffer, device)
+        self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, _RESET_CLEARANCE,
+                                                device)
         self.curriculum = T.HeightCurriculum(cfg.termination.tracking)
         self.end_on_tracking = end_on_tracking
 
-        n, j = self.num_envs, self.num_actions
-        self.default_joint_pos = torch.from_numpy(default_joint_pos())
+        n, j, dev = self.num_envs, self.num_actions, device
+        self.default_joint_pos = torch.from_numpy(default_joint_pos()).to(dev)
         self._touch = {name: self.sim.sensor(f"{name}_touch")
                        for name in ("base", "left_foot", "right_foot")}
         self._torque = slice(self.sim.sensor(f"{model.actuator(0).name}_torque").start,
@@ -148,29 +154,32 @@ class TrackingEnv(VecEnv):
         self._limb_z = [self.sim.sensor(f"{name}_pos").start + 2 for name in TRACKED_BODIES[1:]]
         self.obs_layout = layout.observation_layout(self.references.channels)
         self.num_obs = max(s.stop for s in self.obs_layout.values())
-        self._noise = noise_vector(cfg, self.obs_layout, self.num_obs)
+        self._noise = noise_vector(cfg, self.obs_layout, self.num_obs).to(dev)
 
-        self.episode_length_buf = torch.zeros(n, dtype=torch.long)
-        self.time_limit = torch.full((n,), self.max_episode_length, dtype=torch.long)
+        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
+        self.time_limit = torch.full((n,), self.max_episode_length, dtype=torch.long,
+                                     device=dev)
         self.common_step_counter = 0
-        self.action = torch.zeros(n, j)
-        self.last_action = torch.zeros(n, j)
-        self.joint_vel = torch.zeros(n, j)
-        self.state = torch.zeros(n, layout.STATE_DIM)
-        self.target = torch.zeros(n, layout.STATE_DIM)
-        self.cell = torch.zeros(n, dtype=torch.long)
-        self.episode_sums = {t.name: torch.zeros(n) for t in self.terms}
+        self.action = torch.zeros(n, j, device=dev)
+        self.last_action = torch.zeros(n, j, device=dev)
+        self.joint_vel = torch.zeros(n, j, device=dev)
+        self.state = torch.zeros(n, layout.STATE_DIM, device=dev)
+        self.target = torch.zeros(n, layout.STATE_DIM, device=dev)
+        self.cell = torch.zeros(n, dtype=torch.long, device=dev)
+        self.episode_sums = {t.name: torch.zeros(n, device=dev) for t in self.terms}
         self.diverged_total = 0
         self.tracked: TrackedStep | None = None
+        self.record_physics = True
+        """Keep ``post_physics`` (host copies, for evaluation); training turns it off."""
         self.post_physics: PhysicsRecord | None = None
-        self.last_terms = torch.zeros(self.num_envs, len(self.terms))
-        self.tracking_failed = torch.zeros(n, dtype=torch.bool)
+        self.last_terms = torch.zeros(self.num_envs, len(self.terms), device=dev)
+        self.tracking_failed = torch.zeros(n, dtype=torch.bool, device=dev)
 
         low, high = cfg.domain_rand.added_base_mass
         self.set_added_base_mass(low + (high - low) * torch.rand(
-            n, generator=self.generator, dtype=torch.float64))
+            n, generator=self.generator, dtype=torch.float64, device=dev))
 
-        everyone = torch.arange(n)
+        everyone = torch.arange(n, device=dev)
         self._draw(everyone)
         self.target = self.references.decode().float()
         self.reference_bodies.restart(everyone, self.target)
@@ -185,16 +194,16 @@ class TrackingEnv(VecEnv):
     def set_added_base_mass(self, added: torch.Tensor) -> None:
         """Base mass = the model's + ``added (N,)`` kg, per robot."""
         base = float(self._model.body(BASE_BODY).mass[0])
-        self.added_base_mass = added.to(torch.float64)
-        self.sim.set_body_mass(torch.arange(self.num_envs), BASE_BODY,
-                               base + self.added_base_mass)
+        self.added_base_mass = added.to(self.device, torch.float64)
+        self.sim.set_body_mass(torch.arange(self.num_envs, device=self.sim.device), BASE_BODY,
+                               (base + self.added_base_mass).to(self.sim.device))
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor,
                                                     dict]:
         cfg = self.cfg
         # 1. actions -> PD targets
         clip = cfg.action_clip
-        action = torch.nan_to_num(actions.detach().to("cpu", torch.float32), nan=0.0,
+        action = torch.nan_to_num(actions.detach().to(self.device, torch.float32), nan=0.0,
                                   posinf=clip, neginf=-clip).clamp(-clip, clip)
         self.last_action, self.action = self.action, action
         targets = self.default_joint_pos + cfg.action_scale * action.double()
@@ -203,7 +212,7 @@ class TrackingEnv(VecEnv):
         if self.push_interval and self.common_step_counter % self.push_interval == 0:
             self._push()
         # 3. physics
-        diverged = self.sim.step(targets).cpu()
+        diverged = self.sim.step(targets.to(self.sim.device)).to(self.device)
         # 4. robot state
         last_joint_vel = self.joint_vel
         self._read_state()
@@ -222,9 +231,9 @@ class TrackingEnv(VecEnv):
         done_ids = dones.nonzero().flatten()
         extras = {"time_outs": time_outs.to(self.device),
                   "log": self._episode_log(done_ids, fell, terminated, time_outs, diverged)}
-        self.post_physics = PhysicsRecord(
-            self.sim.qpos.to("cpu", copy=True), self.sim.qvel.to("cpu", copy=True),
-            self.torque.clone(), self.contacts.clone(), targets.clone())
+        if self.record_physics:
+            self.post_physics = PhysicsRecord(*(x.to("cpu", copy=True) for x in (
+                self.sim.qpos, self.sim.qvel, self.torque, self.contacts, targets)))
         refs = self.references
         self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
                                    refs.offset.clone(), self.state.clone(), ~diverged)
@@ -250,6 +259,7 @@ class TrackingEnv(VecEnv):
         The robots restart from the reference state (as at any reset); observations are
         refreshed. Evaluation uses this to choose each episode's motion window.
         """
+        env_ids, rows, phase = (x.to(self.device) for x in (env_ids, rows, phase))
         self.references.assign(env_ids, rows, phase)
         self.cell[env_ids] = self.sampler.cell(rows, self.references.phase[env_ids])
         self.target = self.references.decode().float()
@@ -272,7 +282,7 @@ class TrackingEnv(VecEnv):
         limit.
         """
         self.time_limit = torch.randint(1, self.max_episode_length + 1, (self.num_envs,),
-                                        generator=self.generator)
+                                        generator=self.generator, device=self.device)
 
     def learning_state(self) -> dict[str, Any]:
         """What the environment learns during training (resumed with a checkpoint)."""
@@ -305,8 +315,9 @@ class TrackingEnv(VecEnv):
     def _read_state(self, env_ids: torch.Tensor | None = None) -> None:
         """Robot state from the simulator (all robots, or refresh only ``env_ids``)."""
         rows = slice(None) if env_ids is None else env_ids.to(self.sim.device)
-        qpos, qvel = self.sim.qpos[rows].cpu(), self.sim.qvel[rows].cpu()
-        sensors = self.sim.sensordata[rows].cpu()
+        qpos = self.sim.qpos[rows].to(self.device)
+        qvel = self.sim.qvel[rows].to(self.device)
+        sensors = self.sim.sensordata[rows].to(self.device)
         state = torch.nan_to_num(robot_state(qpos, qvel).float(), nan=0.0, posinf=0.0,
                                  neginf=0.0)
         joint_vel = torch.nan_to_num(qvel[:, 6:].float(), nan=0.0, posinf=0.0, neginf=0.0)
@@ -332,8 +343,8 @@ class TrackingEnv(VecEnv):
 
     def _rewards(self, step: StepData, diverged: torch.Tensor) -> torch.Tensor:
         """Every term times ``dt`` (0 for diverged robots), summed; episode sums kept."""
-        reward = torch.zeros(self.num_envs)
-        terms = torch.empty(self.num_envs, len(self.terms))
+        reward = torch.zeros(self.num_envs, device=self.device)
+        terms = torch.empty(self.num_envs, len(self.terms), device=self.device)
         tolerance, errors = self.tolerances.tolerance, {}
         for k, term in enumerate(self.terms):
             if term.tracking:
@@ -370,15 +381,17 @@ class TrackingEnv(VecEnv):
     def _push(self) -> None:
         v = self.cfg.domain_rand.max_push_vel
         new = (2 * torch.rand(self.num_envs, 2, generator=self.generator,
-                              dtype=torch.float64) - 1) * v
-        dv = torch.zeros(self.num_envs, 3, dtype=torch.float64)
-        dv[:, :2] = new - self.sim.qvel[:, :2].cpu()
-        self.sim.add_base_velocity(torch.arange(self.num_envs), dv)
+                              dtype=torch.float64, device=self.device) - 1) * v
+        dv = torch.zeros(self.num_envs, 3, dtype=torch.float64, device=self.device)
+        dv[:, :2] = new - self.sim.qvel[:, :2].to(self.device)
+        sim = self.sim
+        sim.add_base_velocity(torch.arange(self.num_envs, device=sim.device), dv.to(sim.device))
 
     def _reset_robots(self, env_ids: torch.Tensor) -> None:
         """Reference-state initialisation of ``env_ids`` from ``self.target``."""
         qpos, qvel = reference_state(self._model, self.target[env_ids], _RESET_CLEARANCE)
-        self.sim.reset(env_ids, qpos, qvel)
+        dev = self.sim.device
+        self.sim.reset(env_ids.to(dev), qpos.to(dev), qvel.to(dev))
         self.episode_length_buf[env_ids] = 0
         self.time_limit[env_ids] = self.max_episode_length
         self.action[env_ids] = 0.0

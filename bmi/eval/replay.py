@@ -75,20 +75,20 @@ def replay(model: mujoco.MjModel, states: np.ndarray | torch.Tensor, dt: float) 
     yaw = _exclusive_cumsum(w_z * dt)
     quat = _quat_mul(_heading(yaw.reshape(-1)), tilt)
     v_w = quat_rotate(quat, flat[:, layout.LIN_VEL]).view(e, t, 3)
-    qpos = np.zeros((e, t, model.nq))
-    qpos[..., :2] = _exclusive_cumsum(v_w[..., :2] * dt).numpy()
-    qpos[..., 3:7] = quat.view(e, t, 4).numpy()
-    qpos[..., 7:] = s[..., layout.JOINT_POS].numpy()
+    qpos = torch.zeros(e, t, model.nq, dtype=torch.float64)
+    qpos[..., :2] = _exclusive_cumsum(v_w[..., :2] * dt)
+    qpos[..., 3:7] = quat.view(e, t, 4)
+    qpos[..., 7:] = s[..., layout.JOINT_POS]
     # sole heights with the base at height 0; a base height h adds h to both
     soles = pose_heights(model, qpos.reshape(e * t, -1))[0].reshape(e, t, 2)
-    floor = -soles.min(axis=2)  # (E, T) base height with the lowest corner on the floor
-    v_z = v_w[..., 2].numpy()
-    height = np.empty((e, t))
-    h, v = floor[:, 0].copy(), v_z[:, 0].copy()
+    floor = -soles.amin(dim=2)  # (E, T) base height with the lowest corner on the floor
+    v_z = v_w[..., 2]
+    height = torch.empty(e, t, dtype=torch.float64)
+    h, v = floor[:, 0], v_z[:, 0]
     height[:, 0] = h
     for k in range(1, t):
         h, v = contact_or_flight(h, v, floor[:, k], v_z[:, k], dt)
         height[:, k] = h
     qpos[..., 2] = height
-    out = Replay(qpos, soles + height[..., None])
+    out = Replay(qpos.numpy(), (soles + height[..., None]).numpy())
     return Replay(out.qpos[0], out.sole_heights[0]) if single else out

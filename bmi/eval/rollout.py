@@ -55,23 +55,23 @@ def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
     length = np.full(n, steps)
     fell = np.zeros(n, dtype=bool)
     for t in range(steps):
-        target = env.target.numpy().copy()
+        target = env.target.cpu().numpy().copy()
         with torch.inference_mode():
             action = policy(obs)
         obs, reward, dones, extras = env.step(action)
         phys, tracked = env.post_physics, env.tracked
         for name in ("qpos", "qvel", "torque", "contacts", "pd_target"):
             record[name].append(getattr(phys, name).numpy())
-        record["state"].append(tracked.state.numpy())
+        record["state"].append(tracked.state.cpu().numpy())
         record["target"].append(target)
-        record["action"].append(env.action.numpy().copy())
+        record["action"].append(env.action.cpu().numpy().copy())
         record["latent"].append(torch.stack([tracked.phase, tracked.frequency,
-                                             tracked.amplitude, tracked.offset], 1).numpy())
-        record["reward"].append(reward.numpy())
-        record["terms"].append(env.last_terms.numpy())
-        record["tracking"].append(env.tracking_failed.numpy().copy())
-        ended = dones.numpy() & alive
-        fell |= ended & ~extras["time_outs"].numpy()
+                                             tracked.amplitude, tracked.offset], 1).cpu().numpy())
+        record["reward"].append(reward.cpu().numpy())
+        record["terms"].append(env.last_terms.cpu().numpy())
+        record["tracking"].append(env.tracking_failed.cpu().numpy().copy())
+        ended = dones.cpu().numpy() & alive
+        fell |= ended & ~extras["time_outs"].cpu().numpy()
         length[ended] = t + 1
         alive &= ~ended
         if not alive.any():

@@ -7,6 +7,7 @@ one is missing or malformed.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,15 @@ class LatentCheckpoint:
 
     def denormalize(self, states: torch.Tensor) -> torch.Tensor:
         return states * self.std + self.mean
+
+    @property
+    def device(self) -> torch.device:
+        return self.mean.device
+
+    def to(self, device: torch.device | str) -> LatentCheckpoint:
+        """This checkpoint on ``device`` (the model is moved in place, as ``Module.to``)."""
+        return dataclasses.replace(self, model=self.model.to(device),
+                                   mean=self.mean.to(device), std=self.std.to(device))
 
 
 def architecture(model: PeriodicAutoencoder) -> dict[str, Any]:

@@ -6,6 +6,7 @@ import itertools
 
 import mujoco
 import numpy as np
+import torch
 
 from bmi.robot.constants import DEFAULT_POSE, FOOT_GEOMS, JOINT_NAMES, MJCF_PATH
 
@@ -50,23 +51,24 @@ TRACKED_BODIES: tuple[str, ...] = ("base", "left_foot", "right_foot", "left_hand
 """Bodies whose heights the tracking terminations compare with the reference's."""
 
 
-def _quat_mat(q: np.ndarray) -> np.ndarray:
+def _quat_mat(q: torch.Tensor) -> torch.Tensor:
     """Rotation matrices of unit quaternions w, x, y, z. ``(..., 4) -> (..., 3, 3)``."""
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    w, x, y, z = q.unbind(-1)
+    return torch.stack([
+        torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        torch.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        torch.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
     ], -2)
 
 
 class BatchKinematics:
-    """Forward kinematics of many poses at once, NumPy, for this robot's tree.
+    """Forward kinematics of many poses at once, in torch, for this robot's tree.
 
     Computes what ``mj_kinematics`` computes for the body frames (``xpos``, ``xmat``)
     and geoms (``geom_xpos``, ``geom_xmat``): a free root body and hinge joints through
-    the body origins, which is every joint of this model (checked). Tested against
-    MuJoCo to float precision.
+    the body origins, which is every joint of this model (checked). Runs on the device and
+    in the dtype of the poses it is given (the model's constants follow them). Tested
+    against MuJoCo to float precision.
     """
 
     def __init__(self, model: mujoco.MjModel) -> None:
@@ -75,46 +77,59 @@ class BatchKinematics:
             raise ValueError("BatchKinematics needs a free root body and joints at the "
                              "body origins")
         self.nbody = model.nbody
-        self.parent = model.body_parentid.copy()
-        self.pos = model.body_pos.copy()
-        self.rot = _quat_mat(model.body_quat)
-        self.joint = np.full(model.nbody, -1)
+        self.parent = model.body_parentid.tolist()
+        self.joint = [-1] * model.nbody
         for j in range(1, model.njnt):
             if model.jnt_type[j] != hinge or self.joint[model.jnt_bodyid[j]] >= 0:
                 raise ValueError("BatchKinematics needs one hinge joint per body at most")
             self.joint[model.jnt_bodyid[j]] = j
-        self.qposadr = model.jnt_qposadr.copy()
-        self.axis = model.jnt_axis.copy()
+        self.qposadr = model.jnt_qposadr.tolist()
         self.geom_body = model.geom_bodyid.copy()
-        self.geom_pos = model.geom_pos.copy()
-        self.geom_rot = _quat_mat(model.geom_quat)
+        axis = torch.from_numpy(model.jnt_axis.copy())
+        zero = torch.zeros(len(axis), dtype=torch.float64)
+        skew = torch.stack([  # K of each joint axis: K v = axis x v
+            torch.stack([zero, -axis[:, 2], axis[:, 1]], -1),
+            torch.stack([axis[:, 2], zero, -axis[:, 0]], -1),
+            torch.stack([-axis[:, 1], axis[:, 0], zero], -1)], -2)
+        self._host = {"pos": torch.from_numpy(model.body_pos.copy()),
+                      "rot": _quat_mat(torch.from_numpy(model.body_quat.copy())),
+                      "skew": skew, "skew2": skew @ skew,
+                      "geom_pos": torch.from_numpy(model.geom_pos.copy()),
+                      "geom_rot": _quat_mat(torch.from_numpy(model.geom_quat.copy()))}
+        self._on: dict[tuple[torch.device, torch.dtype], dict[str, torch.Tensor]] = {}
 
-    def bodies(self, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def constants(self, like: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The model's constants on ``like``'s device and in its dtype (cached)."""
+        key = (like.device, like.dtype)
+        if key not in self._on:
+            self._on[key] = {k: v.to(like.device, like.dtype) for k, v in self._host.items()}
+        return self._on[key]
+
+    def bodies(self, qpos: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Body positions ``(M, nbody, 3)`` and rotations ``(M, nbody, 3, 3)``."""
+        c = self.constants(qpos)
         m = len(qpos)
-        pos, rot = np.zeros((m, self.nbody, 3)), np.zeros((m, self.nbody, 3, 3))
-        rot[:, 0] = np.eye(3)
-        pos[:, 1], rot[:, 1] = qpos[:, :3], _quat_mat(qpos[:, 3:7])
+        eye = torch.eye(3, dtype=qpos.dtype, device=qpos.device)
+        pos = [torch.zeros(m, 3, dtype=qpos.dtype, device=qpos.device), qpos[:, :3]]
+        rot = [eye.expand(m, 3, 3), _quat_mat(qpos[:, 3:7])]
         for b in range(2, self.nbody):
             p = self.parent[b]
-            pos[:, b] = pos[:, p] + np.einsum("mij,j->mi", rot[:, p], self.pos[b])
-            r = rot[:, p] @ self.rot[b]
+            pos.append(pos[p] + rot[p] @ c["pos"][b])
+            r = rot[p] @ c["rot"][b]
             j = self.joint[b]
             if j >= 0:  # Rodrigues: R = I + sin q K + (1 - cos q) K^2
-                k = np.array([[0, -self.axis[j, 2], self.axis[j, 1]],
-                              [self.axis[j, 2], 0, -self.axis[j, 0]],
-                              [-self.axis[j, 1], self.axis[j, 0], 0]])
                 q = qpos[:, self.qposadr[j], None, None]
-                r = r @ (np.eye(3) + np.sin(q) * k + (1 - np.cos(q)) * (k @ k))
-            rot[:, b] = r
-        return pos, rot
+                r = r @ (eye + torch.sin(q) * c["skew"][j] + (1 - torch.cos(q)) * c["skew2"][j])
+            rot.append(r)
+        return torch.stack(pos, 1), torch.stack(rot, 1)
 
-    def geoms(self, pos: np.ndarray, rot: np.ndarray, ids: list[int]
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def geoms(self, pos: torch.Tensor, rot: torch.Tensor, ids: list[int]
+              ) -> tuple[torch.Tensor, torch.Tensor]:
         """Positions ``(M, G, 3)`` and rotations ``(M, G, 3, 3)`` of geoms ``ids``."""
-        body = self.geom_body[ids]
-        gpos = pos[:, body] + np.einsum("mgij,gj->mgi", rot[:, body], self.geom_pos[ids])
-        return gpos, rot[:, body] @ self.geom_rot[ids]
+        c = self.constants(pos)
+        body = self.geom_body[ids].tolist()
+        gpos = pos[:, body] + (rot[:, body] @ c["geom_pos"][ids, :, None])[..., 0]
+        return gpos, rot[:, body] @ c["geom_rot"][ids]
 
 
 _KINEMATICS: dict[int, tuple[mujoco.MjModel, BatchKinematics]] = {}
@@ -129,22 +144,23 @@ def batch_kinematics(model: mujoco.MjModel) -> BatchKinematics:
     return cached[1]
 
 
-def pose_heights(model: mujoco.MjModel, qpos: np.ndarray,
-                 bodies: tuple[str, ...] = TRACKED_BODIES) -> tuple[np.ndarray, np.ndarray]:
+def pose_heights(model: mujoco.MjModel, qpos: torch.Tensor,
+                 bodies: tuple[str, ...] = TRACKED_BODIES) -> tuple[torch.Tensor, torch.Tensor]:
     """Sole heights ``(M, 2)`` and body-frame heights ``(M, len(bodies))`` of poses ``(M, nq)``.
 
-    Batched forward kinematics (``BatchKinematics``); the sole heights are the lowest
-    corners of the foot boxes. Translating a pose's base by ``h`` adds ``h`` to every
-    height.
+    Batched forward kinematics (``BatchKinematics``) on ``qpos``'s device; the sole
+    heights are the lowest corners of the foot boxes. Translating a pose's base by ``h``
+    adds ``h`` to every height.
     """
     kin = batch_kinematics(model)
     geoms = [model.geom(name).id for name in FOOT_GEOMS]
-    pos, rot = kin.bodies(np.asarray(qpos, dtype=np.float64))
+    pos, rot = kin.bodies(qpos)
     centre, grot = kin.geoms(pos, rot, geoms)
-    corners = _CORNERS[None] * model.geom_size[geoms][:, None]  # (2, 8, 3)
-    z = centre[..., None, 2] + np.einsum("fcj,mfj->mfc", corners, grot[:, :, 2])
+    corners = torch.from_numpy(_CORNERS[None] * model.geom_size[geoms][:, None]).to(
+        qpos.device, qpos.dtype)  # (2, 8, 3)
+    z = centre[..., None, 2] + torch.einsum("fcj,mfj->mfc", corners, grot[:, :, 2])
     heights = pos[:, [model.body(name).id for name in bodies], 2]
-    return z.min(axis=-1), heights
+    return z.amin(dim=-1), heights
 
 
 def lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
@@ -165,8 +181,9 @@ GRAVITY = 9.81
 """m/s^2."""
 
 
-def contact_or_flight(height: np.ndarray, velocity: np.ndarray, floor: np.ndarray,
-                      contact_velocity: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def contact_or_flight(height: torch.Tensor, velocity: torch.Tensor, floor: torch.Tensor,
+                      contact_velocity: torch.Tensor, dt: float
+                      ) -> tuple[torch.Tensor, torch.Tensor]:
     """One step of a base height in contact or in ballistic flight. Shapes ``(E,)``.
 
     From ``height`` and vertical ``velocity``, fly one step (``v -= g dt``, ``h += v dt``);
@@ -175,5 +192,5 @@ def contact_or_flight(height: np.ndarray, velocity: np.ndarray, floor: np.ndarra
     """
     v = velocity - GRAVITY * dt
     flying = height + v * dt > floor
-    return (np.where(flying, height + v * dt, floor),
-            np.where(flying, v, contact_velocity))
+    return (torch.where(flying, height + v * dt, floor),
+            torch.where(flying, v, contact_velocity))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -437,3 +438,10 @@ def test_restart_starts_chosen_windows_and_refreshes_the_state(ckpt: LatentCheck
                                fresh[:, layout.LIN_VEL] * scale)
     assert env.episode_length_buf[[0, 2]].tolist() == [0, 0] and env.episode_length_buf[1] == 3
     env.close()
+
+
+def test_a_latent_model_on_another_device_is_refused(ckpt: LatentCheckpoint,
+                                                     buffer: LatentBuffer) -> None:
+    elsewhere = copy.deepcopy(ckpt).to("meta")
+    with pytest.raises(BmiError, match="the latent model is on meta, the environment on cpu"):
+        TrackingEnv(_quiet(num_envs=2), elsewhere, buffer, seed=0)

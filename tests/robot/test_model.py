@@ -111,10 +111,12 @@ def test_batch_kinematics_equals_mujoco(model: mujoco.MjModel) -> None:
     qpos[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
     qpos[:, 7:] = rng.uniform(model.jnt_range[1:, 0], model.jnt_range[1:, 1], size=(40, 18))
     kin = batch_kinematics(model)
-    pos, rot = kin.bodies(qpos)
+    pos, rot = kin.bodies(torch.from_numpy(qpos))
     geoms = [model.geom(n).id for n in FOOT_GEOMS]
-    gpos, grot = kin.geoms(pos, rot, geoms)
-    soles, heights = pose_heights(model, qpos)
+    gpos, grot = (x.numpy() for x in kin.geoms(pos, rot, geoms))
+    soles, heights = (x.numpy() for x in pose_heights(model, torch.from_numpy(qpos)))
+    pos, rot = pos.numpy(), rot.numpy()
+    assert kin.bodies(torch.from_numpy(qpos).float())[0].dtype == torch.float32
     data = mujoco.MjData(model)
     for k in range(40):
         data.qpos[:] = qpos[k]

@@ -10,12 +10,15 @@ Tolerances: Warp computes in float32, the CPU backend in float64. Over 50 policy
 rounding would switch limit rows on and off) with smooth PD targets, the largest gaps
 measured were 2e-6 (qpos) and 6e-5 (qvel); a contact that switches on a step apart
 reaches 2e-5 and 4e-3. The tests allow qpos 1e-4 (m, rad) and qvel 1e-2 (m/s, rad/s).
+
+``BMI_WARP_TEST_DEVICE=cuda`` runs the same checks on a GPU (``benchmarks/gpu_check.sh``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import mujoco
 import numpy as np
@@ -35,6 +38,7 @@ from tests.sim.poses import standing
 
 pytestmark = pytest.mark.slow
 
+DEVICE = os.environ.get("BMI_WARP_TEST_DEVICE", "cpu")
 N, DECIMATION, STEPS = 8, 4, 50
 QPOS_TOL, QVEL_TOL = 1e-4, 1e-2
 
@@ -47,7 +51,7 @@ def model() -> mujoco.MjModel:
 @pytest.fixture(scope="module")
 def shared_sim(model: mujoco.MjModel) -> MujocoWarpSimulator:
     """One Warp simulator for the module (each new one reloads every kernel)."""
-    return MujocoWarpSimulator(model, N, DECIMATION, device="cpu", nconmax=32, njmax=256)
+    return MujocoWarpSimulator(model, N, DECIMATION, device=DEVICE, nconmax=32, njmax=256)
 
 
 @pytest.fixture
@@ -68,6 +72,11 @@ def _start(model: mujoco.MjModel, seed: int) -> tuple[torch.Tensor, torch.Tensor
     return qpos, qvel, 2 * math.pi * torch.rand(N, 18, generator=g, dtype=torch.float64)
 
 
+def _host(x: torch.Tensor) -> torch.Tensor:
+    """A Warp tensor as the CPU backend's: float64 on the host."""
+    return x.double().cpu()
+
+
 def _targets(phase: torch.Tensor, k: int) -> torch.Tensor:
     """Smooth PD targets: the default pose plus 0.05 rad sines at 1 Hz (50 Hz steps)."""
     return torch.from_numpy(default_joint_pos()) + 0.05 * torch.sin(2 * math.pi * k * 0.02
@@ -75,7 +84,7 @@ def _targets(phase: torch.Tensor, k: int) -> torch.Tensor:
 
 
 def test_views_are_float32_tensors_on_the_device(warp_sim: MujocoWarpSimulator) -> None:
-    assert warp_sim.device == torch.device("cpu")
+    assert warp_sim.device.type == torch.device(DEVICE).type
     assert warp_sim.qpos.shape == (N, 25) and warp_sim.qvel.shape == (N, 24)
     assert warp_sim.sensordata.dtype == torch.float32
     touch = mujoco.mj_name2id(warp_sim._base, mujoco.mjtObj.mjOBJ_SENSOR, "left_foot_touch")
@@ -99,20 +108,20 @@ def test_50_policy_steps_match_the_cpu_backend(model: mujoco.MjModel,
     for sim in (warp_sim, cpu):
         sim.set_body_mass(torch.arange(N), "base", mass)
         sim.reset(torch.arange(N), qpos, qvel)
-    torch.testing.assert_close(warp_sim.body_mass("base"), mass, rtol=1e-6, atol=0)
+    torch.testing.assert_close(warp_sim.body_mass("base").cpu(), mass, rtol=1e-6, atol=0)
     # the sensors at the reset state (forces: a 1e-3 N gap on a ~40 N foot load)
-    torch.testing.assert_close(warp_sim.sensordata.double(), cpu.sensordata, rtol=0,
-                               atol=1e-2)
+    torch.testing.assert_close(_host(warp_sim.sensordata), cpu.sensordata, rtol=0, atol=1e-2)
     for k in range(STEPS):
         targets = _targets(phase, k)
         assert not warp_sim.step(targets).any() and not cpu.step(targets).any()
-        torch.testing.assert_close(warp_sim.qpos.double(), cpu.qpos, rtol=0, atol=QPOS_TOL,
+        torch.testing.assert_close(_host(warp_sim.qpos), cpu.qpos, rtol=0, atol=QPOS_TOL,
                                    msg=lambda m, k=k: f"qpos after step {k + 1}: {m}")
-        torch.testing.assert_close(warp_sim.qvel.double(), cpu.qvel, rtol=0, atol=QVEL_TOL,
+        torch.testing.assert_close(_host(warp_sim.qvel), cpu.qvel, rtol=0, atol=QVEL_TOL,
                                    msg=lambda m, k=k: f"qvel after step {k + 1}: {m}")
     # the robots moved, and the heavier ones differently: masses are per robot
-    assert float((warp_sim.qpos - qpos.float()).abs().max()) > 0.05
-    assert float((warp_sim.qpos[0] - warp_sim.qpos[-1]).abs().max()) > 1e-3
+    moved = _host(warp_sim.qpos)
+    assert float((moved - qpos).abs().max()) > 0.05
+    assert float((moved[0] - moved[-1]).abs().max()) > 1e-3
     cpu.close()
 
 
@@ -134,7 +143,7 @@ def test_a_subset_reset_leaves_the_others_and_their_sensors(
     cpu.reset(torch.tensor([0]), new, qvel[:1])
     cpu.step(_targets(phase[2:3], 0))  # the same last targets as robot 2's
     cpu.reset(torch.tensor([0]), new, qvel[:1])
-    torch.testing.assert_close(warp_sim.sensordata[2].double(), cpu.sensordata[0], rtol=0,
+    torch.testing.assert_close(_host(warp_sim.sensordata[2]), cpu.sensordata[0], rtol=0,
                                atol=1e-2)
     cpu.close()
 
@@ -147,6 +156,7 @@ def test_a_diverging_robot_is_flagged_alone_and_a_reset_clears_it(
     diverged = warp_sim.step(_targets(phase, 0))
     assert diverged.tolist() == [i == 3 for i in range(N)]
     assert bool(torch.isfinite(warp_sim.qpos[[0, 1, 2, 4, 5, 6, 7]]).all())
+    assert diverged.device == warp_sim.device
     warp_sim.reset(torch.tensor([3]), qpos[3:4], torch.zeros(1, 24))
     assert not warp_sim.step(_targets(phase, 1)).any()
 
@@ -158,7 +168,7 @@ def test_buffer_overflow_marks_the_robot_diverged(model: mujoco.MjModel) -> None
     qpos[1, 2] += 1.0  # robot 1 in the air: no contact rows
     targets = torch.from_numpy(np.tile(default_joint_pos(), (2, 1)))
     for njmax, expected in ((4, [True, False]), (256, [False, False])):
-        sim = MujocoWarpSimulator(model, 2, DECIMATION, device="cpu", nconmax=32, njmax=njmax)
+        sim = MujocoWarpSimulator(model, 2, DECIMATION, device=DEVICE, nconmax=32, njmax=njmax)
         sim.reset(torch.arange(2), qpos, qvel)
         assert sim.step(targets).tolist() == expected, f"njmax {njmax}"
         assert sim.step(targets).tolist() == expected, f"njmax {njmax}: the flag is sticky"
