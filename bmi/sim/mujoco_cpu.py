@@ -36,6 +36,7 @@ import torch
 from mujoco import rollout
 
 from bmi.errors import BmiError
+from bmi.sim.model_names import ModelNames
 
 _SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -84,10 +85,7 @@ class MujocoCpuSimulator:
         self.device = torch.device("cpu")
         self._state_t = torch.from_numpy(self._state)
         self._sensordata_t = torch.from_numpy(self._sensordata)
-        self._sensor_slices = {
-            model.sensor(i).name: slice(int(model.sensor_adr[i]),
-                                        int(model.sensor_adr[i] + model.sensor_dim[i]))
-            for i in range(model.nsensor)}
+        self._names = ModelNames(model)
         data = mujoco.MjData(model)
         mujoco.mj_resetData(model, data)
         self.reset(torch.arange(num_envs), torch.from_numpy(np.tile(data.qpos, (num_envs, 1))),
@@ -111,10 +109,7 @@ class MujocoCpuSimulator:
 
     def sensor(self, name: str) -> slice:
         """Columns of sensor ``name`` in ``sensordata``."""
-        try:
-            return self._sensor_slices[name]
-        except KeyError:
-            raise BmiError(f"the model has no sensor {name!r}") from None
+        return self._names.sensor(name)
 
     # ----------------------------------------------------------------------- writing
     def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
@@ -141,9 +136,7 @@ class MujocoCpuSimulator:
 
     def set_body_mass(self, env_ids: torch.Tensor, body: str, mass: torch.Tensor) -> None:
         """Set ``body``'s mass to ``mass (n,)`` kg in robots ``env_ids``."""
-        body_id = mujoco.mj_name2id(self._base, mujoco.mjtObj.mjOBJ_BODY, body)
-        if body_id < 0:
-            raise BmiError(f"the model has no body {body!r}")
+        body_id = self._names.body(body)
         for i, value in zip(_host(env_ids, np.int64), _host(mass), strict=True):
             if not value > 0:
                 raise BmiError(f"body mass must be positive, got {value} for robot {i}")
@@ -154,9 +147,7 @@ class MujocoCpuSimulator:
 
     def body_mass(self, body: str) -> torch.Tensor:
         """``(N,)`` float64 current mass of ``body`` in every robot, kg."""
-        body_id = mujoco.mj_name2id(self._base, mujoco.mjtObj.mjOBJ_BODY, body)
-        if body_id < 0:
-            raise BmiError(f"the model has no body {body!r}")
+        body_id = self._names.body(body)
         return torch.tensor([m.body_mass[body_id] for m in self._models], dtype=torch.float64)
 
     def add_base_velocity(self, env_ids: torch.Tensor, dv: torch.Tensor) -> None:

@@ -42,6 +42,7 @@ import numpy as np
 import torch
 
 from bmi.errors import BmiError
+from bmi.sim.model_names import ModelNames
 
 MAX_ACCELERATION = 1e10
 """MuJoCo's ``mjMAXVAL``: above it the CPU engine calls an acceleration unstable."""
@@ -91,10 +92,7 @@ class MujocoWarpSimulator:
         self.physics_dt = float(model.opt.timestep)
         self.nq, self.nv, self.nu = model.nq, model.nv, model.nu
         self._base = model
-        self._sensor_slices = {
-            model.sensor(i).name: slice(int(model.sensor_adr[i]),
-                                        int(model.sensor_adr[i] + model.sensor_dim[i]))
-            for i in range(model.nsensor)}
+        self._names = ModelNames(model)
         self._stream = (wp.stream_from_torch(torch.cuda.current_stream(self.device))
                         if self.device.type == "cuda" else None)
         with self._scope():
@@ -156,10 +154,7 @@ class MujocoWarpSimulator:
 
     def sensor(self, name: str) -> slice:
         """Columns of sensor ``name`` in ``sensordata``."""
-        try:
-            return self._sensor_slices[name]
-        except KeyError:
-            raise BmiError(f"the model has no sensor {name!r}") from None
+        return self._names.sensor(name)
 
     # ----------------------------------------------------------------------- writing
     def reset(self, env_ids: torch.Tensor, qpos: torch.Tensor, qvel: torch.Tensor) -> None:
@@ -191,9 +186,7 @@ class MujocoWarpSimulator:
 
     def set_body_mass(self, env_ids: torch.Tensor, body: str, mass: torch.Tensor) -> None:
         """Set ``body``'s mass to ``mass (n,)`` kg in robots ``env_ids`` (inertia scaled)."""
-        body_id = mujoco.mj_name2id(self._base, mujoco.mjtObj.mjOBJ_BODY, body)
-        if body_id < 0:
-            raise BmiError(f"the model has no body {body!r}")
+        body_id = self._names.body(body)
         mass = torch.as_tensor(mass, dtype=torch.float64).cpu()
         if not bool((mass > 0).all()):
             bad = int((~(mass > 0)).nonzero()[0])
@@ -208,9 +201,7 @@ class MujocoWarpSimulator:
 
     def body_mass(self, body: str) -> torch.Tensor:
         """``(N,)`` float64 current mass of ``body`` in every robot, kg."""
-        body_id = mujoco.mj_name2id(self._base, mujoco.mjtObj.mjOBJ_BODY, body)
-        if body_id < 0:
-            raise BmiError(f"the model has no body {body!r}")
+        body_id = self._names.body(body)
         return self._mass[:, body_id].double()
 
     def add_base_velocity(self, env_ids: torch.Tensor, dv: torch.Tensor) -> None:
