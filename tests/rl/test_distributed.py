@@ -38,7 +38,7 @@ from bmi.rl.distributed import (
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
-from pipeline import pretrain
+from pipeline import finetune, pretrain
 from tests.conftest import profile
 from tests.env.conftest import tiny_buffer, tiny_checkpoint, write_latent_files
 
@@ -166,3 +166,28 @@ def test_pretrain_stage_on_two_processes_writes_once_and_resumes(
     policy = ckpt_io.load_policy(tmp_path / "out/policy.pt")
     assert policy["iteration"] == 3 and len(policy["history"]) == 3
     assert json.loads((tmp_path / "out/summary.json").read_text())["resumed_from"] == 2
+
+
+@pytest.mark.slow
+def test_finetune_stage_on_two_processes(tmp_path: Path,
+                                         capfd: pytest.CaptureFixture[str]) -> None:
+    """BMI on two processes: one decoder (averaged updates) written once by rank 0."""
+    files = write_latent_files(tmp_path)
+    data = profile("smoke")
+    data["finetune"]["decoder_learning_rate"] = 1e-3  # a visible change in two iterations
+    (tmp_path / "one.yaml").write_text(yaml.safe_dump(data))
+    common = ["--model", str(files["model"]), "--buffer", str(files["buffer"])]
+    pretrain.main(["--params", str(tmp_path / "one.yaml"), *common, "--variant", "scae",
+                   "--out", str(tmp_path / "pre"), "--checkpoints", str(tmp_path / "ckpt")])
+    data["pretrain"]["nproc_per_node"] = 2
+    (tmp_path / "two.yaml").write_text(yaml.safe_dump(data))
+    capfd.readouterr()
+    with pytest.raises(SystemExit) as exit_code:
+        finetune.main(["--params", str(tmp_path / "two.yaml"), *common,
+                       "--policy", str(tmp_path / "pre/policy.pt"), "--out", str(tmp_path / "ft")])
+    text = capfd.readouterr().out
+    assert exit_code.value.code == 0, text
+    assert text.count("[bmi] done in") == 1
+    summary = json.loads((tmp_path / "ft/summary.json").read_text())
+    assert summary["decoder_changed"] and not summary["encoder_changed"]
+    assert summary["iterations"] == data["finetune"]["iterations"]
