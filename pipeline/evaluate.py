@@ -59,7 +59,7 @@ def evaluation_env(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfig,
     held fixed: the tolerances and the curriculum's threshold do not move while evaluating.
     Returns the environment and the deterministic policy (the actor's mean)."""
     torch.manual_seed(cfg.seed)
-    env = TrackingEnv(eval_env_config(env_cfg, cfg, num_envs), latent.to(pre.device), buffer,
+    env = TrackingEnv(eval_env_config(env_cfg, cfg, num_envs), latent, buffer,
                       seed=cfg.seed, device=pre.device, end_on_tracking=False)
     alg = make_ppo(env, pre, pre.device)
     ckpt_io.restore(alg, policy_data, policy_path, optimizer=False, env=env)
@@ -105,6 +105,7 @@ def main(argv: list[str] | None = None) -> None:
     pre = load_section(PretrainConfig, args.params, "pretrain")
     cfg = load_section(EvaluateConfig, args.params, "evaluate")
     latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+    latent = latent.to(pre.device)  # where the environment decodes
     policy_data = ckpt_io.load_policy(args.policy)
     data = PreparedDataset.load(args.prepared)
     tune_allocator()

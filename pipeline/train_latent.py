@@ -81,6 +81,7 @@ def main(argv: list[str] | None = None) -> None:
                                           f"latent {metrics['eval/latent_error']:.4f}")
 
         model, history = train_latent(data, cfg, beta, log)
+    model = model.cpu()  # trained on train_latent.device; measured and saved on the host
     final = history[-1]
     mean, std = torch.from_numpy(data.mean), torch.from_numpy(data.std)
     ckpt = LatentCheckpoint(model, mean.float(), std.float(), args.variant, beta, {})

@@ -51,7 +51,7 @@ def decoded_metrics(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer:
             continue
         rows = torch.tensor(pick_rows(buffer, motion, episodes_per_motion))
         start = LatentParams(*(p[rows] for p in buffer.params))
-        states = decode_sequences(checkpoint, start, steps, dt).numpy()
+        states = decode_sequences(checkpoint, start, steps, dt).cpu().numpy()
         out[motion] = sequence_fidelity(model, states, feet[motion], dt, kick_height,
                                         jump_height)
     return out

@@ -52,6 +52,7 @@ def decode_sequences(checkpoint: LatentCheckpoint, start: LatentParams, steps: i
     Step t's target is decoded at the phase reached after t advances, the target an
     environment restarted on ``start`` shows at its step t.
     """
+    start = LatentParams(*(x.to(checkpoint.device) for x in start))  # the decoder's device
     phases = phase_sequence(start.phase, start.frequency, steps, dt)  # (E, T, c)
     e, t, c = phases.shape
 
