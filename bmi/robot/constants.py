@@ -70,3 +70,11 @@ EFFORT_LIMIT: dict[str, float] = {
     for n in JOINT_NAMES
 }
 """The URDF's effort limits, N m."""
+
+VELOCITY_LIMIT: dict[str, float] = {
+    n: {"hip_yaw": 48.0, "hip_abad": 48.0, "hip_pitch": 40.0, "knee": 20.0, "ankle": 24.0,
+        "shoulder_pitch": 48.0, "shoulder_abad": 48.0, "shoulder_yaw": 48.0,
+        "elbow": 30.0}[n.split("_", 1)[1]]
+    for n in JOINT_NAMES
+}
+"""The URDF's joint velocity limits, rad/s (retargeted motions respect them)."""
