@@ -21,8 +21,72 @@ stages:
     outs:
       - data/raw/fld_mit_humanoid
 
+  fetch_mocap:
+    cmd: python pipeline/fetch_mocap.py --out data/raw/mocap
+    deps:
+      - pipeline/fetch_mocap.py
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/stage.py
+      - bmi/retarget/__init__.py
+      - bmi/retarget/fetch.py
+    params:
+      - fetch_mocap
+    outs:
+      - data/raw/mocap
+
+  retarget:
+    cmd: >-
+      python pipeline/retarget.py --mocap data/raw/mocap --dataset data/raw/fld_mit_humanoid
+      --out artifacts/retarget
+    deps:
+      - pipeline/retarget.py
+      - bmi/__init__.py
+      - bmi/config.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/convert.py
+      - bmi/data/fetch.py
+      - bmi/data/format.py
+      - bmi/env/__init__.py
+      - bmi/env/layout.py
+      - bmi/env/rotations.py
+      - bmi/env/state.py
+      - bmi/eval/__init__.py
+      - bmi/eval/metrics.py
+      - bmi/retarget/__init__.py
+      - bmi/retarget/character.py
+      - bmi/retarget/clip.py
+      - bmi/retarget/contacts.py
+      - bmi/retarget/fetch.py
+      - bmi/retarget/motion_data.py
+      - bmi/retarget/plots.py
+      - bmi/retarget/retarget.py
+      - bmi/retarget/run.py
+      - bmi/retarget/scaling.py
+      - bmi/retarget/solver.py
+      - bmi/retarget/validation.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
+      - bmi/robot/kinematics.py
+      - bmi/robot/mit_humanoid.xml
+      - data/raw/mocap
+      - data/raw/fld_mit_humanoid
+    params:
+      - retarget
+      - evaluate.kick_height
+      - evaluate.jump_height
+    outs:
+      - artifacts/retarget
+
   prepare:
-    cmd: python pipeline/prepare.py --dataset data/raw/fld_mit_humanoid --out artifacts/prepare
+    cmd: >-
+      python pipeline/prepare.py --dataset data/raw/fld_mit_humanoid
+      --retargeted artifacts/retarget --out artifacts/prepare
     deps:
       - pipeline/prepare.py
       - bmi/__init__.py
@@ -41,6 +105,7 @@ stages:
       - bmi/robot/constants.py
       - data/raw/fld_mit_humanoid
       - data/raw/extra
+      - artifacts/retarget
     params:
       - prepare
     outs:
@@ -330,6 +395,7 @@ stages:
         - bmi/robot
         - bmi/sim
         - bmi/view/__init__.py
+        - bmi/view/render.py
         - bmi/view/show.py
         - artifacts/prepare
         - ${item.policy}

@@ -9,6 +9,47 @@ fetch:
     steps: 120
     seed: 0
 
+fetch_mocap:                    # the DeepMimic humanoid3d clips (bmi/retarget/fetch.py)
+  mocap: deepmimic              # or "none": no clips, no retargeted motions
+  upstream_ref: master          # git ref of xbpeng/DeepMimic; files are SHA-256 pinned
+  timeout_s: 60
+
+retarget:                       # human MoCap onto the robot (bmi/retarget/, README "Retargeting")
+  clips: [run, jog, jump, kick, spinkick, backflip, cartwheel]
+  motion_prefix: mocap_         # mocap_run, ... in every later stage (beside the dataset's run)
+  trajectories: 10              # the dataset's shape: 10 x 240 frames at 50 Hz
+  steps: 240
+  dt: 0.02
+  close_s: 0.3                  # kick (Loop "none") returns to its first pose over 0.3 s
+  warmup_s: 1.0                 # solved and dropped: the solver starts from the default pose
+  torso_blend: 0.0              # base orientation: the pelvis (0) .. the chest (1); 0.5 and 1
+                                # put kick and jump further from FLD (README, Retargeting)
+  stance:                       # contact clean-up (bmi/retarget/contacts.py)
+    height: 0.03                # human sole below 3 cm ...
+    speed: 1.0                  # ... moving slower than 1 m/s = standing
+    min_frames: 3
+    blend_frames: 2
+  ik:                           # mink, costs per m and per rad (bmi/retarget/solver.py)
+    iterations: 10
+    damping: 1.0e-3
+    posture_cost: 0.005         # weak: only the redundancy (the legs' twist) follows it
+    shoulder_posture_cost: 0.05 # keeps the arms in their branch (bmi/retarget/solver.py)
+    base_position_cost: 1.0
+    base_orientation_cost: 0.3
+    foot_position_cost: 10.0    # feet first: held feet must not slide
+    foot_orientation_cost: 0.3  # the robot's ankle only pitches: a stiff cost twists the legs
+    knee_cost: 1.0
+    elbow_cost: 0.5
+    hand_cost: 0.5
+    joint_ranges:               # human-like: elbows only flex
+      elbow: [-3.0, 0.0]
+  validate:                     # clip -> FLD's motion made from it by hand
+    run: run
+    jog: jog
+    jump: jump
+    kick: kick
+    spinkick: spinkick
+
 prepare:
   motions: [run, jog, step_fast, jump, spinkick, back, side_left, jog_slow, side_right,
             crossover, kick, stride, step]

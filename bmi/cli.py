@@ -4,7 +4,9 @@
     bmi profile apply NAME        # profiles/NAME.yaml -> params.yaml (validated first)
     bmi profile describe          # every params key: its bounds and one-line description
     bmi data check PATH...        # the checks prepare runs, on any motion files
+    bmi retarget CLIP.txt --out FILE.pt  # a DeepMimic clip onto the robot, dataset format
     bmi view motion NAME          # replay a dataset motion (viewer, or GIF + PNG headless)
+    bmi view retarget CLIP        # a retargeted clip beside the human's skeleton
     bmi view latent --motion NAME # replay a decoded latent sample of that motion
     bmi view live FILE.mcap       # stream an evaluation rollout live to the Foxglove app
 """
@@ -46,9 +48,21 @@ def _profile(args: argparse.Namespace) -> int:
     return 0
 
 
+DEFAULT_DATASET = "data/raw/fld_mit_humanoid"
+RETARGETED_MOTIONS = "artifacts/retarget/motions"
 DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
 """The default (cpu) profile as shipped with the package, for commands run outside a
 checkout (kept equal to ``profiles/cpu.yaml`` by a test)."""
+
+
+def _params_file(given: str | None, what: str) -> Path:
+    """``given``, else ./params.yaml, else the packaged default profile (said once)."""
+    if given is not None:
+        return Path(given)
+    if Path("params.yaml").is_file():
+        return Path("params.yaml")
+    print(f"no params.yaml here: using the default profile's {what} ({DEFAULT_PARAMS})")
+    return DEFAULT_PARAMS
 
 
 def _data_check(args: argparse.Namespace) -> int:
@@ -56,12 +70,7 @@ def _data_check(args: argparse.Namespace) -> int:
     from bmi.data.motion_file import check_files
     from bmi.data.prepare import checks_from
 
-    params = args.params
-    if params is None:
-        params = Path("params.yaml")
-        if not params.is_file():
-            params = DEFAULT_PARAMS
-            print(f"no params.yaml here: using the default profile's thresholds ({params})")
+    params = _params_file(args.params, "thresholds")
     checks = checks_from(load_section(PrepareConfig, params, "prepare"))
     paths = [Path(p) for p in args.paths]
     problems = check_files(paths, checks)
@@ -71,16 +80,75 @@ def _data_check(args: argparse.Namespace) -> int:
     return 1 if problems else 0
 
 
+def _clip_path(clip: str, mocap: str) -> Path:
+    """A clip given as a file, or by name in the ``mocap`` folder."""
+    from bmi.retarget.fetch import clip_filename
+
+    path = Path(clip)
+    return path if path.suffix == ".txt" else Path(mocap) / clip_filename(clip)
+
+
+def _retargeted(args: argparse.Namespace, clip: Path) -> tuple:
+    from bmi.config import RetargetConfig, load_section
+    from bmi.retarget.character import load_character
+    from bmi.retarget.clip import load_clip
+    from bmi.retarget.fetch import CHARACTER_FILE
+    from bmi.retarget.retarget import retarget_clip
+    from bmi.robot.kinematics import load_model
+
+    cfg = load_section(RetargetConfig, _params_file(args.params, "retarget section"),
+                       "retarget")
+    character = load_character(Path(args.character) if args.character
+                               else clip.parent / CHARACTER_FILE)
+    return cfg, character, retarget_clip(cfg, load_clip(clip, character), character,
+                                         load_model())
+
+
+def _retarget(args: argparse.Namespace) -> int:
+    from bmi.config import PrepareConfig, load_section
+    from bmi.data.motion_file import validate_motion
+    from bmi.data.prepare import checks_from
+    from bmi.io import save_tensors
+    from bmi.retarget.validation import plausibility
+    from bmi.robot.kinematics import load_model
+
+    clip, out = Path(args.clip), Path(args.out)
+    cfg, _, r = _retargeted(args, clip)  # type: ignore[misc]
+    checks = checks_from(load_section(PrepareConfig, _params_file(args.params, "thresholds"),
+                                      "prepare"))
+    validate_motion(r.motion, out, checks)  # prepare's checks, before anything is written
+    save_tensors(out, r.motion)
+    p = plausibility(load_model(), r, cfg.dt)
+    print(f"{clip} -> {out}: {list(r.motion.shape)}, lowest sole p10 "
+          f"{p['lowest_sole_p10_m'] * 100:.1f} cm, min {p['lowest_sole_min_m'] * 100:.1f} cm, "
+          f"stance slide max {p['stance_slide_max_m'] * 100:.2f} cm/frame; "
+          + ("plausible" if p["ok"] else "NOT plausible (see bmi.retarget.validation)"))
+    return 0 if p["ok"] else 1
+
+
 def _view(args: argparse.Namespace) -> int:
     from bmi.config import PrepareConfig, load_section
     from bmi.data.prepare import checks_from
     from bmi.view import frames, show
 
     fps = 50.0
+    skeleton = None
     if args.what == "motion":
         checks = checks_from(load_section(PrepareConfig, args.params, "prepare"))
-        qpos = frames.motion_qpos(Path(args.dataset), args.name, args.trajectory, checks)
+        dataset = Path(args.dataset)
+        if args.dataset == DEFAULT_DATASET and not (dataset / f"motion_data_{args.name}.pt"
+                                                    ).is_file():
+            dataset = Path(RETARGETED_MOTIONS)  # a retargeted motion (mocap_<clip>)
+        qpos = frames.motion_qpos(dataset, args.name, args.trajectory, checks)
         label = f"{args.name}_{args.trajectory}"
+    elif args.what == "retarget":
+        from bmi.retarget.view import skeleton_beside
+
+        clip = _clip_path(args.clip, args.mocap)
+        _, character, r = _retargeted(args, clip)  # type: ignore[misc]
+        qpos = r.qpos
+        skeleton = skeleton_beside(r.human, r.qpos, character)
+        label = f"retarget_{clip.stem.removeprefix('humanoid3d_')}"
     else:
         import torch
 
@@ -99,10 +167,10 @@ def _view(args: argparse.Namespace) -> int:
         qpos = frames.states_to_qpos(load_model(), states, 1.0 / fps)
         label = f"latent_{buffer.motion_names[int(buffer.motion_id[row])]}_row{row}"
     if show.has_display() and not args.headless:
-        show.interactive(qpos, fps)
+        show.interactive(qpos, fps, skeleton)
         return 0
     out = Path(args.out) if args.out else Path("artifacts/view") / f"{label}.gif"
-    _, message = show.headless(qpos, fps, out, args.every)
+    _, message = show.headless(qpos, fps, out, args.every, skeleton)
     print(message)
     return 0
 
@@ -132,13 +200,18 @@ def build_parser() -> argparse.ArgumentParser:
                        help="thresholds come from its prepare section (default: ./params.yaml, "
                             "else the packaged default profile)")
     check.set_defaults(func=_data_check)
+    rt = sub.add_parser("retarget", help="retarget one DeepMimic clip outside the DAG")
+    rt.add_argument("clip", help="a humanoid3d_*.txt clip file")
+    rt.add_argument("--out", required=True, help="the motion file to write (.pt)")
+    rt.set_defaults(func=_retarget)
     view = sub.add_parser("view", help="replay a dataset motion, a decoded latent sample or "
                           "an evaluation rollout")
     view_sub = view.add_subparsers(dest="what", required=True)
     vm = view_sub.add_parser("motion", help="a dataset motion, kinematically")
     vm.add_argument("name")
     vm.add_argument("--trajectory", type=int, default=0)
-    vm.add_argument("--dataset", default="data/raw/fld_mit_humanoid")
+    vm.add_argument("--dataset", default=DEFAULT_DATASET,
+                    help=f"folder of motion files (names not there: {RETARGETED_MOTIONS})")
     vm.add_argument("--params", default="params.yaml",
                     help="the file checks come from its prepare section")
     vl = view_sub.add_parser("latent", help="a decoded latent sample, kinematically")
@@ -149,7 +222,16 @@ def build_parser() -> argparse.ArgumentParser:
     pick.add_argument("--row", type=int, help="this buffer row")
     vl.add_argument("--seconds", type=float, default=4.0)
     vl.add_argument("--seed", type=int, default=0)
-    for p in (vm, vl):
+    vr = view_sub.add_parser("retarget", help="a DeepMimic clip retargeted, beside the "
+                             "human's skeleton")
+    vr.add_argument("clip", help="a clip name (run, kick, ...) or a humanoid3d_*.txt file")
+    vr.add_argument("--mocap", default="data/raw/mocap", help="folder of the clips")
+    for p in (rt, vr):
+        p.add_argument("--character", help="the character file (default: "
+                       "character_humanoid3d.txt beside the clip)")
+        p.add_argument("--params", default=None, help="its retarget section (default: "
+                       "./params.yaml, else the packaged default profile)")
+    for p in (vm, vl, vr):
         p.add_argument("--headless", action="store_true", help="write files even with a display")
         p.add_argument("--out", help="GIF path (default artifacts/view/<name>.gif); a PNG "
                        "strip is written beside it")

@@ -270,6 +270,76 @@ class PrepareConfig(Checked):
 
 
 @dataclass(frozen=True)
+class FetchMocapConfig(Checked):
+    """Section ``fetch_mocap``: the DeepMimic humanoid3d clips and character, SHA-256 pinned."""
+
+    mocap: Literal["deepmimic", "none"] = param(
+        "DeepMimic's clips, or none (no retargeted motions: the smoke profile)")
+    upstream_ref: str = param("git ref of xbpeng/DeepMimic; the files are SHA-256 pinned")
+    timeout_s: float = param("download timeout per file (s)", gt=0)
+
+
+@dataclass(frozen=True)
+class StanceConfig(Checked):
+    """When a human foot stands, and how the robot's standing foot is held (m, m/s)."""
+
+    height: float = param("human sole's lowest corner below this (m) and ...", gt=0)
+    speed: float = param("... its ground speed below this (m/s) = standing", gt=0)
+    min_frames: int = param("shorter runs of standing are not stance", ge=1)
+    blend_frames: int = param("frames over which a held foot blends into its free target",
+                              ge=0)
+
+
+@dataclass(frozen=True)
+class IkConfig(Checked):
+    """mink's tasks and solver (bmi/retarget/solver.py). Costs weigh errors in m and rad."""
+
+    iterations: int = param("solver steps per frame (each dt / iterations)", ge=1)
+    damping: float = param("Levenberg-Marquardt damping of every step", ge=0)
+    posture_cost: float = param("pull of every joint towards FLD's default pose", ge=0)
+    shoulder_posture_cost: float = param("the same for shoulder pitch and yaw (arm branch)",
+                                         ge=0)
+    base_position_cost: float = param("base position task", ge=0)
+    base_orientation_cost: float = param("base orientation task", ge=0)
+    foot_position_cost: float = param("foot position tasks (ankle joint)", ge=0)
+    foot_orientation_cost: float = param("foot orientation tasks", ge=0)
+    knee_cost: float = param("knee position tasks", ge=0)
+    elbow_cost: float = param("elbow position tasks", ge=0)
+    hand_cost: float = param("hand position tasks", ge=0)
+    joint_ranges: dict[str, list[float]] = param(
+        "joint name without left_/right_ -> [low, high] rad, narrower than the model's")
+
+    def _check(self) -> None:
+        for name, pair in self.joint_ranges.items():
+            _require(len(pair) == 2 and pair[0] < pair[1], "joint_ranges",
+                     f"entry {name!r} must be [low, high] with low < high")
+
+
+@dataclass(frozen=True)
+class RetargetConfig(Checked):
+    """Section ``retarget``: the clips to retarget and how (bmi/retarget/)."""
+
+    clips: list[str] = param("DeepMimic clips (humanoid3d_<clip>.txt) to retarget; may be "
+                             "empty")
+    motion_prefix: str = param("prefix of their motion names in every later stage")
+    trajectories: int = param("trajectories per motion, starting at spread phases", ge=1)
+    steps: int = param("frames per trajectory (the dataset's 240)", ge=3)
+    dt: float = param("frame time of the output (s): the dataset's 50 Hz", gt=0)
+    close_s: float = param("a non-looping clip is closed into a loop over this (s)", gt=0)
+    warmup_s: float = param("motion solved before the first kept frame (s)", ge=0)
+    torso_blend: float = param("base orientation: 0 the human pelvis's, 1 its chest's",
+                               ge=0, le=1)
+    stance: StanceConfig = param("contact clean-up")
+    ik: IkConfig = param("inverse kinematics")
+    validate: dict[str, str] = param("clip -> the dataset motion made from it (validation)")
+
+    def _check(self) -> None:
+        _require(len(set(self.clips)) == len(self.clips), "clips", "has duplicate names")
+        for clip in self.validate:
+            _require(clip in self.clips, "validate", f"names clip {clip!r}, not in 'clips'")
+
+
+@dataclass(frozen=True)
 class LatentModelConfig(Checked):
     """The periodic autoencoder's shape (paper appendix, architecture table)."""
 
@@ -544,6 +614,8 @@ class EvaluateConfig(Checked):
 
 SECTIONS: dict[str, type] = {
     "fetch": FetchConfig,
+    "fetch_mocap": FetchMocapConfig,
+    "retarget": RetargetConfig,
     "prepare": PrepareConfig,
     "train_latent": TrainLatentConfig,
     "build_buffer": BuildBufferConfig,

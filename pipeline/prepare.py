@@ -14,10 +14,11 @@ from bmi.stage import parser, run
 def main(argv: list[str] | None = None) -> None:
     p = parser(__doc__)
     p.add_argument("--dataset", required=True, type=Path, help="folder of motion files")
+    p.add_argument("--retargeted", type=Path, help="the retarget stage's output folder")
     p.add_argument("--out", required=True, type=Path)
     args = p.parse_args(argv)
     cfg = load_section(PrepareConfig, args.params, "prepare")
-    data = prepare(cfg, args.dataset)
+    data = prepare(cfg, args.dataset, args.retargeted)
     with atomic_dir(args.out) as tmp:
         write_prepared(tmp, data)
         write_yaml(tmp / "params.yaml", {"prepare": to_dict(cfg)})

@@ -170,12 +170,14 @@ class MujocoWarpSimulator:
                            f"({n}, {self.nv}), got {tuple(qpos.shape)} and {tuple(qvel.shape)}")
         if n == 0:
             return
-        ctrl, sensors = self._ctrl.clone(), self._sensordata.clone()
+        # reset_data zeroes the reset worlds' targets (kept: put back below); forward
+        # recomputes every world's sensors (the others keep their step's values)
+        ctrl, sensors = self._ctrl[ids].clone(), self._sensordata.clone()
         self._reset_mask_t.zero_()
         self._reset_mask_t[ids] = True
         with self._scope():
             self._mjw.reset_data(self._m, self._d, reset=self._reset_mask)
-        self._ctrl.copy_(ctrl)
+        self._ctrl[ids] = ctrl
         self._qpos[ids] = self._on(qpos)
         self._qvel[ids] = self._on(qvel)
         self._time[ids] = 0.0

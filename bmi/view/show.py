@@ -23,34 +23,43 @@ def has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def interactive(qpos: np.ndarray, fps: float) -> None:
-    """Loop the poses in MuJoCo's passive viewer at real time until it is closed."""
+def interactive(qpos: np.ndarray, fps: float,
+                skeleton: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+    """Loop the poses (and ``skeleton``, see :func:`headless`) in MuJoCo's passive viewer
+    at real time until it is closed."""
     import mujoco
     import mujoco.viewer
 
     from bmi.robot.kinematics import load_model
+    from bmi.view.render import add_skeleton
 
     model = load_model()
     data = mujoco.MjData(model)
     with mujoco.viewer.launch_passive(model, data) as viewer:
         while viewer.is_running():
-            for pose in qpos:
+            for t, pose in enumerate(qpos):
                 if not viewer.is_running():
                     break
                 data.qpos[:] = pose
                 mujoco.mj_forward(model, data)
+                if skeleton is not None:
+                    viewer.user_scn.ngeom = 0
+                    add_skeleton(viewer.user_scn, skeleton[0][t], skeleton[1])
                 viewer.sync()
                 time.sleep(1.0 / fps)
 
 
-def headless(qpos: np.ndarray, fps: float, out: Path, every: int = 1) -> tuple[bool, str]:
-    """Render to ``out`` (GIF) and its PNG strip. Returns (written, message)."""
+def headless(qpos: np.ndarray, fps: float, out: Path, every: int = 1,
+             skeleton: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[bool, str]:
+    """Render to ``out`` (GIF) and its PNG strip; ``skeleton``: ``(points (T, K, 3),
+    bones (B, 2))`` drawn beside the robot. Returns (written, message)."""
     chosen = os.environ.get("MUJOCO_GL")
     backends = (chosen,) if chosen else BACKENDS
     failures = []
     with tempfile.TemporaryDirectory() as tmp:
         poses = Path(tmp) / "poses.npz"
-        np.savez(poses, qpos=qpos, fps=fps)
+        extra = {} if skeleton is None else {"points": skeleton[0], "bones": skeleton[1]}
+        np.savez(poses, qpos=qpos, fps=fps, **extra)
         for backend in backends:
             proc = subprocess.run(
                 [sys.executable, "-m", "bmi.view.render", str(poses), str(out), str(every)],
