@@ -22,13 +22,13 @@ def main(argv: list[str] | None = None) -> None:
     ev = load_section(EvaluateConfig, args.params, "evaluate")
     results = retarget_all(cfg, args.mocap)
     with atomic_dir(args.out) as tmp:
-        manifest = {}
+        manifest = []  # a list: the clips' order is the motions' order in every stage
         for clip, r in results.items():
             file = Path("motions") / motion_filename(r.name)
             (tmp / "motions").mkdir(exist_ok=True)
             save_tensors(tmp / file, r.motion)
-            manifest[r.name] = {"clip": clip, "file": str(file), "sha256": sha256(tmp / file),
-                                "shape": list(r.motion.shape)}
+            manifest.append({"name": r.name, "clip": clip, "file": str(file),
+                             "sha256": sha256(tmp / file), "shape": list(r.motion.shape)})
         report = validation_report(cfg, results, args.dataset, ev.kick_height,
                                    ev.jump_height, tmp / "figures")
         write_json(tmp / "manifest.json", {"motions": manifest})

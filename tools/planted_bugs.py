@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TESTS = ["tests/env", "tests/eval", "tests/rl", "tests/latent", "tests/sim",
+TESTS = ["tests/env", "tests/eval", "tests/rl", "tests/latent", "tests/sim", "tests/retarget",
          "tests/pipeline/test_stage_rules.py"]
 SKIP = ["tests/pipeline/test_lock_current.py"]  # any code change makes the lock stale
 

@@ -25,7 +25,7 @@ END = "<!-- results: end -->"
 VARIANTS = ("fld", "scae")
 POLICIES = ("fld", "scae", "bmi")
 CURVE_ITERATIONS = (1, 10, 30, 60, 90)
-FIDELITY_MOTIONS = ("kick", "spinkick", "jump")
+FIDELITY_MOTIONS = ("kick", "spinkick", "jump", "mocap_kick", "mocap_spinkick", "mocap_jump")
 FIDELITY_SOURCES = ("dataset", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae",
                     "bmi")
 
@@ -147,7 +147,7 @@ def finetune_line(artifacts: Path) -> str:
 
 
 def evaluation_table(artifacts: Path) -> str:
-    """Means over the 13 motions per policy."""
+    """Means over the motions per policy."""
     rows = []
     for p in POLICIES:
         m = _json(artifacts / f"evaluate/{p}/metrics.json")
@@ -196,8 +196,47 @@ def fidelity_table(artifacts: Path) -> str:
                   "kick time %", "jump time %"], rows)
 
 
+def retarget_tables(artifacts: Path) -> str:
+    """Plausibility of every retargeted clip, and its distances to FLD's version."""
+    path = artifacts / "retarget/validation.json"
+    if not path.is_file():
+        return "(no retarget stage output)"
+    v = _json(path)
+
+    def cm(x: float) -> str:
+        return fmt(round(100 * x, 2) + 0.0, 2)  # + 0.0: no "-0.00"
+
+    rows = [[clip, cm(p["lowest_sole_p10_m"]), cm(p["lowest_sole_min_m"]),
+             cm(p["stance_slide_max_m"]), fmt(p["stance_share"], 2),
+             fmt(p["joint_speed_max_share_of_limit"], 2), "yes" if p["ok"] else "**no**"]
+            for clip, p in v["plausibility"].items()]
+    plaus = table(["clip", "lowest sole p10 (cm)", "lowest sole min (cm)",
+                   "standing foot slide max (cm/frame)", "stance share",
+                   "joint speed max / limit", "plausible"], rows)
+    rows = []
+    for clip, c in v["versus_fld"].items():
+        d, ours, fld = c["distance"], c["ours"], c["fld"]
+        rows.append([clip, f"{fmt(d['joint_mean_max_abs_diff'], 2)} ({d['joint_mean_worst']})",
+                     fmt(sum(x <= 0.15 for x in d["joint_mean_abs_diff"].values()), 0)
+                     + "/18",
+                     f"{fmt(ours['base_height_m'])} / {fmt(fld['base_height_m'])}",
+                     f"{fmt(ours['forward_speed_mps'], 2)} / {fmt(fld['forward_speed_mps'], 2)}",
+                     f"{fmt(ours['kick_time_pct'], 1)} / {fmt(fld['kick_time_pct'], 1)}",
+                     f"{fmt(ours['kick_height'])} / {fmt(fld['kick_height'])}",
+                     f"{fmt(ours['jump_time_pct'], 1)} / {fmt(fld['jump_time_pct'], 1)}"])
+    versus = table(["clip", "largest joint-mean gap (rad)", "joints within 0.15 rad",
+                    "base height (m) ours / FLD", "forward speed (m/s)", "kick time %",
+                    "kick height (m)", "jump time %"], rows)
+    return plaus + "\n\n" + versus
+
+
+def _motion_count(artifacts: Path) -> int:
+    return len(_csv(artifacts / "report/motions.csv"))
+
+
 def results_block(artifacts: Path) -> str:
     """The whole generated block, markers included."""
+    n = _motion_count(artifacts)
     parts = [
         BEGIN,
         "**Latent models** (`artifacts/train_latent/*/metrics.json`; errors over the whole "
@@ -211,7 +250,7 @@ def results_block(artifacts: Path) -> str:
         "that share of the stage's iterations):",
         learning_curves(artifacts),
         finetune_line(artifacts),
-        "**Evaluation** (`artifacts/evaluate/*/metrics.json`, means over the 13 motions, "
+        f"**Evaluation** (`artifacts/evaluate/*/metrics.json`, means over the {n} motions, "
         "deterministic policy, episodes end on falls; tracking failures: share of episodes "
         "in which a tracking termination would have fired at the trained threshold):",
         evaluation_table(artifacts),
@@ -220,8 +259,12 @@ def results_block(artifacts: Path) -> str:
         "**Per motion** (`artifacts/report/motions.md`):",
         motions_table(artifacts),
         "**Fidelity of the kick and jump references** (`artifacts/report/fidelity.md`; "
-        "all 13 motions there):",
+        f"all {n} motions there):",
         fidelity_table(artifacts),
+        "**Retargeted clips** (`artifacts/retarget/validation.json`): plausibility of every "
+        "kept frame, and the validation against FLD's hand-made version of the same clip "
+        "(ours / FLD's, measured by the same functions):",
+        retarget_tables(artifacts),
         END,
     ]
     return "\n\n".join(parts)

@@ -26,7 +26,7 @@ def retargeted_sources(retargeted_dir: Path) -> list[tuple[str, Path]]:
     manifest = retargeted_dir / "manifest.json"
     try:
         motions = json.loads(manifest.read_text())["motions"]
-        return [(name, retargeted_dir / entry["file"]) for name, entry in motions.items()]
+        return [(entry["name"], retargeted_dir / entry["file"]) for entry in motions]
     except FileNotFoundError:
         raise BmiError(f"{manifest}: not found (run the retarget stage)") from None
     except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:

@@ -29,6 +29,9 @@ REVOLUTE_AXIS = Y_UP_TO_Z_UP @ np.array([0.0, 0.0, 1.0])
 """A revolute joint turns about its z axis in the character's frame: ``-y`` in ours."""
 
 JOINT_TYPES = ("none", "spherical", "revolute", "fixed")
+REQUIRED_JOINTS = ("root", "chest", *(f"{s}_{j}" for s in ("right", "left") for j in (
+    "hip", "knee", "ankle", "shoulder", "elbow", "wrist")))
+"""The joints the retargeting reads (DeepMimic's humanoid3d names)."""
 DOFS = {"none": 0, "spherical": 4, "revolute": 1, "fixed": 0}
 """Numbers per joint in a clip frame (the root's 7 are separate)."""
 
@@ -53,6 +56,10 @@ class Character:
     foot_box: dict[str, tuple[np.ndarray, np.ndarray]]
 
     def index(self, name: str) -> int:
+        """Joint ``name``'s index; a character without it is an error naming it."""
+        if name not in self.names:
+            raise BmiError(f"the character has no joint {name!r} (retargeting needs "
+                           f"{', '.join(REQUIRED_JOINTS)}; it has {', '.join(self.names)})")
         return self.names.index(name)
 
     @property

@@ -11,7 +11,7 @@ from bmi.data.fetch import motion_filename
 from bmi.errors import BmiError
 from bmi.io import load_tensors
 from bmi.retarget import validation as V
-from bmi.retarget.character import load_character
+from bmi.retarget.character import REQUIRED_JOINTS, load_character
 from bmi.retarget.clip import load_clip
 from bmi.retarget.fetch import CHARACTER_FILE, clip_filename
 from bmi.retarget.plots import joint_figure
@@ -24,6 +24,8 @@ def retarget_all(cfg: RetargetConfig, mocap_dir: Path) -> dict[str, Retargeted]:
     if not cfg.clips:
         return {}
     character = load_character(mocap_dir / CHARACTER_FILE)
+    for name in REQUIRED_JOINTS:
+        character.index(name)  # one clear error before any work
     model = load_model()
     out = {}
     for clip in cfg.clips:

@@ -76,3 +76,10 @@ def test_bad_character_files(tmp_path: Path, two_joint_character: Path) -> None:
     bad.write_text("{")
     with pytest.raises(BmiError, match="not a DeepMimic character file"):
         load_character(bad)
+
+
+def test_a_character_without_a_needed_joint_is_named(two_joint_character: Path) -> None:
+    ch = load_character(two_joint_character)
+    with pytest.raises(BmiError, match=r"the character has no joint 'left_ankle' .*needs "
+                                       r"root, chest, right_hip"):
+        ch.index("left_ankle")

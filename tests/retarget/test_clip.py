@@ -97,3 +97,25 @@ def test_the_shared_clips_loop_without_jumps(shared_mocap: Path) -> None:
         pos, _ = forward_kinematics(ch, s.root_pos, s.root_rot, s.local)
         step = np.linalg.norm(np.diff(pos, axis=0), axis=-1).max()
         assert step < 0.35, (name, step)
+
+
+def test_a_turning_loop_composes_its_cycle_moves(tmp_path: Path,
+                                                 two_joint_character: Path) -> None:
+    """A clip that walks 1 m along x while turning left by 90 deg (y up: about +y), its
+    last pose its first: the cycle move is a 90 deg turn then (1, 0). By hand, after two
+    cycles the root is at (1, 1) (the move applied twice to the origin), heading 180 deg."""
+    from bmi.retarget.clip import heading
+
+    ch = load_character(two_joint_character)
+
+    def frame(x: float, theta: float, dt: float) -> list[float]:
+        return [dt, x, 1.0, 0.0, math.cos(theta / 2), 0.0, math.sin(theta / 2), 0.0,
+                *IDENTITY, -0.5]
+
+    frames = [frame(0.0, 0.0, 0.5), frame(0.5, math.pi / 4, 0.5), frame(1.0, math.pi / 2, 0.0)]
+    clip = load_clip(_write(tmp_path / "turn.txt", frames), ch)
+    move = cycle_move(clip)
+    assert move.yaw == pytest.approx(math.pi / 2) and move.xy == pytest.approx([1.0, 0.0])
+    s = sample_clip(clip, np.array([1.0, 2.0]), close_s=0.1)
+    np.testing.assert_allclose(s.root_pos[:, :2], [[1.0, 0.0], [1.0, 1.0]], atol=1e-9)
+    np.testing.assert_allclose(np.cos(heading(s.root_rot)), [0.0, -1.0], atol=1e-9)

@@ -1,0 +1,164 @@
+"""The fetch_mocap and retarget stages, prepare with retargeted motions, ``bmi retarget``."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from bmi.config import PrepareConfig, from_dict
+from bmi.data.motion_file import validate_motion
+from bmi.data.prepare import checks_from, prepare
+from bmi.data.synthetic import write_synthetic_dataset
+from bmi.errors import BmiError
+from bmi.io import save_tensors, write_json
+from bmi.retarget.fetch import CHARACTER_FILE, PINNED, fetch_mocap
+from tests.conftest import ROOT, profile
+
+
+def _stage(script: str, cwd: Path, args: list[str], env: dict | None = None,
+           params: dict | None = None) -> subprocess.CompletedProcess:
+    (cwd / "params.yaml").write_text(yaml.safe_dump(params or profile("cpu")))
+    return subprocess.run([sys.executable, str(ROOT / "pipeline" / script), *args],
+                          capture_output=True, text=True, cwd=cwd,
+                          env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})})
+
+
+def test_fetch_from_a_local_copy_ignores_whitespace(tmp_path: Path, shared_mocap: Path) -> None:
+    src = tmp_path / "src"
+    shutil.copytree(shared_mocap, src)
+    with open(src / "humanoid3d_run.txt", "a") as f:
+        f.write("\n\n\n")  # the upstream files end so; the content is the same
+    sums = fetch_mocap(tmp_path / "out", "master", 5.0, source=str(src))
+    assert set(sums) == set(PINNED)
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.txt")) == sorted(PINNED)
+
+
+def test_fetch_mismatch_and_missing_file_write_nothing(tmp_path: Path,
+                                                       shared_mocap: Path) -> None:
+    src = tmp_path / "src"
+    shutil.copytree(shared_mocap, src)
+    doc = json.loads((src / "humanoid3d_kick.txt").read_text())
+    doc["Frames"][3][5] += 0.01  # one number of one frame
+    (src / "humanoid3d_kick.txt").write_text(json.dumps(doc))
+    proc = _stage("fetch_mocap.py", tmp_path, ["--out", "out"], {"BMI_MOCAP_SOURCE": str(src)})
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert "humanoid3d_kick.txt: checksum mismatch: expected content sha256 76132e" in proc.stderr
+    assert not (tmp_path / "out").exists() and not list(tmp_path.glob(".out*"))
+    (src / "humanoid3d_kick.txt").unlink()
+    with pytest.raises(BmiError, match=r"BMI_MOCAP_SOURCE=.*: humanoid3d_kick.txt not found"):
+        fetch_mocap(tmp_path / "out", "master", 5.0, source=str(src))
+
+
+def _manifest(folder: Path, motions: dict[str, torch.Tensor]) -> Path:
+    entries = []
+    for name, x in motions.items():
+        (folder / "motions").mkdir(parents=True, exist_ok=True)
+        save_tensors(folder / "motions" / f"motion_data_{name}.pt", x)
+        entries.append({"name": name, "file": f"motions/motion_data_{name}.pt"})
+    write_json(folder / "manifest.json", {"motions": entries})
+    return folder
+
+
+def test_prepare_appends_the_retargeted_motions(tmp_path: Path, smoke_params: dict) -> None:
+    write_synthetic_dataset(tmp_path / "raw", trajectories=2, steps=80, seed=1)
+    mine = torch.load(tmp_path / "raw" / "motion_data_run.pt", weights_only=True)
+    folder = _manifest(tmp_path / "rt", {"mocap_run": mine[:1]})
+    cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
+    data = prepare(cfg, tmp_path / "raw", folder)
+    assert data.motion_names[-1] == "mocap_run" and len(data.motion_names) == 14
+    assert (data.frames.motion == "mocap_run").sum() == 80
+    _manifest(folder, {"run": mine})  # clashes with the dataset's run
+    with pytest.raises(BmiError, match="motion name 'run' is used twice"):
+        prepare(cfg, tmp_path / "raw", folder)
+    (folder / "manifest.json").write_text('{"motions": {"a": 1}}')
+    with pytest.raises(BmiError, match=r"rt/manifest.json: not a retarget manifest"):
+        prepare(cfg, tmp_path / "raw", folder)
+
+
+@pytest.mark.slow
+def test_stage_on_the_shared_clips(tmp_path: Path, shared_mocap: Path,
+                                   real_dataset: Path) -> None:
+    """The acceptance's plausibility on every frame of every shared clip; the output
+    passes prepare's checks; validation.json holds the distances to FLD's versions."""
+    proc = _stage("retarget.py", tmp_path, ["--mocap", str(shared_mocap), "--dataset",
+                                             str(real_dataset), "--out", "out"])
+    assert proc.returncode == 0, proc.stderr
+    assert "every frame plausible" in proc.stdout
+    out = tmp_path / "out"
+    manifest = json.loads((out / "manifest.json").read_text())["motions"]
+    clips = profile("cpu")["retarget"]["clips"]
+    assert [e["name"] for e in manifest] == [f"mocap_{c}" for c in clips]
+    checks = checks_from(from_dict(PrepareConfig, profile("cpu")["prepare"], "prepare"))
+    for entry in manifest:
+        x = torch.load(out / entry["file"], weights_only=True)
+        assert x.shape == (10, 240, 52) and x.dtype == torch.float32
+        validate_motion(x, out / entry["file"], checks)
+    report = json.loads((out / "validation.json").read_text())
+    for clip, p in report["plausibility"].items():
+        assert abs(p["lowest_sole_p10_m"]) <= 0.01, clip
+        assert p["lowest_sole_min_m"] >= -0.01, clip
+        assert p["joint_range_excess_rad"] <= 1e-9, clip
+        assert p["stance_slide_max_m"] < 0.01, clip
+        assert p["base_lin_vel_vs_differences_max"] < 1e-3, clip
+        assert p["ok"], clip
+    assert set(report["versus_fld"]) == {"run", "jog", "jump", "kick", "spinkick"}
+    run = report["versus_fld"]["run"]
+    # the legs follow FLD's run closely (measured: every leg joint within 0.02 rad)
+    legs = [v for k, v in run["distance"]["joint_mean_abs_diff"].items()
+            if "hip" in k or "knee" in k or "ankle" in k]
+    assert max(legs) < 0.15
+    assert (out / "figures" / "kick.png").stat().st_size > 10_000
+
+
+def _two_joint_clip(tmp_path: Path, shared_mocap: Path, edit: object = None) -> Path:
+    doc = json.loads((shared_mocap / "humanoid3d_run.txt").read_text())
+    if edit is not None:
+        edit(doc["Frames"])  # type: ignore[operator]
+    folder = tmp_path / "clips"
+    folder.mkdir(exist_ok=True)
+    shutil.copy(shared_mocap / CHARACTER_FILE, folder)
+    (folder / "humanoid3d_mine.txt").write_text(json.dumps(doc))
+    return folder / "humanoid3d_mine.txt"
+
+
+def test_bmi_retarget_writes_a_checked_file(tmp_path: Path, shared_mocap: Path) -> None:
+    clip = _two_joint_clip(tmp_path, shared_mocap)
+    out = tmp_path / "mine.pt"
+    proc = subprocess.run([sys.executable, "-m", "bmi.cli", "retarget", str(clip), "--out",
+                           str(out)], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert "default profile's retarget section" in proc.stdout and "plausible" in proc.stdout
+    x = torch.load(out, weights_only=True)
+    assert x.shape == (10, 240, 52) and bool(torch.isfinite(x).all())
+    np.testing.assert_allclose(x[..., 3:7].norm(dim=-1), 1.0, atol=1e-5)
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda f: f[3].pop(), r"humanoid3d_mine.txt: frame 3 has 43 numbers, expected 44"),
+    (lambda f: f[5].__setitem__(20, float("nan")), r"humanoid3d_mine.txt: frame 5: non-finite"),
+    (lambda f: f[7].__setitem__(slice(16, 20), [0, 0, 0, 0]),
+     r"humanoid3d_mine.txt: frame 7: right_hip quaternion is zero"),
+])
+def test_bmi_retarget_rejects_a_bad_clip_and_writes_nothing(
+        tmp_path: Path, shared_mocap: Path, edit: object, message: str) -> None:
+    clip = _two_joint_clip(tmp_path, shared_mocap, edit)
+    out = tmp_path / "mine.pt"
+    proc = subprocess.run([sys.executable, "-m", "bmi.cli", "retarget", str(clip), "--out",
+                           str(out)], capture_output=True, text=True, cwd=tmp_path,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    import re
+    assert re.search(message, proc.stderr), proc.stderr
+    assert not out.exists() and not list(tmp_path.glob("*.pt*")) and \
+        not list(tmp_path.glob(".mine*"))
