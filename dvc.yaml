@@ -30,6 +30,8 @@ stages:
       - bmi/errors.py
       - bmi/io.py
       - bmi/stage.py
+      - bmi/data/__init__.py
+      - bmi/data/fetch.py
       - bmi/retarget/__init__.py
       - bmi/retarget/fetch.py
     params:

@@ -24,12 +24,19 @@ def smoke_params() -> dict[str, Any]:
     return copy.deepcopy(profile("smoke"))
 
 
+def shared_input(env: str, default: Path, probe: str, what: str) -> Path:
+    """An input folder from ``$env`` or ``default``, checked by its file ``probe``: skipped
+    where absent, but never in CI (a failure there)."""
+    path = Path(os.environ.get(env) or default)
+    if not (path / probe).is_file():
+        if os.environ.get("CI"):
+            pytest.fail(f"{what} missing at {path} in CI")
+        pytest.skip(f"{what} not found at {path} (set {env})")
+    return path
+
+
 @pytest.fixture(scope="session")
 def real_dataset() -> Path:
     """The real dataset: BMI_DATA_SOURCE, or ../shared. Never skipped in CI."""
-    path = Path(os.environ.get("BMI_DATA_SOURCE") or SHARED_DATASET)
-    if not (path / "motion_data_run.pt").is_file():
-        if os.environ.get("CI"):
-            pytest.fail(f"the real dataset is missing at {path} in CI")
-        pytest.skip(f"real dataset not found at {path} (set BMI_DATA_SOURCE)")
-    return path
+    return shared_input("BMI_DATA_SOURCE", SHARED_DATASET, "motion_data_run.pt",
+                        "the real dataset")

@@ -45,16 +45,16 @@ def motion_filename(motion: str) -> str:
     return f"motion_data_{motion}.pt"
 
 
-def _download(url: str, dest: Path, timeout_s: float) -> None:
+def download(url: str, dest: Path, timeout_s: float,
+             offline_hint: str = f"set {SOURCE_ENV}=<dir> to a local copy of the 13 motion "
+                                  "files") -> None:
+    """``url`` into ``dest``; a failure is one ``BmiError`` naming the URL and the hint."""
     try:
         with urllib.request.urlopen(url, timeout=timeout_s) as response, open(dest, "wb") as f:
             shutil.copyfileobj(response, f)
     except (urllib.error.URLError, TimeoutError, OSError) as exc:
         reason = getattr(exc, "reason", exc)
-        raise BmiError(
-            f"cannot download {url} ({reason}); offline? set {SOURCE_ENV}=<dir> to a local "
-            "copy of the 13 motion files"
-        ) from None
+        raise BmiError(f"cannot download {url} ({reason}); offline? {offline_hint}") from None
 
 
 def verify(path: Path, expected: str) -> None:
@@ -82,7 +82,7 @@ def fetch_dataset(out_dir: Path, upstream_ref: str, timeout_s: float,
                 shutil.copyfile(src, dest)
             else:
                 url = UPSTREAM.format(ref=upstream_ref, group=group, motion=motion)
-                _download(url, dest, timeout_s)
+                download(url, dest, timeout_s)
             try:
                 verify(dest, digest)
             except BmiError as exc:

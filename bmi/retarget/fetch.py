@@ -14,10 +14,9 @@ import hashlib
 import json
 import os
 import shutil
-import urllib.error
-import urllib.request
 from pathlib import Path
 
+from bmi.data.fetch import download
 from bmi.errors import BmiError
 from bmi.io import atomic_dir, write_json
 
@@ -65,16 +64,6 @@ def content_sha256(path: Path) -> str:
                           .encode()).hexdigest()
 
 
-def _download(url: str, dest: Path, timeout_s: float) -> None:
-    try:
-        with urllib.request.urlopen(url, timeout=timeout_s) as response, open(dest, "wb") as f:
-            shutil.copyfileobj(response, f)
-    except (urllib.error.URLError, TimeoutError, OSError) as exc:
-        reason = getattr(exc, "reason", exc)
-        raise BmiError(f"cannot download {url} ({reason}); offline? set {SOURCE_ENV}=<dir> "
-                       "to a local copy of the DeepMimic clips") from None
-
-
 def fetch_mocap(out_dir: Path, upstream_ref: str, timeout_s: float,
                 source: str | None = None) -> dict[str, str]:
     """Fill ``out_dir`` with the character and the clips, each checked; return
@@ -89,7 +78,8 @@ def fetch_mocap(out_dir: Path, upstream_ref: str, timeout_s: float,
                     raise BmiError(f"{SOURCE_ENV}={source}: {name} not found there")
                 shutil.copyfile(src, dest)
             else:
-                _download(UPSTREAM.format(ref=upstream_ref, path=upstream), dest, timeout_s)
+                download(UPSTREAM.format(ref=upstream_ref, path=upstream), dest, timeout_s,
+                         f"set {SOURCE_ENV}=<dir> to a local copy of the DeepMimic clips")
             got = content_sha256(dest)
             if got != digest:
                 where = Path(source) / name if source else name

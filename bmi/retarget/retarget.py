@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from bmi.config import IkConfig, RetargetConfig
+from bmi.eval.metrics import foot_heights
 from bmi.retarget.character import Character, forward_kinematics
 from bmi.retarget.clip import Clip, cycle_keys, sample_clip
 from bmi.retarget.contacts import floor_offsets, lock_feet, stance_mask
@@ -30,7 +31,6 @@ from bmi.retarget.motion_data import cut, poses_to_raw, trajectory_starts
 from bmi.retarget.scaling import SIDES, human_sole_heights, proportions, scale_targets
 from bmi.retarget.solver import IkSolver
 from bmi.robot.constants import FOOT_GEOMS, JOINT_NAMES, VELOCITY_LIMIT
-from bmi.robot.kinematics import sole_heights
 
 
 @dataclass(frozen=True)
@@ -82,17 +82,6 @@ def ik_solver(model: mujoco.MjModel, cfg: IkConfig) -> IkSolver:
                     {n: VELOCITY_LIMIT[n] for n in JOINT_NAMES}, cfg.iterations, cfg.damping)
 
 
-def robot_sole_heights(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """``(T, nq) -> (T, 2)``: each foot box's lowest corner, m."""
-    data = mujoco.MjData(model)
-    out = np.empty((len(qpos), 2))
-    for t, q in enumerate(qpos):
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        out[t] = sole_heights(model, data)
-    return out
-
-
 def retarget_clip(cfg: RetargetConfig, clip: Clip, character: Character,
                   model: mujoco.MjModel) -> Retargeted:
     """Retarget ``clip`` onto ``model`` (see the module's steps)."""
@@ -118,7 +107,7 @@ def retarget_clip(cfg: RetargetConfig, clip: Clip, character: Character,
                         stance, centre, half, st.blend_frames)
     # -- 4-5: inverse kinematics, then the base height follows the standing feet
     qpos = ik_solver(model, cfg.ik).solve(targets, cfg.dt)
-    qpos[:, 2] += floor_offsets(robot_sole_heights(model, qpos), stance)
+    qpos[:, 2] += floor_offsets(foot_heights(model, qpos), stance)
     qpos, stance, human = qpos[warm:], stance[warm:], pos[warm:]
     # -- 6: the dataset's columns, cut into trajectories
     rows = poses_to_raw(model, qpos, cfg.dt)

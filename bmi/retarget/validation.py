@@ -21,7 +21,7 @@ from bmi.data.convert import raw_to_full
 from bmi.env.rotations import quat_rotate_inverse
 from bmi.eval import metrics as M
 from bmi.retarget.motion_data import central_velocities
-from bmi.retarget.retarget import Retargeted, robot_sole_heights
+from bmi.retarget.retarget import Retargeted
 from bmi.robot import JOINT_NAMES
 from bmi.robot.constants import VELOCITY_LIMIT
 from bmi.robot.kinematics import joint_qpos_index
@@ -53,7 +53,7 @@ def plausibility(model: mujoco.MjModel, r: Retargeted, dt: float) -> dict[str, f
     """Every plausibility figure of one retargeted clip, and ``ok``."""
     q = r.qpos[1:-1]  # the frames the rows hold
     stance = r.stance[1:-1]
-    low = robot_sole_heights(model, q).min(axis=1)
+    low = M.foot_heights(model, q).min(axis=1)
     joints = q[:, joint_qpos_index(model)]
     ranges = model.jnt_range[[model.joint(n).id for n in JOINT_NAMES]]
     excess = np.maximum(ranges[:, 0] - joints, joints - ranges[:, 1]).max()

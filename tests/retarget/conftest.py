@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import pytest
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, shared_input
 
 SHARED_MOCAP = ROOT.parent / "shared" / "mocap" / "deepmimic"
 
@@ -35,9 +34,5 @@ def two_joint_character(tmp_path: Path) -> Path:
 @pytest.fixture(scope="session")
 def shared_mocap() -> Path:
     """The DeepMimic clips: BMI_MOCAP_SOURCE, or ../shared. Never skipped in CI."""
-    path = Path(os.environ.get("BMI_MOCAP_SOURCE") or SHARED_MOCAP)
-    if not (path / "humanoid3d_run.txt").is_file():
-        if os.environ.get("CI"):
-            pytest.fail(f"the DeepMimic clips are missing at {path} in CI")
-        pytest.skip(f"DeepMimic clips not found at {path} (set BMI_MOCAP_SOURCE)")
-    return path
+    return shared_input("BMI_MOCAP_SOURCE", SHARED_MOCAP, "humanoid3d_run.txt",
+                        "the DeepMimic clips")
