@@ -25,8 +25,9 @@ from tests.conftest import ROOT
 
 pytestmark = pytest.mark.slow
 
-ALL_STAGES = {"fetch", "prepare", "train_latent@fld", "train_latent@scae", "build_buffer@fld",
-              "build_buffer@scae", "pretrain@fld", "pretrain@scae", "finetune",
+ALL_STAGES = {"fetch", "fetch_mocap", "retarget", "prepare", "train_latent@fld",
+              "train_latent@scae", "build_buffer@fld", "build_buffer@scae", "pretrain@fld",
+              "pretrain@scae", "finetune",
               "evaluate@fld", "evaluate@scae", "evaluate@bmi", "report"}
 EVALUATION = {"evaluate@fld", "evaluate@scae", "evaluate@bmi", "report"}
 
@@ -159,7 +160,7 @@ def test_finetune_key_reruns_finetune_its_evaluation_and_report(repo: Path) -> N
 def test_prepare_param_reruns_everything_downstream(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "prepare", "std_eps", 2.0e-6)
-    assert _repro(repo) == ALL_STAGES - {"fetch"}
+    assert _repro(repo) == ALL_STAGES - {"fetch", "fetch_mocap", "retarget"}
 
 
 def test_plots_render_both_variants(repo: Path) -> None:
