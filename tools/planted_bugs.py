@@ -48,9 +48,15 @@ def plant(tree: Path, bug: dict[str, str]) -> str:
     return text
 
 
+SHARED_INPUTS = {"BMI_DATA_SOURCE": ROOT.parent / "shared/datasets/fld_mit_humanoid",
+                 "BMI_MOCAP_SOURCE": ROOT.parent / "shared/mocap/deepmimic"}
+"""The tests' inputs beside this checkout: the temporary worktree has no ../shared."""
+
+
 def caught(tree: Path, tests: list[str]) -> tuple[bool, str]:
     """Whether the fast tests fail in ``tree``, and the first failing test."""
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    shared = {k: str(v) for k, v in SHARED_INPUTS.items() if v.is_dir() and k not in os.environ}
+    env = {**os.environ, **shared, "PYTHONPATH": str(tree)}
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-m", "not slow",
                            "-p", "no:cacheprovider", *(f"--ignore={s}" for s in SKIP), *tests],
                           cwd=tree, env=env, capture_output=True, text=True)
