@@ -135,8 +135,10 @@ def _view(args: argparse.Namespace) -> int:
     skeleton = None
     if args.what == "motion":
         checks = checks_from(load_section(PrepareConfig, args.params, "prepare"))
+        from bmi.data.fetch import motion_filename
+
         dataset = Path(args.dataset)
-        if args.dataset == DEFAULT_DATASET and not (dataset / f"motion_data_{args.name}.pt"
+        if args.dataset == DEFAULT_DATASET and not (dataset / motion_filename(args.name)
                                                     ).is_file():
             dataset = Path(RETARGETED_MOTIONS)  # a retargeted motion (mocap_<clip>)
         qpos = frames.motion_qpos(dataset, args.name, args.trajectory, checks)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from bmi.retarget.character import Character
 from bmi.retarget.clip import heading
 from bmi.retarget.scaling import SIDES, Targets
 
@@ -43,9 +44,21 @@ def stance_mask(sole_height: np.ndarray, sole_xy: np.ndarray, dt: float, height:
 
 def flat_sole_clearance(rot: Rotation, sole_centre: np.ndarray, half: np.ndarray) -> np.ndarray:
     """How far under the foot origin the sole box's lowest corner lies, for each
-    orientation. ``sole_centre`` and ``half`` in the foot frame. ``(T,)``, m (>= 0)."""
+    orientation (flat ones when holding a standing foot, any for the human's soles).
+    ``sole_centre`` and ``half`` in the foot frame. ``(T,)``, m."""
     world = np.stack([rot.apply(sole_centre + c * half) for c in CORNERS], 1)
     return -world[..., 2].min(axis=1)
+
+
+def human_sole_heights(character: Character, pos: np.ndarray, rots: list[Rotation],
+                       ) -> np.ndarray:
+    """Height of the lowest corner of each human foot box, left and right. ``(T, 2)``."""
+    out = np.empty((len(pos), 2))
+    for k, s in enumerate(SIDES):
+        j = character.index(f"{s}_ankle")
+        centre, half = character.foot_box[f"{s}_ankle"]
+        out[:, k] = pos[:, j, 2] - flat_sole_clearance(rots[j], centre, half)
+    return out
 
 
 def lock_feet(targets: Targets, stance: np.ndarray, sole_centre: np.ndarray,

@@ -29,12 +29,12 @@ def central_velocities(model: mujoco.MjModel, qpos: np.ndarray, dt: float) -> np
 def poses_to_raw(model: mujoco.MjModel, qpos: np.ndarray, dt: float) -> torch.Tensor:
     """Dataset rows of the inner frames of a pose sequence. ``(T, 25) -> (T - 2, 52)``."""
     inner = torch.from_numpy(qpos[1:-1])
-    state = robot_state(inner, torch.from_numpy(central_velocities(model, qpos, dt)))
-    qvel = central_velocities(model, qpos, dt)[:, 6:]
+    qvel = torch.from_numpy(central_velocities(model, qpos, dt))
+    state = robot_state(inner, qvel)
     idx = list(MODEL_TO_DATASET)
     quat = inner[:, 3:7]
     return torch.cat([inner[:, :3], quat[:, 1:4], quat[:, 0:1], state[:, :9],
-                      inner[:, 7:][:, idx], torch.from_numpy(qvel)[:, idx]], dim=1).float()
+                      inner[:, 7:][:, idx], qvel[:, 6:][:, idx]], dim=1).float()
 
 
 def trajectory_starts(trajectories: int, period_frames: float) -> list[int]:

@@ -26,9 +26,9 @@ from bmi.config import IkConfig, RetargetConfig
 from bmi.eval.metrics import foot_heights
 from bmi.retarget.character import Character, forward_kinematics
 from bmi.retarget.clip import Clip, cycle_keys, sample_clip
-from bmi.retarget.contacts import floor_offsets, lock_feet, stance_mask
+from bmi.retarget.contacts import floor_offsets, human_sole_heights, lock_feet, stance_mask
 from bmi.retarget.motion_data import cut, poses_to_raw, trajectory_starts
-from bmi.retarget.scaling import SIDES, human_sole_heights, proportions, scale_targets
+from bmi.retarget.scaling import SIDES, proportions, scale_targets
 from bmi.retarget.solver import IkSolver
 from bmi.robot.constants import FOOT_GEOMS, JOINT_NAMES, VELOCITY_LIMIT
 

@@ -167,16 +167,3 @@ def scale_targets(prop: Proportions, character: Character, pos: np.ndarray,
                                                                  - human("elbow", s))
         feet[s] = rots[character.index(HUMAN_POINTS["ankle"].format(side=s))]
     return Targets(base_pos, base_rot, points, feet)
-
-
-def human_sole_heights(character: Character, pos: np.ndarray, rots: list[Rotation],
-                       ) -> np.ndarray:
-    """Height of the lowest corner of each human foot box, left and right. ``(T, 2)``."""
-    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
-    out = np.empty((len(pos), 2))
-    for k, s in enumerate(SIDES):
-        j = character.index(f"{s}_ankle")
-        centre, half = character.foot_box[f"{s}_ankle"]
-        world = np.stack([pos[:, j] + rots[j].apply(centre + c * half) for c in corners], 1)
-        out[:, k] = world[..., 2].min(axis=1)
-    return out
