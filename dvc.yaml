@@ -88,7 +88,8 @@ stages:
   prepare:
     cmd: >-
       python pipeline/prepare.py --dataset data/raw/fld_mit_humanoid
-      --retargeted artifacts/retarget --out artifacts/prepare
+      --retargeted artifacts/retarget --out artifacts/prepare/train
+      --unseen-out artifacts/prepare/unseen
     deps:
       - pipeline/prepare.py
       - bmi/__init__.py
@@ -111,14 +112,15 @@ stages:
     params:
       - prepare
     outs:
-      - artifacts/prepare
+      - artifacts/prepare/train
+      - artifacts/prepare/unseen
 
   train_latent:
     matrix:
       variant: [fld, scae]
     cmd: >-
       python pipeline/train_latent.py --variant ${item.variant}
-      --prepared artifacts/prepare --out artifacts/train_latent/${item.variant}
+      --prepared artifacts/prepare/train --out artifacts/train_latent/${item.variant}
     deps:
       - pipeline/train_latent.py
       - bmi/__init__.py
@@ -150,7 +152,7 @@ stages:
       - bmi/latent/windows.py
       - bmi/robot
       - bmi/writer.py
-      - artifacts/prepare
+      - artifacts/prepare/train
     params:
       - train_latent.seed
       - train_latent.device
@@ -183,7 +185,8 @@ stages:
       variant: [fld, scae]
     cmd: >-
       python pipeline/build_buffer.py --model artifacts/train_latent/${item.variant}/model.pt
-      --prepared artifacts/prepare --out artifacts/build_buffer/${item.variant}
+      --prepared artifacts/prepare/train --unseen artifacts/prepare/unseen
+      --out artifacts/build_buffer/${item.variant}
     deps:
       - pipeline/build_buffer.py
       - bmi/__init__.py
@@ -204,7 +207,8 @@ stages:
       - bmi/latent/windows.py
       - bmi/robot/__init__.py
       - bmi/robot/constants.py
-      - artifacts/prepare
+      - artifacts/prepare/train
+      - artifacts/prepare/unseen
       - artifacts/train_latent/${item.variant}/model.pt
     params:
       - build_buffer
@@ -356,18 +360,22 @@ stages:
         policy: artifacts/pretrain/fld/policy.pt
         model: artifacts/train_latent/fld/model.pt
         buffer: artifacts/build_buffer/fld/buffer.pt
+        unseen: artifacts/build_buffer/fld/unseen.pt
       scae:
         policy: artifacts/pretrain/scae/policy.pt
         model: artifacts/train_latent/scae/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
+        unseen: artifacts/build_buffer/scae/unseen.pt
       bmi:
         policy: artifacts/finetune/policy.pt
         model: artifacts/finetune/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
+        unseen: artifacts/build_buffer/scae/unseen.pt  # the encoder is not fine-tuned
     do:
       cmd: >-
         python pipeline/evaluate.py --name ${key} --policy ${item.policy}
-        --model ${item.model} --buffer ${item.buffer} --prepared artifacts/prepare
+        --model ${item.model} --buffer ${item.buffer} --unseen-buffer ${item.unseen}
+        --prepared artifacts/prepare/train --unseen artifacts/prepare/unseen
         --out artifacts/evaluate/${key}
       deps:
         - pipeline/evaluate.py
@@ -399,10 +407,12 @@ stages:
         - bmi/view/__init__.py
         - bmi/view/render.py
         - bmi/view/show.py
-        - artifacts/prepare
+        - artifacts/prepare/train
+        - artifacts/prepare/unseen
         - ${item.policy}
         - ${item.model}
         - ${item.buffer}
+        - ${item.unseen}
       params:  # run settings (bmi.config.RUN_SETTINGS) left out
         - env.num_envs
         - env.backend
@@ -437,7 +447,7 @@ stages:
   report:
     cmd: >-
       python pipeline/report.py --evaluations artifacts/evaluate --pretrain artifacts/pretrain
-      --prepared artifacts/prepare --out artifacts/report
+      --prepared artifacts/prepare/train --unseen artifacts/prepare/unseen --out artifacts/report
     deps:
       - pipeline/report.py
       - bmi/__init__.py
@@ -458,6 +468,7 @@ stages:
       - bmi/eval/metrics.py
       - bmi/eval/reference.py
       - bmi/eval/replay.py
+      - bmi/eval/tables.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
@@ -466,7 +477,8 @@ stages:
       - bmi/latent/sequence.py
       - bmi/latent/windows.py
       - bmi/robot
-      - artifacts/prepare
+      - artifacts/prepare/train
+      - artifacts/prepare/unseen
       - artifacts/evaluate/fld/metrics.json
       - artifacts/evaluate/scae/metrics.json
       - artifacts/evaluate/bmi/metrics.json

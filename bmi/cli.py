@@ -8,6 +8,7 @@
     bmi view motion NAME          # replay a dataset motion (viewer, or GIF + PNG headless)
     bmi view retarget CLIP        # a retargeted clip beside the human's skeleton
     bmi view latent --motion NAME # replay a decoded latent sample of that motion
+    bmi view motions              # the latent buffers' motions: trained, then unseen
     bmi view live FILE.mcap       # stream an evaluation rollout live to the Foxglove app
 """
 
@@ -158,13 +159,15 @@ def _view(args: argparse.Namespace) -> int:
         from bmi.latent.checkpoint import load_latent_model
         from bmi.robot.kinematics import load_model
 
-        ckpt, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
+        buffer = LatentBuffer.load(args.buffer)
         if args.row is not None:
             row = args.row
         else:
-            rows = frames.motion_rows(buffer, args.motion or buffer.motion_names[0])
+            _, buffer, rows = frames.find_motion(_buffers(args), args.motion
+                                                 or buffer.motion_names[0])
             row = int(rows[torch.randint(len(rows), (1,),
                                          generator=torch.Generator().manual_seed(args.seed))])
+        ckpt = load_latent_model(args.model)
         states = frames.latent_states(ckpt, buffer, row, args.seconds, 1.0 / fps)
         qpos = frames.states_to_qpos(load_model(), states, 1.0 / fps)
         label = f"latent_{buffer.motion_names[int(buffer.motion_id[row])]}_row{row}"
@@ -174,6 +177,24 @@ def _view(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("artifacts/view") / f"{label}.gif"
     _, message = show.headless(qpos, fps, out, args.every, skeleton)
     print(message)
+    return 0
+
+
+def _buffers(args: argparse.Namespace) -> dict:
+    """``trained`` and (where its file exists) ``unseen`` latent buffers of ``args``."""
+    from bmi.latent.buffer import LatentBuffer
+
+    buffers = {"trained": LatentBuffer.load(args.buffer)}
+    unseen = Path(args.unseen_buffer or Path(args.buffer).with_name("unseen.pt"))
+    if unseen.is_file():
+        buffers["unseen"] = LatentBuffer.load(unseen)
+    return buffers
+
+
+def _motions(args: argparse.Namespace) -> int:
+    from bmi.view.frames import motion_listing
+
+    print(motion_listing(_buffers(args)))
     return 0
 
 
@@ -218,7 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="the file checks come from its prepare section")
     vl = view_sub.add_parser("latent", help="a decoded latent sample, kinematically")
     vl.add_argument("--model", default="artifacts/train_latent/scae/model.pt")
-    vl.add_argument("--buffer", default="artifacts/build_buffer/scae/buffer.pt")
+    vms = view_sub.add_parser("motions", help="the motions the latent buffers hold: trained "
+                              "and unseen (evaluated only)")
+    vms.set_defaults(func=_motions)
+    for p in (vl, vms):
+        p.add_argument("--buffer", default="artifacts/build_buffer/scae/buffer.pt",
+                       help="the training motions' latent buffer")
+        p.add_argument("--unseen-buffer", help="the unseen motions' latent buffer (default: "
+                       "unseen.pt beside --buffer, where it exists)")
     pick = vl.add_mutually_exclusive_group()
     pick.add_argument("--motion", help="a random window of this motion (default: the first)")
     pick.add_argument("--row", type=int, help="this buffer row")

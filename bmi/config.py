@@ -253,6 +253,8 @@ class PrepareConfig(Checked):
 
     motions: list[str] = param("the dataset's motions to prepare")
     extra_sources: list[SourceConfig] = param("your own motion files beside the dataset's")
+    retargeted: Literal["unseen", "train", "none"] = param(
+        "the retargeted clips: unseen (only evaluated), train (trained on) or none")
     dt: float = param("frame time of the motion files (s)", gt=0)
     min_base_height: float = param("lowest plausible base height (m)")
     max_base_height: float = param("highest plausible base height (m)")
@@ -285,6 +287,7 @@ class StanceConfig(Checked):
 
     height: float = param("human sole's lowest corner below this (m) and ...", gt=0)
     speed: float = param("... its ground speed below this (m/s) = standing", gt=0)
+    release: float = param("standing goes on while below release x both (hysteresis)", ge=1)
     min_frames: int = param("shorter runs of standing are not stance", ge=1)
     blend_frames: int = param("frames over which a held foot blends into its free target",
                               ge=0)

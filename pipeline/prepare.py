@@ -1,4 +1,9 @@
-"""Stage prepare: check, convert to our conventions, label and normalise every motion."""
+"""Stage prepare: check, convert to our conventions, label and normalise every motion.
+
+Two outputs: the training motions (``--out``) and the motions only evaluated
+(``--unseen-out``: the retargeted clips with ``prepare.retargeted: unseen``, normalised
+with the training motions' statistics; no motion otherwise).
+"""
 
 from __future__ import annotations
 
@@ -15,14 +20,19 @@ def main(argv: list[str] | None = None) -> None:
     p = parser(__doc__)
     p.add_argument("--dataset", required=True, type=Path, help="folder of motion files")
     p.add_argument("--retargeted", type=Path, help="the retarget stage's output folder")
-    p.add_argument("--out", required=True, type=Path)
+    p.add_argument("--out", required=True, type=Path, help="the training motions' folder")
+    p.add_argument("--unseen-out", required=True, type=Path,
+                   help="the folder of the motions only evaluated")
     args = p.parse_args(argv)
     cfg = load_section(PrepareConfig, args.params, "prepare")
-    data = prepare(cfg, args.dataset, args.retargeted)
-    with atomic_dir(args.out) as tmp:
-        write_prepared(tmp, data)
-        write_yaml(tmp / "params.yaml", {"prepare": to_dict(cfg)})
-    print(f"prepared {len(data.motions)} motions, {len(data.frames)} frames -> {args.out}")
+    splits = prepare(cfg, args.dataset, args.retargeted)
+    with atomic_dir(args.out) as train, atomic_dir(args.unseen_out) as unseen:
+        for folder, data in ((train, splits.train), (unseen, splits.unseen)):
+            write_prepared(folder, data)
+            write_yaml(folder / "params.yaml", {"prepare": to_dict(cfg)})
+    for what, data, out in (("training", splits.train, args.out),
+                            ("unseen", splits.unseen, args.unseen_out)):
+        print(f"prepared {len(data.motions)} {what} motions, {len(data.frames)} frames -> {out}")
 
 
 if __name__ == "__main__":

@@ -27,6 +27,8 @@ retarget:                       # human MoCap onto the robot (bmi/retarget/, REA
   stance:                       # contact clean-up (bmi/retarget/contacts.py)
     height: 0.03                # human sole below 3 cm ...
     speed: 1.0                  # ... moving slower than 1 m/s = standing
+    release: 1.0                # > 1: standing goes on while below release x both (hysteresis;
+                                # 1.5 measured no better on 14 clips: README, Retargeting)
     min_frames: 3
     blend_frames: 2
   ik:                           # mink, costs per m and per rad (bmi/retarget/solver.py)
@@ -41,8 +43,10 @@ retarget:                       # human MoCap onto the robot (bmi/retarget/, REA
     knee_cost: 1.0
     elbow_cost: 0.5
     hand_cost: 0.5
-    joint_ranges:               # human-like: elbows only flex
-      elbow: [-3.0, 0.0]
+    joint_ranges:               # human-like: elbows only flex, hips turn and spread as
+      elbow: [-3.0, 0.0]        # far as FLD's motions do and a bit more (the robot's +-3 rad
+      hip_yaw: [-1.5, 1.5]      # let the IK twist a leg through itself: README, Retargeting)
+      hip_abad: [-0.6, 1.6]
   validate:                     # clip -> FLD's motion made from it by hand
     run: run
     jog: jog
@@ -54,6 +58,8 @@ prepare:
   motions: [run, jog, step_fast, jump, spinkick, back, side_left, jog_slow, side_right,
             crossover, kick, stride, step]
   extra_sources: []             # your own motions: - {name: my_walk, path: data/raw/extra/x.pt}
+  retargeted: unseen            # the retarget stage's motions: unseen (evaluated only, never
+                                # trained on), train (trained on beside these) or none
   dt: 0.02                      # frame time of the motion files (s)
   min_base_height: 0.2          # plausibility checks (m)
   max_base_height: 1.5

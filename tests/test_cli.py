@@ -56,7 +56,8 @@ def test_prepare_stage_on_a_bad_file_leaves_nothing(tmp_path: Path) -> None:
     torch.save(motion, raw / "motion_data_back.pt")
     shutil.copyfile(ROOT / "profiles/smoke.yaml", tmp_path / "params.yaml")
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "pipeline/prepare.py"), "--dataset", "raw", "--out", "out"],
+        [sys.executable, str(ROOT / "pipeline/prepare.py"), "--dataset", "raw", "--out", "out",
+         "--unseen-out", "unseen"],
         cwd=tmp_path, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 2
     assert proc.stderr == ("error: raw/motion_data_back.pt: base quaternion (columns 3:7) is "

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -12,7 +13,7 @@ from bmi.config import PrepareConfig
 from bmi.data.convert import full_to_latent, raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.data.motion_file import MotionChecks, load_motion
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared import FRAME_COLUMNS, MOTION_COLUMNS, PreparedDataset
 from bmi.errors import BmiError
 from bmi.io import sha256
 
@@ -33,32 +34,42 @@ def retargeted_sources(retargeted_dir: Path) -> list[tuple[str, Path]]:
         raise BmiError(f"{manifest}: not a retarget manifest ({exc!r})") from None
 
 
-def motion_sources(cfg: PrepareConfig, dataset_dir: Path,
-                   retargeted_dir: Path | None = None) -> list[tuple[str, Path]]:
-    """``(name, file)`` of every motion: the dataset's, the user's extra sources, then the
-    retarget stage's (if ``retargeted_dir``). Names must be unique."""
-    sources = [
-        *((m, dataset_dir / motion_filename(m)) for m in cfg.motions),
-        *((s.name, Path(s.path)) for s in cfg.extra_sources),
-        *(retargeted_sources(retargeted_dir) if retargeted_dir is not None else []),
-    ]
-    names = [n for n, _ in sources]
-    for n in names:
-        if names.count(n) > 1:
-            raise BmiError(f"motion name {n!r} is used twice (prepare.motions, "
-                           "prepare.extra_sources and the retargeted motions must not share "
-                           "names: see retarget.motion_prefix)")
-    return sources
+def split_sources(cfg: PrepareConfig, dataset_dir: Path, retargeted_dir: Path | None = None
+                  ) -> tuple[list[tuple[str, Path]], list[tuple[str, Path]]]:
+    """``(train, unseen)`` motions as ``(name, file)``: the dataset's, the user's extra
+    sources, then the retarget stage's (if ``retargeted_dir``), which join the training
+    motions (``cfg.retargeted``: ``train``), are only evaluated (``unseen``) or are left
+    out (``none``). Names must be unique: a clash is an error naming both files."""
+    own = [*((m, dataset_dir / motion_filename(m)) for m in cfg.motions),
+           *((s.name, Path(s.path)) for s in cfg.extra_sources)]
+    clips = (retargeted_sources(retargeted_dir)
+             if retargeted_dir is not None and cfg.retargeted != "none" else [])
+    seen: dict[str, Path] = {}
+    for name, path in own + clips:
+        if name in seen:
+            raise BmiError(f"motion name {name!r} is used twice, by {seen[name]} and {path} "
+                           "(prepare.motions, prepare.extra_sources and the retargeted "
+                           "motions must not share names: see retarget.motion_prefix)")
+        seen[name] = path
+    return (own + clips, []) if cfg.retargeted == "train" else (own, clips)
 
 
-def prepare(cfg: PrepareConfig, dataset_dir: Path,
-            retargeted_dir: Path | None = None) -> PreparedDataset:
-    """Load and check every motion, convert to our conventions, normalise."""
-    checks = checks_from(cfg)
-    full_blocks, frame_rows, motion_rows = [], [], []
+class PreparedSplits(NamedTuple):
+    """The ``prepare`` stage's two datasets: ``train``, the motions the latent models and
+    the policies learn from (their normalisation is theirs alone), and ``unseen``, the
+    motions only evaluated, normalised with ``train``'s statistics (``prepare.retargeted``).
+    """
+
+    train: PreparedDataset
+    unseen: PreparedDataset
+
+
+def _load(sources: list[tuple[str, Path]], checks: MotionChecks, dt: float
+          ) -> tuple[np.ndarray, pd.DataFrame, pd.DataFrame]:
+    """Full states ``(F, 52)`` float32, frame labels and motion rows of ``sources``."""
+    full_blocks, frame_rows, motion_rows = [np.zeros((0, 52), np.float32)], [], []
     offset = 0
-    for motion_id, (name, path) in enumerate(motion_sources(cfg, dataset_dir,
-                                                            retargeted_dir)):
+    for motion_id, (name, path) in enumerate(sources):
         raw = load_motion(path, checks)  # raises BmiError naming the file
         trajectories, steps, _ = raw.shape
         full_blocks.append(raw_to_full(raw).reshape(-1, 52).numpy())
@@ -67,17 +78,31 @@ def prepare(cfg: PrepareConfig, dataset_dir: Path,
         frame_rows.append(pd.DataFrame({
             "frame": np.arange(offset, offset + trajectories * steps),
             "motion": name, "motion_id": motion_id, "trajectory": traj, "step": step,
-            "time_s": step * cfg.dt,
+            "time_s": step * dt,
         }))
         motion_rows.append({"motion_id": motion_id, "motion": name, "file": path.name,
                             "sha256": sha256(path), "trajectories": trajectories,
                             "steps": steps})
         offset += trajectories * steps
-    full = np.concatenate(full_blocks).astype(np.float32)
+    frames = (pd.concat(frame_rows, ignore_index=True) if frame_rows
+              else pd.DataFrame(columns=FRAME_COLUMNS))
+    motions = pd.DataFrame(motion_rows, columns=MOTION_COLUMNS)
+    return np.concatenate(full_blocks).astype(np.float32), frames, motions
+
+
+def prepare(cfg: PrepareConfig, dataset_dir: Path,
+            retargeted_dir: Path | None = None) -> PreparedSplits:
+    """Load and check every motion, convert to our conventions, normalise with the training
+    motions' statistics; split per ``cfg.retargeted`` (``split_sources``)."""
+    checks = checks_from(cfg)
+    train_sources, unseen_sources = split_sources(cfg, dataset_dir, retargeted_dir)
+    full, frames, motions = _load(train_sources, checks, cfg.dt)
     latent = full_to_latent(full)
-    mean = latent.astype(np.float64).mean(axis=0)
-    std = latent.astype(np.float64).std(axis=0, ddof=1) + cfg.std_eps
-    return PreparedDataset(full, np.ascontiguousarray(latent), mean.astype(np.float32),
-                           std.astype(np.float32), cfg.dt, pd.concat(frame_rows,
-                                                                       ignore_index=True),
-                           pd.DataFrame(motion_rows))
+    mean = latent.astype(np.float64).mean(axis=0).astype(np.float32)
+    std = (latent.astype(np.float64).std(axis=0, ddof=1) + cfg.std_eps).astype(np.float32)
+    train = PreparedDataset(full, np.ascontiguousarray(latent), mean, std, cfg.dt, frames,
+                            motions)
+    full, frames, motions = _load(unseen_sources, checks, cfg.dt)
+    unseen = PreparedDataset(full, np.ascontiguousarray(full_to_latent(full)), mean, std,
+                             cfg.dt, frames, motions)
+    return PreparedSplits(train, unseen)

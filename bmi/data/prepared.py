@@ -10,6 +10,10 @@ Folder layout (written by ``write_prepared``, read by ``PreparedDataset.load``):
 - ``motions.csv``: one row per motion: ``motion_id, motion, file, sha256,
   trajectories, steps``.
 - ``columns.json``: names of the 52 full and 27 latent columns.
+
+The stage writes two such folders: ``train`` (the motions that latent models and policies
+learn from; ``mean`` and ``std`` are theirs) and ``unseen`` (motions only evaluated,
+normalised with ``train``'s ``mean`` and ``std``; it may hold no motion at all).
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ from bmi.errors import BmiError
 from bmi.io import atomic_path
 
 README = __doc__
+FRAME_COLUMNS = ("frame", "motion", "motion_id", "trajectory", "step", "time_s")
+MOTION_COLUMNS = ("motion_id", "motion", "file", "sha256", "trajectories", "steps")
 
 
 @dataclass(frozen=True)

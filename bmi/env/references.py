@@ -26,10 +26,14 @@ class LatentReferences:
         buffer: latent parameters encoded by that model's encoder.
         num_envs: N.
         dt: policy step, s.
+        normalization: the buffer whose (f, a, b) statistics standardise the observed
+            parameters (default ``buffer``): the one the policy was trained on, when
+            ``buffer`` holds other motions (unseen ones, encoded by the same encoder).
     """
 
     def __init__(self, checkpoint: LatentCheckpoint, buffer: LatentBuffer, num_envs: int,
-                 dt: float, device: str = "cpu") -> None:
+                 dt: float, device: str = "cpu",
+                 normalization: LatentBuffer | None = None) -> None:
         model = checkpoint.model
         if buffer.encoder_digest != model.encoder_digest():
             raise BmiError("the latent buffer was encoded by another model (encoder digests "
@@ -42,8 +46,11 @@ class LatentReferences:
         self.checkpoint, self.buffer = checkpoint, buffer
         self.num_envs, self.dt, self.device = num_envs, dt, device
         self.channels = c
-        theta = buffer.theta().to(device)
-        self._theta = theta
+        self._theta = buffer.theta().to(device)
+        if normalization is not None and normalization.encoder_digest != buffer.encoder_digest:
+            raise BmiError("the normalisation buffer was encoded by another model than the "
+                           "references' buffer")
+        theta = (normalization or buffer).theta().to(device)
         self.theta_mean = theta.mean(0)
         self.theta_std = theta.std(0).clamp_min(1e-6)
         self.phase = torch.zeros(num_envs, c, device=device)
@@ -73,6 +80,6 @@ class LatentReferences:
                                                             self.amplitude, self.offset))
 
     def normalized_theta(self) -> torch.Tensor:
-        """(f, a, b) standardised with the buffer's statistics. Shape ``(N, 3c)``."""
+        """(f, a, b) standardised with the normalisation buffer's statistics. Shape ``(N, 3c)``."""
         theta = torch.cat([self.frequency, self.amplitude, self.offset], dim=1)
         return (theta - self.theta_mean) / self.theta_std

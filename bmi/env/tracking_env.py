@@ -110,11 +110,15 @@ class TrackingEnv(VecEnv):
         simulator: a ready simulator (default: ``cfg.backend``'s, ``bmi.sim.make``).
         end_on_tracking: whether tracking failures end episodes (training) or are only
             recorded (evaluation).
+        normalization: the buffer the policy was trained on, when ``buffer`` holds other
+            motions (evaluating unseen ones): its statistics standardise the observed
+            (f, a, b) (``LatentReferences``).
     """
 
     def __init__(self, cfg: EnvConfig, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
                  seed: int, device: str = "cpu", simulator: Simulator | None = None,
-                 end_on_tracking: bool = True) -> None:
+                 end_on_tracking: bool = True, normalization: LatentBuffer | None = None
+                 ) -> None:
         model = load_model()
         if not actuator_order_ok(model) or not np.array_equal(
                 joint_qpos_index(model), np.arange(7, model.nq)):
@@ -138,7 +142,8 @@ class TrackingEnv(VecEnv):
         self.push_interval = (round(cfg.domain_rand.push_interval_s / self.dt)
                               if cfg.domain_rand.push_interval_s > 0 else 0)
         self.generator = torch.Generator(device=device).manual_seed(seed)
-        self.references = LatentReferences(checkpoint, buffer, self.num_envs, self.dt, device)
+        self.references = LatentReferences(checkpoint, buffer, self.num_envs, self.dt, device,
+                                           normalization)
         self.sampler = ReferenceSampler(cfg.sampling, buffer, device)
         self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, _RESET_CLEARANCE,
                                                 device)
@@ -290,10 +295,13 @@ class TrackingEnv(VecEnv):
                 "curriculum": self.curriculum.state_dict(),
                 "sampler": self.sampler.state_dict()}
 
-    def load_learning_state(self, state: dict[str, Any]) -> None:
+    def load_learning_state(self, state: dict[str, Any], sampler: bool = True) -> None:
+        """Load ``learning_state()``'s dict; ``sampler=False`` keeps this sampler's failure
+        rates (its cells are another buffer's motions than the saved ones)."""
         self.tolerances.load_state_dict(state["tolerances"])
         self.curriculum.load_state_dict(state["curriculum"])
-        self.sampler.load_state_dict(state["sampler"])
+        if sampler:
+            self.sampler.load_state_dict(state["sampler"])
 
     def close(self) -> None:
         self.sim.close()

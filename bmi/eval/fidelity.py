@@ -10,6 +10,8 @@ base positions.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import mujoco
 import numpy as np
 import torch
@@ -43,17 +45,33 @@ def sequence_fidelity(model: mujoco.MjModel, states: np.ndarray, foot: int, dt: 
 
 def decoded_metrics(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
                     feet: dict[str, int], episodes_per_motion: int, steps: int, dt: float,
-                    kick_height: float, jump_height: float) -> dict[str, dict[str, float]]:
-    """Per motion of the buffer: ``FIDELITY_KEYS`` of its evaluation references."""
+                    kick_height: float, jump_height: float,
+                    data_targets: Callable[[int], np.ndarray] | None = None
+                    ) -> dict[str, dict[str, float]]:
+    """Per motion of the buffer: ``FIDELITY_KEYS`` of its evaluation references.
+
+    With ``data_targets`` (buffer row -> the motion's own frames ``(<= steps, 27)`` from
+    that reference's start, ``bmi.eval.rollout.dataset_targets``), also ``data_state_mse``:
+    the 27-d state MSE of each decoded reference against those frames, averaged over the
+    references (how much of the motion the latent space carries).
+    """
     out = {}
     for motion in buffer.motion_names:
         if motion not in feet:
             continue
-        rows = torch.tensor(pick_rows(buffer, motion, episodes_per_motion))
+        picked = pick_rows(buffer, motion, episodes_per_motion)
+        rows = torch.tensor(picked)
         start = LatentParams(*(p[rows] for p in buffer.params))
         states = decode_sequences(checkpoint, start, steps, dt).cpu().numpy()
         out[motion] = sequence_fidelity(model, states, feet[motion], dt, kick_height,
                                         jump_height)
+        if data_targets is not None:
+            errors = []
+            for row, decoded in zip(picked, states, strict=True):
+                target = data_targets(row)
+                errors.append(M.tracking_errors(decoded[:len(target)], target)["state_mse"]
+                              if len(target) else float("nan"))
+            out[motion]["data_state_mse"] = _mean(errors)
     return out
 
 

@@ -42,6 +42,9 @@ class LatentBuffer:
     def stats(self) -> dict[str, torch.Tensor]:
         """min, max, mean, std of (f, a, b) over the buffer. Each shape: ``(3c,)``."""
         theta = self.theta()
+        if len(theta) == 0:  # a buffer of no motion (an empty unseen split)
+            nan = torch.full(theta.shape[1:], float("nan"))
+            return {"min": nan, "max": nan, "mean": nan, "std": nan}
         return {"min": theta.min(0).values, "max": theta.max(0).values,
                 "mean": theta.mean(0), "std": theta.std(0)}
 
@@ -74,12 +77,16 @@ class LatentBuffer:
 @torch.no_grad()
 def build_buffer(model: PeriodicAutoencoder, data: PreparedDataset, stride: int,
                  batch_size: int, model_sha256: str) -> LatentBuffer:
-    """Encode every ``stride``-th window of every trajectory (eval mode)."""
+    """Encode every ``stride``-th window of every trajectory (eval mode), normalised with
+    ``data``'s statistics (for unseen motions, the training motions'). A dataset of no
+    motion gives a buffer of no row."""
     model.eval()
     states = data.normalized_latent()
-    starts = torch.from_numpy(group_starts(data, model.window, stride))
-    chunks = []
-    for chunk in torch.split(starts, batch_size):
+    c = model.latent_channels
+    starts = (torch.from_numpy(group_starts(data, model.window, stride)) if len(data.frames)
+              else torch.zeros(0, dtype=torch.int64))
+    chunks = [LatentParams(*(torch.zeros(0, c) for _ in LatentParams._fields))]
+    for chunk in torch.split(starts, batch_size) if len(starts) else ():
         windows = gather_groups(states, chunk, model.window).transpose(1, 2)  # (B, d, H)
         chunks.append(model.latent_params(model.encode(windows)))
     params = LatentParams(*(torch.cat(p) for p in zip(*chunks, strict=True)))

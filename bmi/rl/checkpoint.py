@@ -65,13 +65,13 @@ def load_policy(path: Path) -> dict[str, Any]:
 
 
 def restore(alg: PPO, data: dict[str, Any], path: Path, optimizer: bool = True,
-            env: TrackingEnv | None = None) -> None:
+            env: TrackingEnv | None = None, sampler: bool = True) -> None:
     """Load actor, critic (and optimiser) state into ``alg``, and the learning state of
-    the environment into ``env``."""
+    the environment into ``env`` (its sampler's too unless ``sampler=False``)."""
     try:
         alg.load(data, {"actor": True, "critic": True, "optimizer": optimizer}, strict=True)
         if env is not None:
-            env.load_learning_state(data["env_state"])
+            env.load_learning_state(data["env_state"], sampler=sampler)
     except (RuntimeError, KeyError, ValueError, TypeError, BmiError) as exc:
         raise BmiError(f"{path}: policy does not fit this configuration: "
                        f"{first_line(exc)}") from None

@@ -55,3 +55,21 @@ def motion_rows(buffer: LatentBuffer, motion: str) -> torch.Tensor:
         raise BmiError(f"the latent buffer has no motion {motion!r} "
                        f"(it has {', '.join(buffer.motion_names)})")
     return (buffer.motion_id == buffer.motion_names.index(motion)).nonzero().flatten()
+
+
+def motion_listing(buffers: dict[str, LatentBuffer]) -> str:
+    """One line per group of motions, e.g. ``trained (13): run, jog, ...``; ``buffers``:
+    group name (``trained``, ``unseen``) -> its latent buffer."""
+    return "\n".join(f"{group} ({len(b.motion_names)}): {', '.join(b.motion_names) or '-'}"
+                     for group, b in buffers.items())
+
+
+def find_motion(buffers: dict[str, LatentBuffer], motion: str
+                ) -> tuple[str, LatentBuffer, torch.Tensor]:
+    """The group, buffer and rows of ``motion`` among ``buffers`` (``motion_listing``'s);
+    an unknown motion is an error listing every group's motions."""
+    for group, buffer in buffers.items():
+        if motion in buffer.motion_names:
+            return group, buffer, motion_rows(buffer, motion)
+    listing = "; ".join(motion_listing(buffers).splitlines())
+    raise BmiError(f"no motion {motion!r} in the latent buffers ({listing})")

@@ -24,7 +24,7 @@ def synthetic_dir(tmp_path: Path) -> Path:
 def test_prepare_labels_converts_and_normalises(tmp_path: Path, synthetic_dir: Path,
                                                 smoke_params: dict) -> None:
     cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
-    data = prepare(cfg, synthetic_dir)
+    data = prepare(cfg, synthetic_dir).train
     assert data.full.shape == (13 * 2 * 80, 52) and data.latent.shape == (13 * 2 * 80, 27)
     assert data.motion_names == list(cfg.motions)
     kick = data.frames[data.frames.motion == "kick"]
@@ -50,7 +50,7 @@ def test_extra_sources_are_checked_and_added(tmp_path: Path, synthetic_dir: Path
     torch.save(synthetic_motion(3, 1, 70, 0.02, torch.Generator().manual_seed(2)), extra)
     cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
     cfg = dataclasses.replace(cfg, extra_sources=(SourceConfig("my_walk", str(extra)),))
-    data = prepare(cfg, synthetic_dir)
+    data = prepare(cfg, synthetic_dir).train
     assert data.motion_names[-1] == "my_walk"
     assert (data.frames.motion == "my_walk").sum() == 70
     bad = synthetic_motion(3, 1, 70, 0.02, torch.Generator().manual_seed(2))
@@ -69,6 +69,6 @@ def test_missing_motion_file(synthetic_dir: Path, smoke_params: dict) -> None:
 
 def test_real_dataset_prepares(real_dataset: Path, smoke_params: dict) -> None:
     cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
-    data = prepare(cfg, real_dataset)
+    data = prepare(cfg, real_dataset).train
     assert data.full.shape == (31200, 52)
     assert np.allclose(np.linalg.norm(data.full[:, 3:7], axis=1), 1.0, atol=1e-3)

@@ -133,8 +133,8 @@ def test_decoded_values_equal_the_rollout(written: tuple[Path, EpisodeArrays]) -
 
 def test_video_switch_writes_a_gif_per_motion_or_says_why(tmp_path: Path) -> None:
     from bmi.config import EvaluateConfig, from_dict
+    from bmi.eval.episode_files import write_videos
     from bmi.eval.rollout import Episode
-    from pipeline.evaluate import _videos
     from tests.conftest import profile
 
     on = from_dict(EvaluateConfig, profile("smoke")["evaluate"] | {"video": True}, "evaluate")
@@ -142,10 +142,10 @@ def test_video_switch_writes_a_gif_per_motion_or_says_why(tmp_path: Path) -> Non
     episodes = [Episode("kick", 0, _episode(4), False, np.zeros(4, bool)),
                 Episode("jump", 1, _episode(4), True, np.zeros(4, bool))]
     (tmp_path / "off").mkdir()
-    _videos(tmp_path / "off", off, ["kick", "jump"], episodes)
+    write_videos(tmp_path / "off", off, ["kick", "jump"], episodes)
     assert (tmp_path / "off/SKIPPED.txt").read_text().startswith("videos are off")
     (tmp_path / "on").mkdir()
-    _videos(tmp_path / "on", on, ["kick", "jump"], episodes)
+    write_videos(tmp_path / "on", on, ["kick", "jump"], episodes)
     skipped = tmp_path / "on/SKIPPED.txt"
     if skipped.exists():  # no GL library here: the reason is recorded
         assert "no OpenGL backend" in skipped.read_text()

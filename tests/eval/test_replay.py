@@ -126,7 +126,7 @@ def test_decoded_sequences_are_the_environments_targets() -> None:
 @pytest.fixture(scope="module")
 def prepared(real_dataset: Path) -> PreparedDataset:
     cfg = from_dict(PrepareConfig, profile("cpu")["prepare"], "prepare")
-    return prepare(cfg, real_dataset)
+    return prepare(cfg, real_dataset).train
 
 
 def test_replaying_the_datasets_states_reproduces_its_positions(

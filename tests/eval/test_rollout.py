@@ -12,12 +12,12 @@ import torch
 
 from bmi.config import EvaluateConfig, PretrainConfig, from_dict
 from bmi.env.tracking_env import TrackingEnv
+from bmi.eval.evaluation import eval_env_config, evaluation_env
 from bmi.eval.rollout import dataset_targets, run_episodes
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
-from pipeline.evaluate import eval_env_config, evaluation_env
 from tests.conftest import profile
 from tests.env.conftest import env_config, env_params, tiny_buffer, tiny_checkpoint
 

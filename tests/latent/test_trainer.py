@@ -22,7 +22,7 @@ def data(tmp_path_factory) -> PreparedDataset:
 
     raw = tmp_path_factory.mktemp("raw")
     write_synthetic_dataset(raw, trajectories=2, steps=70, seed=0)
-    return prepare(from_dict(PrepareConfig, profile("smoke")["prepare"], "prepare"), raw)
+    return prepare(from_dict(PrepareConfig, profile("smoke")["prepare"], "prepare"), raw).train
 
 
 def cfg(params: dict) -> TrainLatentConfig:

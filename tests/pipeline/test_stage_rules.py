@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from bmi.config import EvaluateConfig, from_dict
+from bmi.eval.evaluation import episode_metrics, finite_mean, table1_entries
 from bmi.eval.mcap_log import EpisodeArrays
 from bmi.eval.rollout import Episode
-from pipeline.evaluate import _mean, _table1, episode_metrics
-from pipeline.report import fidelity_table, table1
+from bmi.eval.tables import fidelity_table, table1
 from tests.conftest import profile
 
 
@@ -66,14 +66,14 @@ def test_an_episode_past_the_datasets_end_has_no_dataset_error() -> None:
 
 def test_means_skip_undefined_values_and_table1_reads_kick_and_jump() -> None:
     rows = [{"x": 1.0}, {"x": math.nan}, {"x": 4.0}]
-    assert _mean(rows, "x") == 2.5
-    assert math.isnan(_mean([{"x": math.nan}], "x"))
+    assert finite_mean(rows, "x") == 2.5
+    assert math.isnan(finite_mean([{"x": math.nan}], "x"))
     per_motion = {"kick": {"kick_time_pct": 30.0, "kick_height": 0.2, "jump_time_pct": 1.0},
                   "jump": {"kick_time_pct": 5.0, "kick_height": 0.1, "jump_time_pct": 20.0}}
-    assert _table1(per_motion) == {"kick_time_pct": 30.0, "kick_height": 0.2,
+    assert table1_entries(per_motion) == {"kick_time_pct": 30.0, "kick_height": 0.2,
                                    "jump_time_pct": 20.0}
-    assert _table1({"run": per_motion["kick"]}) == {"kick_time_pct": None, "kick_height": None,
-                                                    "jump_time_pct": None}
+    assert table1_entries({"run": per_motion["kick"]}) == {
+        "kick_time_pct": None, "kick_height": None, "jump_time_pct": None}
 
 
 def _result(kick: float, jump: float) -> dict:
@@ -113,7 +113,7 @@ def test_table1_rows_come_from_each_source() -> None:
 
 def test_the_evaluation_env_is_the_training_env_without_randomisation() -> None:
     from bmi.config import EnvConfig
-    from pipeline.evaluate import eval_env_config
+    from bmi.eval.evaluation import eval_env_config
 
     env = from_dict(EnvConfig, profile("cpu")["env"], "env")
     ev = from_dict(EvaluateConfig, profile("cpu")["evaluate"] | {"episode_length_s": 7.0},

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -17,6 +18,7 @@ import yaml
 from bmi.config import PrepareConfig, from_dict
 from bmi.data.motion_file import validate_motion
 from bmi.data.prepare import checks_from, prepare
+from bmi.data.prepared import PreparedDataset, write_prepared
 from bmi.data.synthetic import write_synthetic_dataset
 from bmi.errors import BmiError
 from bmi.io import save_tensors, write_json
@@ -68,20 +70,61 @@ def _manifest(folder: Path, motions: dict[str, torch.Tensor]) -> Path:
     return folder
 
 
-def test_prepare_appends_the_retargeted_motions(tmp_path: Path, smoke_params: dict) -> None:
+def test_the_retargeted_switch_decides_what_trains_and_what_is_only_evaluated(
+        tmp_path: Path, smoke_params: dict) -> None:
     write_synthetic_dataset(tmp_path / "raw", trajectories=2, steps=80, seed=1)
-    mine = torch.load(tmp_path / "raw" / "motion_data_run.pt", weights_only=True)
+    mine = torch.load(tmp_path / "raw" / "motion_data_kick.pt", weights_only=True)
     folder = _manifest(tmp_path / "rt", {"mocap_run": mine[:1]})
+    dataset = list(smoke_params["prepare"]["motions"])
     cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
-    data = prepare(cfg, tmp_path / "raw", folder)
-    assert data.motion_names[-1] == "mocap_run" and len(data.motion_names) == 14
-    assert (data.frames.motion == "mocap_run").sum() == 80
-    _manifest(folder, {"run": mine})  # clashes with the dataset's run
-    with pytest.raises(BmiError, match="motion name 'run' is used twice"):
-        prepare(cfg, tmp_path / "raw", folder)
+    assert cfg.retargeted == "unseen"  # every profile's default
+    splits = prepare(cfg, tmp_path / "raw", folder)
+    assert splits.train.motion_names == dataset and len(dataset) == 13
+    assert splits.unseen.motion_names == ["mocap_run"]
+    assert (splits.unseen.frames.motion == "mocap_run").sum() == 80
+    assert set(splits.unseen.frames.motion_id) == {0}  # its own labels
+    # normalised with the training motions' statistics alone
+    alone = prepare(cfg, tmp_path / "raw").train
+    np.testing.assert_array_equal(splits.train.mean, alone.mean)
+    np.testing.assert_array_equal(splits.unseen.std, alone.std)
+    np.testing.assert_array_equal(splits.train.full, alone.full)
+
+    train = dataclasses.replace(cfg, retargeted="train")
+    splits = prepare(train, tmp_path / "raw", folder)
+    assert splits.train.motion_names == [*dataset, "mocap_run"]
+    assert splits.unseen.motion_names == [] and splits.unseen.full.shape == (0, 52)
+    assert not np.array_equal(splits.train.mean, alone.mean)  # the clip is trained on
+
     (folder / "manifest.json").write_text('{"motions": {"a": 1}}')
+    none = dataclasses.replace(cfg, retargeted="none")
+    splits = prepare(none, tmp_path / "raw", folder)  # the manifest is not even read
+    assert splits.train.motion_names == dataset and splits.unseen.motion_names == []
     with pytest.raises(BmiError, match=r"rt/manifest.json: not a retarget manifest"):
         prepare(cfg, tmp_path / "raw", folder)
+
+
+def test_an_empty_unseen_split_is_written_and_read_back(tmp_path: Path,
+                                                        smoke_params: dict) -> None:
+    write_synthetic_dataset(tmp_path / "raw", trajectories=2, steps=60, seed=1)
+    cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
+    unseen = prepare(cfg, tmp_path / "raw").unseen
+    write_prepared(tmp_path / "unseen", unseen)
+    again = PreparedDataset.load(tmp_path / "unseen")
+    assert again.motion_names == [] and again.full.shape == (0, 52) and again.segments() == []
+    np.testing.assert_array_equal(again.mean, unseen.mean)
+
+
+def test_a_clip_named_like_a_dataset_motion_is_an_error_naming_both(
+        tmp_path: Path, smoke_params: dict) -> None:
+    write_synthetic_dataset(tmp_path / "raw", trajectories=2, steps=60, seed=1)
+    mine = torch.load(tmp_path / "raw" / "motion_data_run.pt", weights_only=True)
+    folder = _manifest(tmp_path / "rt", {"run": mine})
+    for use in ("unseen", "train"):
+        cfg = from_dict(PrepareConfig, smoke_params["prepare"] | {"retargeted": use},
+                        "prepare")
+        with pytest.raises(BmiError, match=r"motion name 'run' is used twice, by "
+                           r".*raw/motion_data_run.pt and .*rt/motions/motion_data_run.pt"):
+            prepare(cfg, tmp_path / "raw", folder)
 
 
 @pytest.mark.slow

@@ -88,3 +88,33 @@ def test_cli_view_motion_headless(real_dataset: Path, tmp_path: Path,
         main(["view", "motion", "walk_on_hands", "--dataset", str(real_dataset), "--headless"])
     assert done.value.code == 2
     assert "motion_data_walk_on_hands.pt" in capsys.readouterr().err
+
+
+def test_cli_lists_trained_and_unseen_motions_apart(tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    from bmi.latent.buffer import LatentBuffer
+    from tests.env.conftest import tiny_buffer, tiny_checkpoint
+
+    ckpt = tiny_checkpoint()
+    tiny_buffer(ckpt).save(tmp_path / "buffer.pt")  # run, jog
+    g = tiny_buffer(ckpt, rows=6, seed=1)
+    LatentBuffer(g.params, torch.arange(6) % 2, g.trajectory, g.start_frame,
+                 ["mocap_kick", "mocap_cartwheel"], g.model_sha256,
+                 g.encoder_digest).save(tmp_path / "unseen.pt")
+    with pytest.raises(SystemExit) as done:
+        main(["view", "motions", "--buffer", str(tmp_path / "buffer.pt")])
+    assert done.value.code == 0
+    assert capsys.readouterr().out.splitlines() == ["trained (2): run, jog",
+                                                    "unseen (2): mocap_kick, mocap_cartwheel"]
+    with pytest.raises(SystemExit) as done:
+        main(["view", "latent", "--motion", "backflip", "--buffer", str(tmp_path / "buffer.pt"),
+              "--headless"])
+    assert done.value.code == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: no motion 'backflip' in the latent buffers (trained (2): run, jog; "
+        "unseen (2): mocap_kick, mocap_cartwheel)")
+    group, buffer, rows = frames.find_motion(
+        {"trained": LatentBuffer.load(tmp_path / "buffer.pt"),
+         "unseen": LatentBuffer.load(tmp_path / "unseen.pt")}, "mocap_cartwheel")
+    assert group == "unseen" and rows.tolist() == [1, 3, 5]
+    assert buffer.motion_names == ["mocap_kick", "mocap_cartwheel"]

@@ -1,0 +1,160 @@
+"""The report's tables: the paper's Table 1 beside ours, reference fidelity, per-motion
+survival and tracking, and the unseen motions; from the evaluations' ``metrics.json``.
+
+``POLICIES`` are the evaluated policies; ``PAPER_TABLE1`` the paper's published values.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from bmi import markdown
+from bmi.data.prepared import PreparedDataset
+from bmi.errors import BmiError
+from bmi.eval.fidelity import sequence_fidelity
+
+POLICIES = ("fld", "scae", "bmi")
+PAPER_TABLE1 = {  # Zhao et al., CoRL 2024, Table 1
+    "fld": {"kick_time_pct": 64.4, "kick_height_m": 0.157, "jump_time_pct": 32.5},
+    "scae": {"kick_time_pct": 61.2, "kick_height_m": 0.152, "jump_time_pct": 36.2},
+    "bmi": {"kick_time_pct": 71.3, "kick_height_m": 0.164, "jump_time_pct": 35.2},
+}
+
+
+def load_metrics(path: Path) -> dict:
+    """An evaluation's ``metrics.json``; a missing or broken file is one clear error."""
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise BmiError(f"{path}: evaluation metrics not found") from None
+    except json.JSONDecodeError as exc:
+        raise BmiError(f"{path}: not valid JSON ({exc})") from None
+
+
+def _row(name: str, motions: dict[str, dict[str, float]]) -> dict[str, object]:
+    return {"policy": name, "kick_time_pct": motions["kick"]["kick_time_pct"],
+            "kick_height_m": motions["kick"]["kick_height"],
+            "jump_time_pct": motions["jump"]["jump_time_pct"]}
+
+
+def table1(reference: dict[str, dict[str, float]], results: dict[str, dict]) -> pd.DataFrame:
+    """Rows reference, decoded_<policy> for each policy, then the policies."""
+    rows = [_row("reference", reference)]
+    rows += [_row(f"decoded_{name}", results[name]["decoded"]) for name in POLICIES]
+    rows += [_row(name, results[name]["motions"]) for name in POLICIES]
+    table = pd.DataFrame(rows)
+    for key in ("kick_time_pct", "kick_height_m", "jump_time_pct"):
+        table[f"paper_{key}"] = [PAPER_TABLE1.get(p, {}).get(key) for p in table["policy"]]
+    return table
+
+
+def motion_table(results: dict[str, dict]) -> pd.DataFrame:
+    motions = list(results[POLICIES[0]]["motions"])
+    rows = []
+    for motion in motions:
+        row: dict[str, object] = {"motion": motion}
+        for name in POLICIES:
+            m = results[name]["motions"][motion]
+            row[f"{name}_survival"] = m["survival_rate"]
+            row[f"{name}_robust_survival"] = m["robust_survival_rate"]
+            row[f"{name}_tracking_failure"] = m["tracking_failure_rate"]
+            row[f"{name}_ref_state_mse"] = m["ref_state_mse"]
+            row[f"{name}_data_joint_rmse"] = m["data_joint_rmse"]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def fidelity_table(reference: dict[str, dict[str, float]],
+                   replayed: dict[str, dict[str, float]], results: dict[str, dict]
+                   ) -> pd.DataFrame:
+    """Per motion and source: leg amplitude (and its ratio to the dataset's), kicking-foot
+    peak, kick time and jump time. Sources: ``dataset`` (recorded positions),
+    ``dataset_replayed`` (its 27-d states replayed like a decoded reference), each
+    ``decoded_<policy>`` and each policy."""
+    rows = []
+    for motion in results[POLICIES[0]]["motions"]:
+        sources = [("dataset", reference[motion]), ("dataset_replayed", replayed[motion])]
+        sources += [(f"decoded_{n}", results[n]["decoded"][motion]) for n in POLICIES]
+        sources += [(n, results[n]["motions"][motion]) for n in POLICIES]
+        base = reference[motion]["leg_amplitude"]
+        for source, m in sources:
+            rows.append({"motion": motion, "source": source,
+                         "leg_amplitude": m["leg_amplitude"],
+                         "leg_amplitude_ratio": m["leg_amplitude"] / base if base else None,
+                         "kick_foot_peak_m": m["kick_foot_peak"],
+                         "kick_time_pct": m["kick_time_pct"],
+                         "jump_time_pct": m["jump_time_pct"]})
+    return pd.DataFrame(rows)
+
+
+def markdown_table(frame: pd.DataFrame, title: str, note: str) -> str:
+    def cell(v: object) -> str:
+        if v is None or (isinstance(v, float) and pd.isna(v)):
+            return ""
+        return f"{v:.3f}" if isinstance(v, float) else str(v)
+
+    rows = [[cell(row[c]) for c in frame.columns] for _, row in frame.iterrows()]
+    return f"# {title}\n\n{note}\n\n" + markdown.table(list(frame.columns), rows) + "\n"
+
+
+
+def replayed_dataset(model: object, data: PreparedDataset, feet: dict[str, int],
+                     kick_height: float, jump_height: float) -> dict[str, dict[str, float]]:
+    """Per motion: fidelity figures of its trajectories' 27-d states, replayed kinematically."""
+    frames, out = data.frames, {}
+    for motion in data.motion_names:
+        rows = (frames["motion"] == motion).to_numpy()
+        figures = [sequence_fidelity(model, data.latent[rows & (frames["trajectory"] == t)
+                                                        .to_numpy()][None], feet[motion],
+                                     data.dt, kick_height, jump_height)
+                   for t in sorted(frames.loc[rows, "trajectory"].unique())]
+        out[motion] = {k: float(np.nanmean([f[k] for f in figures])) for k in figures[0]}
+    return out
+
+
+
+UNSEEN_TABLE_COLUMNS = (
+    "policy", "motion", "survival_rate", "mean_time_alive_s", "robust_survival_rate",
+    "tracking_failure_rate", "state_mse", "reference_state_mse", "tracking_state_mse",
+    "kick_time_pct", "kick_height", "jump_time_pct", "decoded_kick_time_pct",
+    "decoded_kick_height", "decoded_jump_time_pct", "clip_kick_time_pct", "clip_kick_height",
+    "clip_jump_time_pct")
+
+
+def unseen_table(clips: dict[str, dict[str, float]], results: dict[str, dict]
+                 ) -> pd.DataFrame:
+    """One row per (policy, unseen motion). ``clips``: each motion's own figures
+    (``bmi.eval.reference.reference_metrics`` of the unseen frames); ``results``: policy ->
+    its ``metrics.json``, whose ``unseen`` part holds ``motions`` and ``decoded``.
+
+    Columns: the policy's survival, time alive, robust survival and tracking failures;
+    ``state_mse`` (the robot against the motion's own 27-d states), ``reference_state_mse``
+    (the decoded references against them: what the latent space carries of the motion),
+    ``tracking_state_mse`` (the robot against its decoded reference); kick and jump figures
+    of the policy, of its decoded references (``decoded_*``) and of the motion (``clip_*``).
+    """
+    rows = []
+    for name in POLICIES:
+        part = results[name].get("unseen") or {}
+        for motion, m in part.get("motions", {}).items():
+            d = part["decoded"][motion]
+            rows.append({"policy": name, "motion": motion,
+                         "survival_rate": m["survival_rate"],
+                         "mean_time_alive_s": m["mean_time_alive_s"],
+                         "robust_survival_rate": m["robust_survival_rate"],
+                         "tracking_failure_rate": m["tracking_failure_rate"],
+                         "state_mse": m["data_state_mse"],
+                         "reference_state_mse": d["data_state_mse"],
+                         "tracking_state_mse": m["ref_state_mse"],
+                         **{k: m[k] for k in ("kick_time_pct", "kick_height", "jump_time_pct")},
+                         **{f"decoded_{k}": d[k] for k in ("kick_time_pct", "kick_height",
+                                                           "jump_time_pct")},
+                         **{f"clip_{k}": clips[motion][k] for k in ("kick_time_pct",
+                                                                     "kick_height",
+                                                                     "jump_time_pct")}})
+    return pd.DataFrame(rows, columns=UNSEEN_TABLE_COLUMNS)
+
