@@ -26,7 +26,7 @@ from bmi.config import IkConfig, RetargetConfig
 from bmi.eval.metrics import foot_heights
 from bmi.retarget.character import Character, forward_kinematics
 from bmi.retarget.clip import Clip, cycle_keys, sample_clip
-from bmi.retarget.contacts import floor_offsets, human_sole_heights, lock_feet, stance_mask
+from bmi.retarget.contacts import floor_offsets, human_sole_corners, lock_feet, stance_mask
 from bmi.retarget.motion_data import cut, poses_to_raw, trajectory_starts
 from bmi.retarget.scaling import SIDES, proportions, scale_targets
 from bmi.retarget.solver import IkSolver
@@ -94,13 +94,10 @@ def retarget_clip(cfg: RetargetConfig, clip: Clip, character: Character,
     pos, rots = forward_kinematics(character, sampled.root_pos, sampled.root_rot,
                                    sampled.local)
     # -- 3: stance and targets
-    heights = human_sole_heights(character, pos, rots)
-    sole_xy = np.stack([
-        (pos[:, character.index(f"{s}_ankle")]
-         + rots[character.index(f"{s}_ankle")].apply(character.foot_box[f"{s}_ankle"][0])
-         )[:, :2] for s in SIDES], axis=1)
+    corners = human_sole_corners(character, pos, rots)  # (T, 2, 8, 3)
     st = cfg.stance
-    stance = stance_mask(heights, sole_xy, cfg.dt, st.height, st.speed, st.min_frames)
+    stance = stance_mask(corners[..., 2].min(axis=-1), corners[..., :2].mean(axis=-2), cfg.dt,
+                         st.height, st.speed, st.min_frames, st.release)
     centre, half = foot_box(model, FOOT_GEOMS[0])
     targets = lock_feet(scale_targets(proportions(model, character), character, pos, rots,
                                       cfg.torso_blend),
