@@ -9,7 +9,7 @@ two runs of one lever give the same figures.
 
     python benchmarks/ablation.py --iterations 300 --episodes 4 --out /tmp/ablation \\
         --model artifacts/train_latent/scae/model.pt \\
-        --buffer artifacts/build_buffer/scae/buffer.pt --prepared artifacts/prepare
+        --buffer artifacts/build_buffer/scae/buffer.pt --prepared artifacts/prepare/train
 
 ``--levers previous,noise`` runs a subset. About 8 minutes per lever at 300 iterations on
 2 cores.
@@ -128,8 +128,10 @@ def run_lever(name: str, params: dict[str, Any], args: argparse.Namespace) -> di
     pretrain.main([*common, "--variant", "scae", "--out", str(out / "pretrain"),
                    "--checkpoints", str(out / "checkpoints")])
     seconds = time.perf_counter() - start
+    unseen_buffer = args.unseen_buffer or args.buffer.with_name("unseen.pt")
     evaluate.main([*common, "--name", name, "--policy", str(out / "pretrain/policy.pt"),
-                   "--prepared", str(args.prepared), "--out", str(out / "evaluate")])
+                   "--unseen-buffer", str(unseen_buffer), "--prepared", str(args.prepared),
+                   "--unseen", str(args.unseen), "--out", str(out / "evaluate")])
     metrics = json.loads((out / "evaluate/metrics.json").read_text())
     summary = json.loads((out / "pretrain/summary.json").read_text())
     return summarize(name, metrics, summary, seconds)
@@ -140,7 +142,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--params", type=Path, default=Path("params.yaml"))
     p.add_argument("--model", type=Path, required=True, help="a train_latent model.pt")
     p.add_argument("--buffer", type=Path, required=True, help="its build_buffer buffer.pt")
-    p.add_argument("--prepared", type=Path, default=Path("artifacts/prepare"))
+    p.add_argument("--prepared", type=Path, default=Path("artifacts/prepare/train"))
+    p.add_argument("--unseen", type=Path, default=Path("artifacts/prepare/unseen"),
+                   help="the unseen motions (evaluated too)")
+    p.add_argument("--unseen-buffer", type=Path,
+                   help="their latent buffer (default: unseen.pt beside --buffer)")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--iterations", type=int, default=300)
     p.add_argument("--episodes", type=int, default=4, help="evaluation episodes per motion")

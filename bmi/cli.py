@@ -56,7 +56,7 @@ DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
 checkout (kept equal to ``profiles/cpu.yaml`` by a test)."""
 
 
-def _params_file(given: str | None, what: str) -> Path:
+def params_file(given: str | None, what: str) -> Path:
     """``given``, else ./params.yaml, else the packaged default profile (said once)."""
     if given is not None:
         return Path(given)
@@ -71,7 +71,7 @@ def _data_check(args: argparse.Namespace) -> int:
     from bmi.data.motion_file import check_files
     from bmi.data.prepare import checks_from
 
-    params = _params_file(args.params, "thresholds")
+    params = params_file(args.params, "thresholds")
     checks = checks_from(load_section(PrepareConfig, params, "prepare"))
     paths = [Path(p) for p in args.paths]
     problems = check_files(paths, checks)
@@ -97,7 +97,7 @@ def _retargeted(args: argparse.Namespace, clip: Path) -> tuple:
     from bmi.retarget.retarget import retarget_clip
     from bmi.robot.kinematics import load_model
 
-    cfg = load_section(RetargetConfig, _params_file(args.params, "retarget section"),
+    cfg = load_section(RetargetConfig, params_file(args.params, "retarget section"),
                        "retarget")
     character = load_character(Path(args.character) if args.character
                                else clip.parent / CHARACTER_FILE)
@@ -115,7 +115,7 @@ def _retarget(args: argparse.Namespace) -> int:
 
     clip, out = Path(args.clip), Path(args.out)
     cfg, _, r = _retargeted(args, clip)  # type: ignore[misc]
-    checks = checks_from(load_section(PrepareConfig, _params_file(args.params, "thresholds"),
+    checks = checks_from(load_section(PrepareConfig, params_file(args.params, "thresholds"),
                                       "prepare"))
     validate_motion(r.motion, out, checks)  # prepare's checks, before anything is written
     save_tensors(out, r.motion)

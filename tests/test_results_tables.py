@@ -66,6 +66,13 @@ def _artifacts(root: Path) -> Path:
            "motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,kick_time_pct,"
            "jump_time_pct\nkick,dataset,0.3,1,0.393,35.1,3.75\n"
            "kick,decoded_scae,0.3,0.996,0.392,51.9,0\nrun,dataset,0.2,1,0.2,20,10\n")
+    _write(a / "report/unseen.csv",
+           "policy,motion,survival_rate,mean_time_alive_s,robust_survival_rate,"
+           "tracking_failure_rate,state_mse,reference_state_mse,tracking_state_mse,"
+           "kick_time_pct,kick_height,jump_time_pct,decoded_kick_time_pct,decoded_kick_height,"
+           "decoded_jump_time_pct,clip_kick_time_pct,clip_kick_height,clip_jump_time_pct\n"
+           "scae,mocap_kick,0.25,7.34,0,1,2.5,1.25,0.8,12.34,0.2,0,40,0.3,,30.9,0.74,0\n"
+           "fld,mocap_kick,1,20,1,0,3,2,1,5,0.1,0,10,0.2,0,30.9,0.74,0\n")
     return a
 
 
@@ -86,6 +93,11 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert "| kick | 0.38 | 0.88 | 1.00 | 0.62 | 0.38 | 0.00 |" in block
     assert "| kick | decoded_scae | 1.00 | 0.392 | 51.9 | 0.0 |" in block
     assert "| run |" not in block  # fidelity: the kick and jump motions only
+    # unseen: policies in their order within a motion; a missing value is a dash
+    fld = block.index("| mocap_kick | fld | 1.00 | 20.0 | 3.000 | 2.000 | 1.000 | "
+                      "5.0 / 10.0 / 30.9 | 0.0 / 0.0 / 0.0 |")
+    assert block.index("| mocap_kick | scae | 0.25 | 7.3 | 2.500 | 1.250 | 0.800 | "
+                       "12.3 / 40.0 / 30.9 | 0.0 / - / 0.0 |") > fld
 
 
 def test_splice_replaces_only_the_block_and_check_detects_stale(tmp_path: Path) -> None:

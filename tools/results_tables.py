@@ -3,7 +3,8 @@
 The block between ``BEGIN`` and ``END`` in README.md is replaced by tables computed from
 ``artifacts/`` (nothing is typed by hand): the latent models, the policy-learning
 stages, BMI's decoder update, the evaluation means, Table 1, per-motion survival and
-tracking, and the fidelity of the kick and jump references.
+tracking, the fidelity of the kick and jump references, the unseen motions and the
+retargeted clips.
 
     python tools/results_tables.py            # rewrite the block in README.md
     python tools/results_tables.py --check    # exit 1 when the block is out of date
@@ -25,7 +26,7 @@ END = "<!-- results: end -->"
 VARIANTS = ("fld", "scae")
 POLICIES = ("fld", "scae", "bmi")
 CURVE_ITERATIONS = (1, 10, 30, 60, 90)
-FIDELITY_MOTIONS = ("kick", "spinkick", "jump", "mocap_kick", "mocap_spinkick", "mocap_jump")
+FIDELITY_MOTIONS = ("kick", "spinkick", "jump")
 FIDELITY_SOURCES = ("dataset", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae",
                     "bmi")
 
@@ -196,6 +197,25 @@ def fidelity_table(artifacts: Path) -> str:
                   "kick time %", "jump time %"], rows)
 
 
+def unseen_table(artifacts: Path) -> str:
+    """Per unseen motion and policy: survival, errors against the clip, kick and jump."""
+    rows = [[r["motion"], r["policy"], fmt(r["survival_rate"], 2),
+             fmt(r["mean_time_alive_s"], 1), fmt(r["state_mse"]),
+             fmt(r["reference_state_mse"]), fmt(r["tracking_state_mse"]),
+             " / ".join(fmt(r[k], 1) for k in ("kick_time_pct", "decoded_kick_time_pct",
+                                               "clip_kick_time_pct")),
+             " / ".join(fmt(r[k], 1) for k in ("jump_time_pct", "decoded_jump_time_pct",
+                                               "clip_jump_time_pct"))]
+            for r in sorted(_csv(artifacts / "report/unseen.csv"),
+                            key=lambda r: (r["motion"], POLICIES.index(r["policy"])))]
+    if not rows:
+        return "(no unseen motion: `prepare.retargeted` is not `unseen`)"
+    return table(["motion", "policy", "survival", "time alive (s)", "robot vs clip (MSE)",
+                  "decoded vs clip (MSE)", "robot vs decoded (MSE)",
+                  "kick time %: robot / decoded / clip",
+                  "jump time %: robot / decoded / clip"], rows)
+
+
 def retarget_tables(artifacts: Path) -> str:
     """Plausibility of every retargeted clip, and its distances to FLD's version."""
     path = artifacts / "retarget/validation.json"
@@ -261,6 +281,10 @@ def results_block(artifacts: Path) -> str:
         "**Fidelity of the kick and jump references** (`artifacts/report/fidelity.md`; "
         f"all {n} motions there):",
         fidelity_table(artifacts),
+        "**Unseen motions** (`artifacts/report/unseen.md`: the retargeted clips, which no "
+        "latent model or policy trained on, encoded by each policy's encoder; state errors "
+        "against the clip's own 27-d frames):",
+        unseen_table(artifacts),
         "**Retargeted clips** (`artifacts/retarget/validation.json`): plausibility of every "
         "kept frame, and the validation against FLD's hand-made version of the same clip "
         "(ours / FLD's, measured by the same functions):",

@@ -84,7 +84,8 @@ def test_full_dag_then_noop(repo: Path) -> None:
     assert _repro(repo) == ALL_STAGES
     for variant in ("fld", "scae"):
         assert (repo / f"artifacts/train_latent/{variant}/model.pt").is_file()
-        for name in ("buffer.pt", "stats.json", "phase_circles.png", "latent_manifold.png"):
+        for name in ("buffer.pt", "unseen.pt", "stats.json", "phase_circles.png",
+                     "latent_manifold.png"):
             assert (repo / f"artifacts/build_buffer/{variant}" / name).is_file()
         for name in ("policy.pt", "summary.json", "config.yaml"):
             assert (repo / f"artifacts/pretrain/{variant}" / name).is_file()
@@ -94,6 +95,7 @@ def test_full_dag_then_noop(repo: Path) -> None:
         folder = repo / "artifacts/evaluate" / policy
         metrics = json.loads((folder / "metrics.json").read_text())
         assert len(metrics["motions"]) == 13 and "table1" in metrics
+        assert metrics["unseen"] == {}  # the smoke profile retargets no clip
         stage = "finetune" if policy == "bmi" else f"pretrain/{policy}"
         trained = torch.load(repo / f"artifacts/{stage}/policy.pt", weights_only=True)
         # evaluation holds the trained curriculum threshold fixed
@@ -113,6 +115,7 @@ def test_full_dag_then_noop(repo: Path) -> None:
             assert {"foxglove.FrameTransforms", "foxglove.SceneUpdate"} <= {
                 s.name for s in summary.schemas.values()}
         assert (folder / "csv/per_motion.csv").is_file()
+        assert (folder / "csv/unseen.csv").read_text().strip() == "motion"  # no row
     table = (repo / "artifacts/report/table1.csv").read_text().splitlines()
     assert table[0].startswith("policy,") and [r.split(",")[0] for r in table[1:]] == [
         "reference", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae", "bmi"]
@@ -120,6 +123,8 @@ def test_full_dag_then_noop(repo: Path) -> None:
     assert fidelity[0] == ("motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,"
                            "kick_time_pct,jump_time_pct")
     assert len(fidelity) == 1 + 13 * 8  # dataset, replayed, 3 decoded, 3 policies per motion
+    unseen = (repo / "artifacts/report/unseen.csv").read_text().splitlines()
+    assert unseen[0].startswith("policy,motion,survival_rate,") and len(unseen) == 1
     for variant in ("fld", "scae"):
         metrics = json.loads((repo / f"artifacts/train_latent/{variant}/metrics.json")
                              .read_text())
@@ -184,7 +189,8 @@ def test_bad_params_stop_with_one_line(repo: Path, section: str, key: str, value
         _edit(repo, section, key, value)
         _edit(repo, "train_latent", "variants.scae.beta", 0.25)  # force a rerun
         proc = _sh(repo, "python", "pipeline/train_latent.py", "--variant", "scae",
-                   "--prepared", "artifacts/prepare", "--out", "artifacts/train_latent/scae",
+                   "--prepared", "artifacts/prepare/train", "--out",
+                   "artifacts/train_latent/scae",
                    check=False)
         assert proc.returncode == 2
         assert proc.stderr.strip() == f"error: params.yaml: {message}"
