@@ -289,10 +289,13 @@ stages:
       - artifacts/pretrain/${item.variant}/live/plots
 
   finetune:
+    matrix:
+      run: [bmi, continued]  # BMI, and its control: the same PPO budget, decoder fixed
     cmd: >-
-      python pipeline/finetune.py --policy artifacts/pretrain/scae/policy.pt
+      python pipeline/finetune.py --run ${item.run} --policy artifacts/pretrain/scae/policy.pt
       --model artifacts/train_latent/scae/model.pt
-      --buffer artifacts/build_buffer/scae/buffer.pt --out artifacts/finetune
+      --buffer artifacts/build_buffer/scae/buffer.pt --prepared artifacts/prepare/train
+      --out artifacts/finetune/${item.run}
     deps:
       - pipeline/finetune.py
       - bmi/__init__.py
@@ -306,6 +309,11 @@ stages:
       - bmi/data/format.py
       - bmi/data/prepared.py
       - bmi/env
+      - bmi/eval/__init__.py
+      - bmi/eval/fidelity.py
+      - bmi/eval/metrics.py
+      - bmi/eval/reference.py
+      - bmi/eval/replay.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
@@ -320,6 +328,7 @@ stages:
       - artifacts/pretrain/scae/policy.pt
       - artifacts/train_latent/scae/model.pt
       - artifacts/build_buffer/scae/buffer.pt
+      - artifacts/prepare/train
     params:  # run settings (bmi.config.RUN_SETTINGS) left out
       - env.num_envs
       - env.backend
@@ -344,15 +353,17 @@ stages:
       - pretrain.policy
       - pretrain.ppo
       - finetune
+      - evaluate.kick_height  # the drift figures' thresholds
+      - evaluate.jump_height
     outs:
-      - artifacts/finetune/policy.pt
-      - artifacts/finetune/model.pt
-      - artifacts/finetune/config.yaml
-      - artifacts/finetune/tensorboard
+      - artifacts/finetune/${item.run}/policy.pt
+      - artifacts/finetune/${item.run}/model.pt
+      - artifacts/finetune/${item.run}/config.yaml
+      - artifacts/finetune/${item.run}/tensorboard
     metrics:
-      - artifacts/finetune/summary.json
+      - artifacts/finetune/${item.run}/summary.json
     plots:
-      - artifacts/finetune/live/plots
+      - artifacts/finetune/${item.run}/live/plots
 
   evaluate:
     foreach:
@@ -366,11 +377,21 @@ stages:
         model: artifacts/train_latent/scae/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
         unseen: artifacts/build_buffer/scae/unseen.pt
+      scae_continued:  # control: PPO continued for BMI's budget, the original references
+        policy: artifacts/finetune/continued/policy.pt
+        model: artifacts/train_latent/scae/model.pt
+        buffer: artifacts/build_buffer/scae/buffer.pt
+        unseen: artifacts/build_buffer/scae/unseen.pt
       bmi:
-        policy: artifacts/finetune/policy.pt
-        model: artifacts/finetune/model.pt
+        policy: artifacts/finetune/bmi/policy.pt
+        model: artifacts/finetune/bmi/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
         unseen: artifacts/build_buffer/scae/unseen.pt  # the encoder is not fine-tuned
+      bmi_on_scae:  # the BMI policy on the original decoder's references (official protocol)
+        policy: artifacts/finetune/bmi/policy.pt
+        model: artifacts/train_latent/scae/model.pt
+        buffer: artifacts/build_buffer/scae/buffer.pt
+        unseen: artifacts/build_buffer/scae/unseen.pt
     do:
       cmd: >-
         python pipeline/evaluate.py --name ${key} --policy ${item.policy}
@@ -481,10 +502,14 @@ stages:
       - artifacts/prepare/unseen
       - artifacts/evaluate/fld/metrics.json
       - artifacts/evaluate/scae/metrics.json
+      - artifacts/evaluate/scae_continued/metrics.json
       - artifacts/evaluate/bmi/metrics.json
+      - artifacts/evaluate/bmi_on_scae/metrics.json
       - artifacts/evaluate/fld/csv
       - artifacts/evaluate/scae/csv
+      - artifacts/evaluate/scae_continued/csv
       - artifacts/evaluate/bmi/csv
+      - artifacts/evaluate/bmi_on_scae/csv
       - artifacts/pretrain/fld/live/plots
       - artifacts/pretrain/scae/live/plots
     params:
@@ -525,7 +550,36 @@ plots:
       title: BMI decoder update, both terms of eq. 5
       x: step
       y:
-        artifacts/finetune/live/plots/metrics/decoder/motion.tsv: motion
-        artifacts/finetune/live/plots/metrics/decoder/latent.tsv: latent
+        artifacts/finetune/bmi/live/plots/metrics/decoder/motion.tsv: motion
+        artifacts/finetune/bmi/live/plots/metrics/decoder/latent.tsv: latent
+  - finetune_decoded_kick_time:
+      title: Fine-tuning, decoded kick time (%) of the references the policy tracks
+      x: step
+      y:
+        artifacts/finetune/bmi/live/plots/metrics/drift/kick/kick_time_pct.tsv: kick_time_pct
+        artifacts/finetune/continued/live/plots/metrics/drift/kick/kick_time_pct.tsv: kick_time_pct
+  - finetune_decoded_kick_peak:
+      title: Fine-tuning, decoded kicking-foot peak (m)
+      x: step
+      y:
+        artifacts/finetune/bmi/live/plots/metrics/drift/kick/kick_foot_peak.tsv: kick_foot_peak
+        artifacts/finetune/continued/live/plots/metrics/drift/kick/kick_foot_peak.tsv: kick_foot_peak
+  - finetune_decoded_jump_time:
+      title: Fine-tuning, decoded jump time (%)
+      x: step
+      y:
+        artifacts/finetune/bmi/live/plots/metrics/drift/jump/jump_time_pct.tsv: jump_time_pct
+        artifacts/finetune/continued/live/plots/metrics/drift/jump/jump_time_pct.tsv: jump_time_pct
+  - finetune_motion_distance:
+      title: Fine-tuning, decoded targets' distance from the original decoder
+      x: step
+      y:
+        artifacts/finetune/bmi/live/plots/metrics/drift/motion_distance.tsv: motion_distance
+  - finetune_mean_reward:
+      title: Fine-tuning, mean episode reward (BMI and the control)
+      x: step
+      y:
+        artifacts/finetune/bmi/live/plots/metrics/mean_reward.tsv: mean_reward
+        artifacts/finetune/continued/live/plots/metrics/mean_reward.tsv: mean_reward
   - artifacts/report/kick_foot_heights.png
   - artifacts/report/training_curves.png

@@ -586,6 +586,14 @@ class PretrainConfig(Checked):
 
 
 @dataclass(frozen=True)
+class FinetuneRunConfig(Checked):
+    """One fine-tuning run: ``bmi`` (Algorithm 1) or a control (``continued``: the same
+    loop and PPO budget with the decoder never updated)."""
+
+    update_decoder: bool = param("update the decoder (false: PPO alone, references fixed)")
+
+
+@dataclass(frozen=True)
 class FinetuneConfig(Checked):
     """Section ``finetune``: Algorithm 1 (BMI) from the SCAE policy and decoder."""
 
@@ -595,9 +603,19 @@ class FinetuneConfig(Checked):
     decoder_epochs: int = param("decoder passes over D per outer iteration", ge=1)
     decoder_minibatches: int = param("decoder minibatches per pass", ge=1)
     decoder_learning_rate: float = param("the decoder's Adam learning rate", gt=0)
+    decoder_weight_decay: float = param("the decoder's Adam weight decay", ge=0)
+    decoder_batch_norm: Literal["train", "frozen"] = param(
+        "decoder batch norms in its update: batch statistics (train) or running ones (frozen)")
+    reset_learning_rate: bool = param(
+        "PPO restarts at pretrain.ppo.learning_rate (false: goes on at the pretrained rate)")
     beta: float = param("weight of the decoder's latent-consistency term", ge=0)
     decoder_stop_loss: float = param(
         "the decoder freezes once its robot-state loss is below this (0 = never)", ge=0)
+    drift_interval: int = param(
+        "outer iterations between measurements of the decoded kick and jump", ge=1)
+    drift_episodes: int = param("references per motion in those measurements", ge=1)
+    runs: dict[str, FinetuneRunConfig] = param("fine-tuning runs by name (bmi, continued)",
+                                               min_items=1)
 
 
 @dataclass(frozen=True)

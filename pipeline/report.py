@@ -53,7 +53,8 @@ def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int
     keep = time <= seconds
     for ax, col in zip(axes, (foot, 1 - foot), strict=True):
         ax.plot(time[keep], reference[keep, col], color="black", lw=1.5, label="reference")
-    for color, (name, df) in zip(("tab:gray", "tab:blue", "tab:green"), curves.items(),
+    for color, (name, df) in zip(("tab:gray", "tab:blue", "tab:orange", "tab:green", "tab:red"),
+                                 curves.items(),
                                  strict=False):
         kick = df[(df["motion"] == "kick") & (df["time_s"] <= seconds)]
         for k, (_, ep) in enumerate(kick.groupby("episode")):
@@ -116,10 +117,17 @@ def main(argv: list[str] | None = None) -> None:
     note1 = ("Kick time %: share of the kick episodes' steps with the kicking foot's sole "
              f"above {cfg.kick_height} m; kick height: mean peak height per kick; jump time "
              f"%: share of the jump episodes' steps with both soles above {cfg.jump_height} "
-             "m. `reference`: the dataset motions replayed kinematically. `decoded_<policy>`: "
-             "the decoded references that policy's evaluation episodes tracked, replayed "
-             "kinematically (contact or ballistic flight, bmi/eval/replay.py). `paper_*`: "
-             "Zhao et al. (CoRL 2024), Table 1 (Isaac Gym, 4096 envs, 3000 iterations).")
+             "m; these three count the steps alive, as the paper's. `*_episode_pct`: the same "
+             "times over the whole episode (the steps after a fall count as not kicking); "
+             "kick/jump survival: share of those episodes without a fall. `reference`: the "
+             "dataset motions replayed kinematically. `decoded_<name>`: the decoded "
+             "references of that latent model (fld, scae, BMI's fine-tuned one) over the "
+             "evaluation episodes, replayed kinematically (contact or ballistic flight, "
+             "bmi/eval/replay.py). `scae_continued`: SCAE's policy after the fine-tuning "
+             "loop's PPO budget with the decoder fixed (the control); `bmi`: the fine-tuned "
+             "policy on its own fine-tuned references; `bmi_on_scae`: the same policy on "
+             "SCAE's original references. `paper_*`: Zhao et al. (CoRL 2024), Table 1 "
+             "(Isaac Gym, 4096 envs, 3000 iterations).")
     note3 = ("Per motion and source. `dataset`: recorded base positions; `dataset_replayed`: "
              "its 27-d states alone, replayed as the decoded references are (the yardstick's "
              "own error); `decoded_<policy>`: the references that policy tracked; then the "

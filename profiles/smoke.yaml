@@ -185,15 +185,23 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
 
 finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   seed: 0
-  iterations: 2                # K outer iterations
+  iterations: 2                 # K outer iterations (official: 50, the paper's BMI table)
   ppo_iterations: 1             # M1 PPO iterations per outer iteration, filling D
   decoder_epochs: 1             # M2 = decoder_epochs x decoder_minibatches decoder updates
   decoder_minibatches: 2
   decoder_learning_rate: 1.0e-5
+  decoder_weight_decay: 5.0e-4  # official: Adam weight_decay 5e-4 (boi_humanoid_config.py)
+  decoder_batch_norm: train     # official: decoder.train() during its update, eval() after
+  reset_learning_rate: true     # official: PPO restarts at its config's 1e-3
   beta: 200.0
   decoder_stop_loss: 5.0        # the decoder freezes for good once its robot-state loss (the
                                 # first term of eq. 5, de-normalised units) falls below this:
                                 # BMI's official runner, on the same scale; 0 = never
+  drift_interval: 10            # outer iterations between decoded kick/jump measurements
+  drift_episodes: 2             # references per motion in them (each env.episode_length_s)
+  runs:                         # finetune@<run>
+    bmi: {update_decoder: true}  # Algorithm 1
+    continued: {update_decoder: false}  # control: same PPO budget, references fixed
 
 evaluate:                       # every motion, deterministic policy (bmi/eval/metrics.py)
   seed: 0

@@ -35,7 +35,7 @@ def _artifacts(root: Path) -> Path:
                "mean_episode_length_first": 20.0, "mean_episode_length_last": 347.94,
                "mean_step_reward_first": 0.03, "mean_step_reward_last": 0.04478,
                "env_steps_per_s": 5222.5}
-    for folder in ("pretrain/fld", "pretrain/scae", "finetune"):
+    for folder in ("pretrain/fld", "pretrain/scae", "finetune/bmi", "finetune/continued"):
         plots = a / folder / "live/plots/metrics"
         # 12 iterations: reward = iteration number, NaN before the first finished episode
         _write(plots / "mean_reward.tsv", "step\tmean_reward\n" + "".join(
@@ -44,24 +44,35 @@ def _artifacts(root: Path) -> Path:
             f"{i}\t{10 * i}\n" for i in range(12)))
     for v in ("fld", "scae"):
         _write(a / f"pretrain/{v}/summary.json", json.dumps(summary))
-    _write(a / "finetune/summary.json", json.dumps(summary | {
+    groups = {"lin_vel": 1.0, "ang_vel": 2.0, "gravity": 0.1, "leg_joints": 5.0,
+              "arm_joints": 0.8}
+    _write(a / "finetune/bmi/summary.json", json.dumps(summary | {
         "iterations": 100, "decoder_motion_loss_first": 8.9, "decoder_motion_loss_last": 4.9,
         "decoder_latent_loss_first": 0.25, "decoder_latent_loss_last": 0.12,
         "decoder_stopped_at": 42, "decoder_changed": True, "encoder_changed": False,
-        "motion_distance": 1.5, "latent_distance": 0.02}))
+        "motion_distance": 1.5, "latent_distance": 0.02,
+        "decoder_motion_loss_last_frame_first": 9.25, "decoder_motion_loss_last_frame_last": 6.5,
+        "decoder_motion_by_group_first": groups,
+        "decoder_motion_by_group_last": {k: v / 2 for k, v in groups.items()},
+        "drift": [{"outer_iteration": 0, "drift/kick/kick_time_pct": 50.0,
+                   "drift/kick/kick_foot_peak": 0.3, "drift/jump/jump_time_pct": 1.0},
+                  {"outer_iteration": 50, "drift/kick/kick_time_pct": 45.25,
+                   "drift/kick/kick_foot_peak": 0.25, "drift/jump/jump_time_pct": 0.5}]}))
+    _write(a / "finetune/continued/summary.json", json.dumps(summary | {"iterations": 100}))
     mean = {"survival_rate": 0.538, "robust_survival_rate": 0.1, "mean_time_alive_s": 13.19,
             "tracking_failure_rate": 0.25, "ref_state_mse": 0.3331, "data_state_mse": 0.5,
             "data_joint_rmse": 0.45}
-    for p in ("fld", "scae", "bmi"):
+    for p in rt.POLICIES:
         _write(a / f"evaluate/{p}/metrics.json",
                json.dumps({"mean": mean, "tracking_height_threshold": 0.4364}))
     _write(a / "report/table1.csv",
-           "policy,kick_time_pct,kick_height_m,jump_time_pct,paper_kick_time_pct,"
-           "paper_kick_height_m,paper_jump_time_pct\nreference,35.08,0.3257,32.5,,,\n"
-           "bmi,0.51,,17.16,71.3,0.164,35.2\n")
+           "policy,kick_time_pct,kick_height_m,jump_time_pct,kick_time_episode_pct,"
+           "jump_time_episode_pct,kick_survival,jump_survival,paper_kick_time_pct,"
+           "paper_kick_height_m,paper_jump_time_pct\nreference,35.08,0.3257,32.5,35.08,32.5,,,"
+           ",,\nbmi,0.51,,17.16,0.25,12.5,0.375,0.625,71.3,0.164,35.2\n")
     _write(a / "report/motions.csv", "motion," + ",".join(
-        f"{p}_survival,{p}_tracking_failure" for p in ("fld", "scae", "bmi"))
-        + "\nkick,0.375,0.625,0.875,0.375,1,0\n")
+        f"{p}_survival,{p}_tracking_failure" for p in rt.POLICIES)
+        + "\nkick,0.375,0.625,0.875,0.375,1,0,0.5,0.5,0.25,0.75\n")
     _write(a / "report/fidelity.csv",
            "motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,kick_time_pct,"
            "jump_time_pct\nkick,dataset,0.3,1,0.393,35.1,3.75\n"
@@ -84,13 +95,20 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert "| `pretrain@fld` | 600 | 0.50 -> 15.22 | 20.0 -> 347.9 | 0.0300 -> 0.0448 | " \
            "5,222 |" in block
     assert "frozen after outer iteration 42" in block
+    assert "leg_joints 5.00 -> 2.50" in block and "give 9.25 -> 6.50" in block
+    assert "decoded kick time went 50.0 -> 45.2 %" in block
+    assert "| `finetune@continued` | 100 |" in block
     # 6 points of 12 iterations: ends 2, 4, ..., 12; windows of up to 20 iterations
     # (1: NaN skipped -> mean of 1 = 1.0; 4: mean(1..3) = 2.0; 12: mean(1..11) = 6.0)
-    assert "| finetune reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
+    assert "| finetune@bmi reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
     assert "| pretrain@fld episode length | 5.0 | 15.0 | 25.0 | 35.0 | 45.0 | 55.0 |" in block
     assert "| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.436 | 0.333 | 0.500 | 0.450 |" in block
-    assert "| bmi | 0.5 | - | 17.2 | 71.3 | 0.164 | 35.2 |" in block  # no kick: a dash
-    assert "| kick | 0.38 | 0.88 | 1.00 | 0.62 | 0.38 | 0.00 |" in block
+    assert ("| bmi | 0.5 | - | 17.2 | 0.2 | 12.5 | 0.38 | 0.62 | 71.3 | 0.164 | 35.2 |"
+            in block)  # no kick: a dash
+    assert "| reference | 35.1 | 0.326 | 32.5 | 35.1 | 32.5 | - | - | - | - | - |" in block
+    # survival of fld, scae, scae_continued, bmi, bmi_on_scae, then their tracking failures
+    assert ("| kick | 0.38 | 0.88 | 1.00 | 0.50 | 0.25 | 0.62 | 0.38 | 0.00 | 0.50 | 0.75 |"
+            in block)
     assert "| kick | decoded_scae | 1.00 | 0.392 | 51.9 | 0.0 |" in block
     assert "| run |" not in block  # fidelity: the kick and jump motions only
     # unseen: policies in their order within a motion; a missing value is a dash
@@ -124,8 +142,8 @@ def test_missing_block_or_artifact_is_one_clear_error(tmp_path: Path) -> None:
     readme.write_text("# no block\n")
     with pytest.raises(SystemExit, match="README.md: no"):
         rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
-    (artifacts / "finetune/summary.json").unlink()
+    (artifacts / "finetune/bmi/summary.json").unlink()
     readme.write_text(f"{rt.BEGIN}\n{rt.END}\n")
-    with pytest.raises(SystemExit, match="finetune/summary.json: cannot read"):
+    with pytest.raises(SystemExit, match="finetune/bmi/summary.json: cannot read"):
         rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
     assert readme.read_text() == f"{rt.BEGIN}\n{rt.END}\n"  # nothing lost

@@ -90,6 +90,10 @@ def episode_metrics(ep: Episode, heights: np.ndarray, cfg: EvaluateConfig, foot:
     limits = np.array([EFFORT_LIMIT[j] for j in JOINT_NAMES])
     out["torque_saturation_pct"] = M.saturation_pct(a.torque, limits, cfg.saturation)
     out |= M.motion_metrics(heights, foot, cfg.kick_height, cfg.jump_height)
+    episode_steps = round(cfg.episode_length_s / a.dt)
+    for key in ("kick_time", "jump_time"):  # over the whole episode: a fall ends them
+        out[f"{key}_episode_pct"] = M.whole_episode_pct(out[f"{key}_pct"], len(heights),
+                                                        episode_steps)
     out["leg_amplitude"] = M.leg_amplitude(a.state)
     out["tracking_failure"] = float(ep.tracking_failed.any())
     out["tracking_failure_pct"] = 100.0 * float(ep.tracking_failed.mean())
@@ -119,10 +123,11 @@ def motion_summary(episodes: list[dict[str, float]], robust: list[Episode]
 
 
 def table1_entries(per_motion: dict[str, dict[str, float]]) -> dict[str, float | None]:
-    """Table 1's figures: kick time and height of ``kick``, jump time of ``jump``."""
-    return {"kick_time_pct": per_motion.get("kick", {}).get("kick_time_pct"),
-            "kick_height": per_motion.get("kick", {}).get("kick_height"),
-            "jump_time_pct": per_motion.get("jump", {}).get("jump_time_pct")}
+    """``bmi.eval.metrics.TABLE1_ENTRIES`` of one policy's (or reference's) per-motion
+    figures; None where the motion or the figure is absent (a decoded reference has no
+    survival)."""
+    return {name: per_motion.get(motion, {}).get(key)
+            for name, (motion, key) in M.TABLE1_ENTRIES.items()}
 
 
 def finite_json(value: Any) -> Any:

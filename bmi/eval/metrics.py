@@ -67,6 +67,29 @@ def jump_time_pct(heights: np.ndarray, threshold: float) -> float:
     return 100.0 * float((heights > threshold).all(axis=1).mean())
 
 
+TABLE1_ENTRIES = {"kick_time_pct": ("kick", "kick_time_pct"),
+                  "kick_height": ("kick", "kick_height"),
+                  "jump_time_pct": ("jump", "jump_time_pct"),
+                  "kick_time_episode_pct": ("kick", "kick_time_episode_pct"),
+                  "jump_time_episode_pct": ("jump", "jump_time_episode_pct"),
+                  "kick_survival": ("kick", "survival_rate"),
+                  "jump_survival": ("jump", "survival_rate")}
+"""Table 1's figures: name -> (motion, per-motion key). The paper's three (kick time and
+height while alive, jump time), the same times over whole episodes (``whole_episode_pct``:
+a fall ends the kick), and the share of kick and jump episodes without a fall."""
+
+
+def whole_episode_pct(pct_alive: float, alive_steps: int, episode_steps: int) -> float:
+    """A share of the steps alive (%) as a share of the whole episode (%): the steps after
+    a fall count as not doing it (kicking 2 s of 5 s alive in a 20 s episode: 40 % -> 10 %).
+    An episode that fell at once did it 0 % of the time."""
+    if episode_steps <= 0:
+        raise ValueError(f"an episode has a positive length, got {episode_steps} steps")
+    if alive_steps == 0:
+        return 0.0
+    return pct_alive * min(alive_steps, episode_steps) / episode_steps
+
+
 def motion_metrics(heights: np.ndarray, foot: int, kick_height: float,
                    jump_height: float) -> dict[str, float]:
     """Kick and jump metrics of one sequence of sole heights ``(T, 2)`` (policy, dataset or

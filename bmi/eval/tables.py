@@ -1,7 +1,9 @@
 """The report's tables: the paper's Table 1 beside ours, reference fidelity, per-motion
 survival and tracking, and the unseen motions; from the evaluations' ``metrics.json``.
 
-``POLICIES`` are the evaluated policies; ``PAPER_TABLE1`` the paper's published values.
+``POLICIES`` are the evaluated policies, ``DECODERS`` the latent models whose references
+they track (``scae_continued`` and ``bmi_on_scae`` track SCAE's); ``PAPER_TABLE1`` the
+paper's published values.
 """
 
 from __future__ import annotations
@@ -16,8 +18,21 @@ from bmi import markdown
 from bmi.data.prepared import PreparedDataset
 from bmi.errors import BmiError
 from bmi.eval.fidelity import sequence_fidelity
+from bmi.eval.metrics import TABLE1_ENTRIES
 
-POLICIES = ("fld", "scae", "bmi")
+POLICIES = ("fld", "scae", "scae_continued", "bmi", "bmi_on_scae")
+"""``fld`` and ``scae``: pretrained; ``scae_continued``: SCAE's policy after the fine-tuning
+loop's PPO budget with the decoder fixed (the control); ``bmi``: the fine-tuned policy on
+its fine-tuned references; ``bmi_on_scae``: the same policy on SCAE's original references
+(the official evaluation's protocol)."""
+DECODERS = ("fld", "scae", "bmi")
+"""The evaluations whose decoded references are Table 1's ``decoded_<name>`` rows."""
+TABLE1_COLUMNS = {"kick_time_pct": "kick_time_pct", "kick_height": "kick_height_m",
+                  "jump_time_pct": "jump_time_pct",
+                  "kick_time_episode_pct": "kick_time_episode_pct",
+                  "jump_time_episode_pct": "jump_time_episode_pct",
+                  "kick_survival": "kick_survival", "jump_survival": "jump_survival"}
+"""``TABLE1_ENTRIES`` -> Table 1's column."""
 PAPER_TABLE1 = {  # Zhao et al., CoRL 2024, Table 1
     "fld": {"kick_time_pct": 64.4, "kick_height_m": 0.157, "jump_time_pct": 32.5},
     "scae": {"kick_time_pct": 61.2, "kick_height_m": 0.152, "jump_time_pct": 36.2},
@@ -35,17 +50,25 @@ def load_metrics(path: Path) -> dict:
         raise BmiError(f"{path}: not valid JSON ({exc})") from None
 
 
-def _row(name: str, motions: dict[str, dict[str, float]]) -> dict[str, object]:
-    return {"policy": name, "kick_time_pct": motions["kick"]["kick_time_pct"],
-            "kick_height_m": motions["kick"]["kick_height"],
-            "jump_time_pct": motions["jump"]["jump_time_pct"]}
+def _row(name: str, motions: dict[str, dict[str, float]], policy: bool) -> dict[str, object]:
+    """One Table 1 row. A reference (the dataset's or a decoded one) does not fall: its
+    whole-episode times are its times and it has no survival figure."""
+    row: dict[str, object] = {"policy": name}
+    for entry, column in TABLE1_COLUMNS.items():
+        motion, key = TABLE1_ENTRIES[entry]
+        if not policy and entry.endswith("_episode_pct"):
+            key = key.replace("_episode_pct", "_pct")
+        row[column] = (motions[motion].get(key) if policy or "survival" not in entry
+                       else None)
+    return row
 
 
 def table1(reference: dict[str, dict[str, float]], results: dict[str, dict]) -> pd.DataFrame:
-    """Rows reference, decoded_<policy> for each policy, then the policies."""
-    rows = [_row("reference", reference)]
-    rows += [_row(f"decoded_{name}", results[name]["decoded"]) for name in POLICIES]
-    rows += [_row(name, results[name]["motions"]) for name in POLICIES]
+    """Rows reference, decoded_<name> for each of ``DECODERS``, then ``POLICIES``."""
+    rows = [_row("reference", reference, policy=False)]
+    rows += [_row(f"decoded_{name}", results[name]["decoded"], policy=False)
+             for name in DECODERS]
+    rows += [_row(name, results[name]["motions"], policy=True) for name in POLICIES]
     table = pd.DataFrame(rows)
     for key in ("kick_time_pct", "kick_height_m", "jump_time_pct"):
         table[f"paper_{key}"] = [PAPER_TABLE1.get(p, {}).get(key) for p in table["policy"]]
@@ -74,11 +97,11 @@ def fidelity_table(reference: dict[str, dict[str, float]],
     """Per motion and source: leg amplitude (and its ratio to the dataset's), kicking-foot
     peak, kick time and jump time. Sources: ``dataset`` (recorded positions),
     ``dataset_replayed`` (its 27-d states replayed like a decoded reference), each
-    ``decoded_<policy>`` and each policy."""
+    ``decoded_<name>`` of ``DECODERS`` and each policy."""
     rows = []
     for motion in results[POLICIES[0]]["motions"]:
         sources = [("dataset", reference[motion]), ("dataset_replayed", replayed[motion])]
-        sources += [(f"decoded_{n}", results[n]["decoded"][motion]) for n in POLICIES]
+        sources += [(f"decoded_{n}", results[n]["decoded"][motion]) for n in DECODERS]
         sources += [(n, results[n]["motions"][motion]) for n in POLICIES]
         base = reference[motion]["leg_amplitude"]
         for source, m in sources:

@@ -51,6 +51,20 @@ def write_latent_files(folder: Path) -> dict[str, Path]:
     return {"model": folder / "model.pt", "buffer": folder / "buffer.pt"}
 
 
+def write_prepared_files(folder: Path) -> Path:
+    """A prepared training folder (``folder / "prepared"``) of the synthetic dataset's 13
+    motions, one 80-frame trajectory each, as the prepare stage writes it."""
+    from bmi.config import PrepareConfig
+    from bmi.data.prepare import prepare
+    from bmi.data.prepared import write_prepared
+    from bmi.data.synthetic import write_synthetic_dataset
+
+    write_synthetic_dataset(folder / "raw", trajectories=1, steps=80, seed=1)
+    cfg = from_dict(PrepareConfig, profile("smoke")["prepare"], "prepare")
+    write_prepared(folder / "prepared", prepare(cfg, folder / "raw").train)
+    return folder / "prepared"
+
+
 def env_params(**overrides: Any) -> dict[str, Any]:
     """The smoke profile's env section with top-level overrides."""
     data = copy.deepcopy(profile("smoke")["env"])

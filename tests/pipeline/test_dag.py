@@ -27,9 +27,15 @@ pytestmark = pytest.mark.slow
 
 ALL_STAGES = {"fetch", "fetch_mocap", "retarget", "prepare", "train_latent@fld",
               "train_latent@scae", "build_buffer@fld", "build_buffer@scae", "pretrain@fld",
-              "pretrain@scae", "finetune",
-              "evaluate@fld", "evaluate@scae", "evaluate@bmi", "report"}
-EVALUATION = {"evaluate@fld", "evaluate@scae", "evaluate@bmi", "report"}
+              "pretrain@scae", "finetune@bmi", "finetune@continued",
+              "evaluate@fld", "evaluate@scae", "evaluate@scae_continued", "evaluate@bmi",
+              "evaluate@bmi_on_scae", "report"}
+EVALUATION = {"evaluate@fld", "evaluate@scae", "evaluate@scae_continued", "evaluate@bmi",
+              "evaluate@bmi_on_scae", "report"}
+FINETUNE = {"finetune@bmi", "finetune@continued"}
+POLICIES = {"fld": "pretrain/fld", "scae": "pretrain/scae",
+            "scae_continued": "finetune/continued", "bmi": "finetune/bmi",
+            "bmi_on_scae": "finetune/bmi"}
 
 
 def _env() -> dict[str, str]:
@@ -89,14 +95,16 @@ def test_full_dag_then_noop(repo: Path) -> None:
             assert (repo / f"artifacts/build_buffer/{variant}" / name).is_file()
         for name in ("policy.pt", "summary.json", "config.yaml"):
             assert (repo / f"artifacts/pretrain/{variant}" / name).is_file()
-    for name in ("policy.pt", "model.pt", "summary.json", "live/plots/metrics/decoder/motion.tsv"):
-        assert (repo / "artifacts/finetune" / name).is_file()
-    for policy in ("fld", "scae", "bmi"):
+    for run in ("bmi", "continued"):
+        for name in ("policy.pt", "model.pt", "summary.json",
+                     "live/plots/metrics/decoder/motion.tsv",
+                     "live/plots/metrics/drift/kick/kick_time_pct.tsv"):
+            assert (repo / "artifacts/finetune" / run / name).is_file()
+    for policy, stage in POLICIES.items():
         folder = repo / "artifacts/evaluate" / policy
         metrics = json.loads((folder / "metrics.json").read_text())
         assert len(metrics["motions"]) == 13 and "table1" in metrics
         assert metrics["unseen"] == {}  # the smoke profile retargets no clip
-        stage = "finetune" if policy == "bmi" else f"pretrain/{policy}"
         trained = torch.load(repo / f"artifacts/{stage}/policy.pt", weights_only=True)
         # evaluation holds the trained curriculum threshold fixed
         assert metrics["tracking_height_threshold"] == \
@@ -118,11 +126,13 @@ def test_full_dag_then_noop(repo: Path) -> None:
         assert (folder / "csv/unseen.csv").read_text().strip() == "motion"  # no row
     table = (repo / "artifacts/report/table1.csv").read_text().splitlines()
     assert table[0].startswith("policy,") and [r.split(",")[0] for r in table[1:]] == [
-        "reference", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae", "bmi"]
+        "reference", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae",
+        "scae_continued", "bmi", "bmi_on_scae"]
+    assert "kick_time_episode_pct" in table[0] and "kick_survival" in table[0]
     fidelity = (repo / "artifacts/report/fidelity.csv").read_text().splitlines()
     assert fidelity[0] == ("motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,"
                            "kick_time_pct,jump_time_pct")
-    assert len(fidelity) == 1 + 13 * 8  # dataset, replayed, 3 decoded, 3 policies per motion
+    assert len(fidelity) == 1 + 13 * 10  # dataset, replayed, 3 decoded, 5 policies per motion
     unseen = (repo / "artifacts/report/unseen.csv").read_text().splitlines()
     assert unseen[0].startswith("policy,motion,survival_rate,") and len(unseen) == 1
     for variant in ("fld", "scae"):
@@ -139,13 +149,13 @@ def test_scae_beta_reruns_only_the_scae_branch(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "train_latent", "variants.scae.beta", 0.5)
     assert _repro(repo) == {"train_latent@scae", "build_buffer@scae", "pretrain@scae",
-                            "finetune", "evaluate@scae", "evaluate@bmi", "report"}
+                            *FINETUNE, *EVALUATION} - {"evaluate@fld"}
 
 
 def test_pretrain_key_reruns_both_policies_and_finetune(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "pretrain", "ppo.entropy_coef", 0.005)
-    assert _repro(repo) == {"pretrain@fld", "pretrain@scae", "finetune"} | EVALUATION
+    assert _repro(repo) == {"pretrain@fld", "pretrain@scae"} | FINETUNE | EVALUATION
 
 
 def test_evaluate_key_reruns_the_evaluations_and_report(repo: Path) -> None:
@@ -157,8 +167,8 @@ def test_evaluate_key_reruns_the_evaluations_and_report(repo: Path) -> None:
 def test_finetune_key_reruns_finetune_its_evaluation_and_report(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "finetune", "beta", 100.0)
-    assert _repro(repo) == {"finetune", "evaluate@bmi", "report"}
-    summary = yaml.safe_load((repo / "artifacts/finetune/summary.json").read_text())
+    assert _repro(repo) == FINETUNE | EVALUATION - {"evaluate@fld", "evaluate@scae"}
+    summary = yaml.safe_load((repo / "artifacts/finetune/bmi/summary.json").read_text())
     assert summary["decoder_changed"] is True and summary["encoder_changed"] is False
 
 

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from bmi.config import EvaluateConfig, from_dict
-from bmi.eval.evaluation import episode_metrics, finite_mean, table1_entries
+from bmi.eval.evaluation import episode_metrics, finite_mean, motion_summary, table1_entries
 from bmi.eval.mcap_log import EpisodeArrays
+from bmi.eval.metrics import whole_episode_pct
 from bmi.eval.rollout import Episode
 from bmi.eval.tables import fidelity_table, table1
 from tests.conftest import profile
@@ -70,10 +71,40 @@ def test_means_skip_undefined_values_and_table1_reads_kick_and_jump() -> None:
     assert math.isnan(finite_mean([{"x": math.nan}], "x"))
     per_motion = {"kick": {"kick_time_pct": 30.0, "kick_height": 0.2, "jump_time_pct": 1.0},
                   "jump": {"kick_time_pct": 5.0, "kick_height": 0.1, "jump_time_pct": 20.0}}
-    assert table1_entries(per_motion) == {"kick_time_pct": 30.0, "kick_height": 0.2,
-                                   "jump_time_pct": 20.0}
-    assert table1_entries({"run": per_motion["kick"]}) == {
-        "kick_time_pct": None, "kick_height": None, "jump_time_pct": None}
+    per_motion["kick"] |= {"kick_time_episode_pct": 7.5, "survival_rate": 0.25}
+    per_motion["jump"] |= {"jump_time_episode_pct": 20.0, "survival_rate": 1.0}
+    assert table1_entries(per_motion) == {
+        "kick_time_pct": 30.0, "kick_height": 0.2, "jump_time_pct": 20.0,
+        "kick_time_episode_pct": 7.5, "jump_time_episode_pct": 20.0, "kick_survival": 0.25,
+        "jump_survival": 1.0}
+    assert set(table1_entries({"run": per_motion["kick"]}).values()) == {None}
+
+
+def test_whole_episode_kick_time_and_kick_survival_by_hand() -> None:
+    """Kicks 2 s of its first 5 s and falls at 5 s of a 20 s episode: 40 % while alive,
+    10 % of the whole episode; a second episode kicks 1 s of 20 s and survives: 5 %."""
+    dt, cfg = 0.02, _cfg()
+    cfg = type(cfg)(**{**cfg.__dict__, "episode_length_s": 20.0})
+    rows = []
+    for alive_s, kick_s, fell in ((5.0, 2.0, True), (20.0, 1.0, False)):
+        steps, kick = round(alive_s / dt), round(kick_s / dt)
+        ep = _episode(steps, fell=fell, tracking=[False] * steps)
+        heights = np.zeros((steps, 2))
+        heights[:kick, 1] = 0.3  # the right foot above 0.1 m
+        rows.append(episode_metrics(ep, heights, cfg, foot=1, data_target=np.zeros((0, 27))))
+    assert rows[0]["kick_time_pct"] == pytest.approx(40.0)
+    assert rows[0]["kick_time_episode_pct"] == pytest.approx(10.0)
+    assert rows[1]["kick_time_pct"] == pytest.approx(5.0)
+    assert rows[1]["kick_time_episode_pct"] == pytest.approx(5.0)
+    summary = motion_summary(rows, [_episode(3, fell=False, tracking=[False] * 3)])
+    assert summary["kick_time_pct"] == pytest.approx(22.5)  # the paper's, while alive
+    assert summary["kick_time_episode_pct"] == pytest.approx(7.5)
+    assert summary["survival_rate"] == 0.5
+    entries = table1_entries({"kick": summary, "jump": summary})
+    assert entries["kick_survival"] == 0.5 and entries["kick_time_episode_pct"] == 7.5
+    assert whole_episode_pct(float("nan"), 0, 1000) == 0.0  # fell at once: never kicked
+    with pytest.raises(ValueError, match="positive length"):
+        whole_episode_pct(10.0, 5, 0)
 
 
 def _result(kick: float, jump: float) -> dict:
@@ -86,12 +117,23 @@ def _result(kick: float, jump: float) -> dict:
 
 
 def test_table1_rows_come_from_each_source() -> None:
-    results = {"fld": _result(10.0, 5.0), "scae": _result(20.0, 6.0), "bmi": _result(30.0, 7.0)}
-    reference = {"kick": {"kick_time_pct": 35.0, "kick_height": 0.33, "jump_time_pct": 0.0},
+    results = {"fld": _result(10.0, 5.0), "scae": _result(20.0, 6.0), "bmi": _result(30.0, 7.0),
+               "scae_continued": _result(25.0, 6.5), "bmi_on_scae": _result(35.0, 8.0)}
+    results["bmi"]["motions"]["kick"] |= {"kick_time_episode_pct": 12.0, "survival_rate": 0.4}
+    reference = {"kick": {"kick_time_pct": 35.0, "kick_height": 0.33, "jump_time_pct": 0.0,
+                          "survival_rate": 1.0},
                  "jump": {"kick_time_pct": 0.0, "kick_height": 0.0, "jump_time_pct": 32.0}}
     t = table1(reference, results).set_index("policy")
     assert list(t.index) == ["reference", "decoded_fld", "decoded_scae", "decoded_bmi",
-                             "fld", "scae", "bmi"]
+                             "fld", "scae", "scae_continued", "bmi", "bmi_on_scae"]
+    assert t.loc["bmi", "kick_time_episode_pct"] == 12.0 and t.loc["bmi", "kick_survival"] == 0.4
+    assert t.loc["scae_continued", "kick_time_pct"] == 25.0
+    assert t.loc["bmi_on_scae", "jump_time_pct"] == 8.0
+    # a reference never falls: whole-episode time = its time, no survival figure
+    assert t.loc["reference", "kick_time_episode_pct"] == 35.0
+    assert t.loc["decoded_scae", "kick_time_episode_pct"] == 21.0
+    assert t.loc["reference", "kick_survival"] is None or math.isnan(
+        t.loc["reference", "kick_survival"])
     assert t.loc["reference", "kick_time_pct"] == 35.0
     assert t.loc["reference", "jump_time_pct"] == 32.0  # from the jump motion
     assert t.loc["bmi", "kick_time_pct"] == 30.0 and t.loc["bmi", "jump_time_pct"] == 7.0

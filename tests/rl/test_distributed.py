@@ -40,7 +40,12 @@ from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
 from pipeline import finetune, pretrain
 from tests.conftest import profile
-from tests.env.conftest import tiny_buffer, tiny_checkpoint, write_latent_files
+from tests.env.conftest import (
+    tiny_buffer,
+    tiny_checkpoint,
+    write_latent_files,
+    write_prepared_files,
+)
 
 
 def test_one_process_is_plain_training() -> None:
@@ -184,7 +189,9 @@ def test_finetune_stage_on_two_processes(tmp_path: Path,
     capfd.readouterr()
     with pytest.raises(SystemExit) as exit_code:
         finetune.main(["--params", str(tmp_path / "two.yaml"), *common,
-                       "--policy", str(tmp_path / "pre/policy.pt"), "--out", str(tmp_path / "ft")])
+                       "--policy", str(tmp_path / "pre/policy.pt"),
+                       "--prepared", str(write_prepared_files(tmp_path)),
+                       "--out", str(tmp_path / "ft")])
     text = capfd.readouterr().out
     assert exit_code.value.code == 0, text
     assert text.count("[bmi] done in") == 1
