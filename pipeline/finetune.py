@@ -33,6 +33,7 @@ from bmi.config import (
     result_dict,
     to_dict,
 )
+from bmi.data.convert import LATENT_NAMES
 from bmi.data.prepared import PreparedDataset
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
@@ -150,6 +151,10 @@ def main(argv: list[str] | None = None) -> None:
         "decoder_motion_loss_last_frame_last": last["decoder/check/motion_last_frame"],
         "decoder_motion_by_group_first": {g: first[f"decoder/by_group/{g}"] for g in STATE_GROUPS},
         "decoder_motion_by_group_last": {g: last[f"decoder/by_group/{g}"] for g in STATE_GROUPS},
+        "decoder_motion_by_dimension_first": dict(zip(LATENT_NAMES, result.per_dimension_first,
+                                                      strict=True)),
+        "decoder_motion_by_dimension_last": dict(zip(LATENT_NAMES, result.per_dimension_last,
+                                                     strict=True)),
         "decoder_stopped_at": result.stopped_at,
         "drift": result.drift,
     }

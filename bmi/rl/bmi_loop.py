@@ -30,7 +30,12 @@ from rsl_rl.algorithms import PPO
 from bmi.config import FinetuneConfig
 from bmi.env.tracking_env import TrackingEnv
 from bmi.latent.checkpoint import LatentCheckpoint
-from bmi.rl.bmi_decoder import PairBuffer, decoder_losses, update_decoder
+from bmi.rl.bmi_decoder import (
+    PairBuffer,
+    decoder_losses,
+    motion_loss_per_dimension,
+    update_decoder,
+)
 from bmi.rl.distributed import Distributed
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
@@ -50,17 +55,29 @@ class BmiRun:
     ``history``: one metrics row per PPO iteration (``K * M1``); ``decoder``: one row of
     decoder figures per outer iteration (``K``); ``drift``: the drift hook's rows, each
     with ``outer_iteration`` (the decoder updates applied before it: 0 = the original);
-    ``stopped_at``: the outer iteration (1-based) whose update met the stop rule, or None.
+    ``stopped_at``: the outer iteration (1-based) whose update met the stop rule, or None;
+    ``per_dimension_first`` / ``_last``: the motion term per state dimension ``(27,)`` on
+    the first D with the original decoder, and on the last D with the final decoder.
     """
 
     history: list[dict[str, float]] = field(default_factory=list)
     decoder: list[dict[str, float]] = field(default_factory=list)
     drift: list[dict[str, float]] = field(default_factory=list)
     stopped_at: int | None = None
+    per_dimension_first: list[float] = field(default_factory=list)
+    per_dimension_last: list[float] = field(default_factory=list)
 
 
 def _logged(drift_row: dict[str, float]) -> dict[str, float]:
     return {k: v for k, v in drift_row.items() if k != "outer_iteration"}
+
+
+def _per_dimension(latent: LatentCheckpoint, pairs: PairBuffer, ddp: Distributed | None
+                   ) -> list[float]:
+    per_dim = motion_loss_per_dimension(latent, pairs).double()
+    if ddp is not None:
+        ddp.all_reduce_mean([per_dim])
+    return per_dim.tolist()
 
 
 def reset_learning_rate(alg: PPO, learning_rate: float) -> None:
@@ -108,6 +125,8 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
                  "decoder/check/motion_last_frame":
                  decoder_losses(latent, pairs, cfg.beta, ddp, frame=last_frame)
                  ["decoder/motion"]}
+        if k == 0:
+            run.per_dimension_first = _per_dimension(latent, pairs, ddp)
         # ------------------------------------------------ decoder update (M2)
         learning = optimizer is not None and run.stopped_at is None
         if learning:
@@ -119,6 +138,8 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
                 run.stopped_at = k + 1
         else:  # frozen or never learning: D's loss is still measured, nothing learns
             losses = decoder_losses(latent, pairs, cfg.beta, ddp)
+        if k + 1 == cfg.iterations:
+            run.per_dimension_last = _per_dimension(latent, pairs, ddp)
         decoder = losses | check | {"decoder/pairs": float(len(pairs)),
                                     "decoder/frozen": float(not learning)}
         run.decoder.append(decoder)

@@ -141,6 +141,59 @@ def test_two_gloo_processes_hold_the_same_actor_and_decoder(tmp_path: Path) -> N
     assert r0["losses"] == r1["losses"]
 
 
+def _pairs_of(rank: int, n: int = 24) -> PairBuffer:
+    """``n`` (latent sample, state) pairs of the tiny model, different on each rank."""
+    ckpt = tiny_checkpoint()
+    g = torch.Generator().manual_seed(100 + rank)
+    c = ckpt.model.latent_channels
+    params = [torch.rand(n, c, generator=g) - 0.5, 1 + torch.rand(n, c, generator=g),
+              torch.rand(n, c, generator=g), 0.1 * torch.randn(n, c, generator=g)]
+    with torch.no_grad():
+        state = ckpt.denormalize(ckpt.model.decode_target(*params))
+    state = state + 0.2 * torch.randn(state.shape, generator=g)
+    return PairBuffer(*([x] for x in params), [state])
+
+
+def _decoder_worker(rank: int, port: int, out: str) -> None:
+    """One of two processes: BMI's decoder update on its own pairs, gradients averaged."""
+    os.environ.update({"MASTER_ADDR": "127.0.0.1", "MASTER_PORT": str(port),
+                       "WORLD_SIZE": "2", "RANK": str(rank), "LOCAL_RANK": str(rank),
+                       "LOCAL_WORLD_SIZE": "2"})
+    ddp = init_distributed("cpu")
+    ckpt = tiny_checkpoint()
+    freeze_all_but_decoder(ckpt.model)
+    opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-2)
+    losses = update_decoder(ckpt, opt, _pairs_of(rank), 1, 1, 1.0,
+                            torch.Generator().manual_seed(rank), ddp)
+    torch.save({"losses": losses,
+                "decoder": [p.detach().clone() for p in decoder_parameters(ckpt.model)]},
+               Path(out) / f"decoder{rank}.pt")
+    ddp.close()
+
+
+@pytest.mark.slow
+def test_two_processes_take_the_step_of_one_process_on_the_union_of_their_pairs(
+        tmp_path: Path) -> None:
+    """The stop rule reads the all-reduced loss: it is the loss of one process holding
+    both processes' pairs, and the decoder step is that process's step (one minibatch of
+    equal size per process, batch norms frozen: the mean of the two means is the mean)."""
+    mp.start_processes(_decoder_worker, args=(_free_port(), str(tmp_path)), nprocs=2,
+                       start_method="spawn")
+    r0, r1 = (torch.load(tmp_path / f"decoder{r}.pt", weights_only=True) for r in (0, 1))
+    ckpt = tiny_checkpoint()
+    freeze_all_but_decoder(ckpt.model)
+    a, b = _pairs_of(0), _pairs_of(1)
+    union = PairBuffer(*([torch.cat(getattr(a, n) + getattr(b, n))] for n in
+                         ("phase", "frequency", "amplitude", "offset", "state")))
+    opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-2)
+    losses = update_decoder(ckpt, opt, union, 1, 1, 1.0, torch.Generator().manual_seed(0))
+    assert r0["losses"] == r1["losses"]
+    for key, value in losses.items():
+        assert r0["losses"][key] == pytest.approx(value, rel=1e-5), key
+    for mine, theirs in zip(decoder_parameters(ckpt.model), r0["decoder"], strict=True):
+        assert torch.allclose(mine, theirs, atol=1e-6)
+
+
 @pytest.mark.slow
 def test_pretrain_stage_on_two_processes_writes_once_and_resumes(
         tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:

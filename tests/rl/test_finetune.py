@@ -91,6 +91,11 @@ def test_encoder_bit_identical_decoder_changed(stage_outputs: dict[str, Path]) -
     assert set(summary["decoder_motion_by_group_last"]) == set(STATE_GROUPS)
     assert sum(summary["decoder_motion_by_group_first"].values()) == pytest.approx(
         summary["decoder_motion_loss_first"], rel=1e-6)
+    by_dim = summary["decoder_motion_by_dimension_first"]
+    assert len(by_dim) == 27 and "left_knee" in " ".join(by_dim)
+    # the first D, original decoder, measured before the first update (the loss is a mean
+    # over its updates' minibatches, so the two agree only roughly)
+    assert sum(by_dim.values()) > 0 and len(summary["decoder_motion_by_dimension_last"]) == 27
 
 
 def test_the_control_run_never_touches_the_decoder(stage_outputs: dict[str, Path]) -> None:
