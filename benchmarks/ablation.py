@@ -81,6 +81,16 @@ def apply_overrides(params: dict[str, Any], overrides: dict[str, Any]) -> dict[s
     return out
 
 
+def lever_names(parser: argparse.ArgumentParser, text: str, levers: dict[str, Any]
+                ) -> list[str]:
+    """The comma-separated lever names of ``--levers``; an unknown one ends the parser."""
+    names = [n for n in text.split(",") if n]
+    unknown = [n for n in names if n not in levers]
+    if unknown:
+        parser.error(f"unknown lever {unknown[0]!r}; choose from {', '.join(levers)}")
+    return names
+
+
 def summarize(name: str, metrics: dict[str, Any], summary: dict[str, Any],
               seconds: float) -> dict[str, Any]:
     """The figures of one lever's run."""
@@ -153,10 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--levers", default=",".join(LEVERS),
                    help=f"comma-separated subset of {', '.join(LEVERS)}")
     args = p.parse_args(argv)
-    names = [n for n in args.levers.split(",") if n]
-    unknown = [n for n in names if n not in LEVERS]
-    if unknown:
-        p.error(f"unknown lever {unknown[0]!r}; choose from {', '.join(LEVERS)}")
+    names = lever_names(p, args.levers, LEVERS)
     params = yaml.safe_load(args.params.read_text())
     rows = []
     for name in names:

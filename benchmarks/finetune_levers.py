@@ -35,7 +35,7 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks.ablation import apply_overrides
+from benchmarks.ablation import apply_overrides, lever_names
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
 from bmi.data.prepared import PreparedDataset
 from bmi.eval.evaluation import evaluate_motions, table1_entries
@@ -189,10 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--levers", default=",".join(LEVERS),
                    help=f"comma-separated subset of {', '.join(LEVERS)}")
     args = p.parse_args(argv)
-    names = [n for n in args.levers.split(",") if n]
-    unknown = [n for n in names if n not in LEVERS]
-    if unknown:
-        p.error(f"unknown lever {unknown[0]!r}; choose from {', '.join(LEVERS)}")
+    names = lever_names(p, args.levers, LEVERS)
     seeds = [int(s) for s in args.seeds.split(",") if s]
     params = yaml.safe_load(args.params.read_text())
     data = PreparedDataset.load(args.prepared)

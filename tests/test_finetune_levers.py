@@ -81,3 +81,13 @@ def test_smoke_run_writes_every_figure(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "levers/summary.json").read_text())
     assert summary[0]["seeds"] == 2 and "scae/kick_survival" in summary[0]
     assert "| official | 2 |" in proc.stdout
+
+
+def test_an_unknown_lever_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                      ) -> None:
+    with pytest.raises(SystemExit) as exit_code:
+        fl.main(["--policy", "p.pt", "--model", "m.pt", "--buffer", "b.pt",
+                 "--out", str(tmp_path / "out"), "--levers", "official,nope"])
+    assert exit_code.value.code == 2
+    assert "unknown lever 'nope'; choose from before, iterations" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
