@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 import os
 import socket
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -38,8 +40,7 @@ from bmi.rl.distributed import (
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
-from pipeline import finetune, pretrain
-from tests.conftest import profile
+from tests.conftest import ROOT, profile
 from tests.env.conftest import (
     tiny_buffer,
     tiny_checkpoint,
@@ -194,59 +195,57 @@ def test_two_processes_take_the_step_of_one_process_on_the_union_of_their_pairs(
         assert torch.allclose(mine, theirs, atol=1e-6)
 
 
+def _stage(script: str, *args: str) -> str:
+    """A stage script as DVC runs it (it starts torchrun itself); its output."""
+    proc = subprocess.run([sys.executable, str(ROOT / "pipeline" / script), *args],
+                          capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
+    return proc.stdout
+
+
 @pytest.mark.slow
-def test_pretrain_stage_on_two_processes_writes_once_and_resumes(
-        tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+def test_pretrain_stage_on_two_processes_writes_once_and_resumes(tmp_path: Path) -> None:
     """One stage command (DVC's) starts torchrun itself; rank 0 writes; resume works."""
     files = write_latent_files(tmp_path)
     data = profile("smoke")
 
-    def run(iterations: int) -> None:
+    def run(iterations: int) -> str:
         data["pretrain"] |= {"nproc_per_node": 2, "iterations": iterations,
                              "checkpoint_interval": 1}
         params = tmp_path / "params.yaml"
         params.write_text(yaml.safe_dump(data))
-        with pytest.raises(SystemExit) as exit_code:
-            pretrain.main(["--params", str(params), "--variant", "scae",
-                           "--model", str(files["model"]), "--buffer", str(files["buffer"]),
-                           "--out", str(tmp_path / "out"),
-                           "--checkpoints", str(tmp_path / "ckpt")])
-        assert exit_code.value.code == 0, capfd.readouterr()
+        return _stage("pretrain.py", "--params", str(params), "--variant", "scae",
+                      "--model", str(files["model"]), "--buffer", str(files["buffer"]),
+                      "--out", str(tmp_path / "out"), "--checkpoints", str(tmp_path / "ckpt"))
 
-    run(2)
-    text = capfd.readouterr().out
+    text = run(2)
     assert "starting 2 processes" in text
     assert text.count("[scae] done in") == 1  # rank 0 alone reports and writes
     summary = json.loads((tmp_path / "out/summary.json").read_text())
     assert summary["iterations"] == 2
-    run(3)
-    assert "resuming from" in capfd.readouterr().out
+    assert "resuming from" in run(3)
     policy = ckpt_io.load_policy(tmp_path / "out/policy.pt")
     assert policy["iteration"] == 3 and len(policy["history"]) == 3
     assert json.loads((tmp_path / "out/summary.json").read_text())["resumed_from"] == 2
 
 
 @pytest.mark.slow
-def test_finetune_stage_on_two_processes(tmp_path: Path,
-                                         capfd: pytest.CaptureFixture[str]) -> None:
+def test_finetune_stage_on_two_processes(tmp_path: Path) -> None:
     """BMI on two processes: one decoder (averaged updates) written once by rank 0."""
     files = write_latent_files(tmp_path)
     data = profile("smoke")
     data["finetune"]["decoder_learning_rate"] = 1e-3  # a visible change in two iterations
     (tmp_path / "one.yaml").write_text(yaml.safe_dump(data))
     common = ["--model", str(files["model"]), "--buffer", str(files["buffer"])]
-    pretrain.main(["--params", str(tmp_path / "one.yaml"), *common, "--variant", "scae",
-                   "--out", str(tmp_path / "pre"), "--checkpoints", str(tmp_path / "ckpt")])
+    _stage("pretrain.py", "--params", str(tmp_path / "one.yaml"), *common, "--variant", "scae",
+           "--out", str(tmp_path / "pre"), "--checkpoints", str(tmp_path / "ckpt"))
     data["pretrain"]["nproc_per_node"] = 2
     (tmp_path / "two.yaml").write_text(yaml.safe_dump(data))
-    capfd.readouterr()
-    with pytest.raises(SystemExit) as exit_code:
-        finetune.main(["--params", str(tmp_path / "two.yaml"), *common,
-                       "--policy", str(tmp_path / "pre/policy.pt"),
-                       "--prepared", str(write_prepared_files(tmp_path)),
-                       "--out", str(tmp_path / "ft")])
-    text = capfd.readouterr().out
-    assert exit_code.value.code == 0, text
+    text = _stage("finetune.py", "--params", str(tmp_path / "two.yaml"), *common,
+                  "--policy", str(tmp_path / "pre/policy.pt"),
+                  "--prepared", str(write_prepared_files(tmp_path)),
+                  "--out", str(tmp_path / "ft"))
     assert text.count("[bmi] done in") == 1
     summary = json.loads((tmp_path / "ft/summary.json").read_text())
     assert summary["decoder_changed"] and not summary["encoder_changed"]
