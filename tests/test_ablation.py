@@ -48,3 +48,12 @@ def test_summary_averages_the_nine_normal_motions() -> None:
     table = ab.markdown([row])
     assert table.splitlines()[2] == ("| x | 12.500 | - | 0.100 | 1.000 | 1.000 | 0.100 | "
                                      "0.200 | 0.040 | 100.000 |")
+
+
+def test_an_unknown_lever_is_one_line(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_code:
+        ab.main(["--model", "m.pt", "--buffer", "b.pt", "--out", str(tmp_path / "out"),
+                 "--levers", "noise,nope"])
+    assert exit_code.value.code == 2
+    assert "unknown lever 'nope'; choose from previous, noise" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

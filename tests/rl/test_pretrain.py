@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import runpy
 import signal
 import subprocess
 import sys
@@ -22,7 +23,6 @@ from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
 from bmi.rl.summary import summarize
-from pipeline.pretrain import main
 from tests.conftest import ROOT, profile
 from tests.env.conftest import write_latent_files
 
@@ -30,6 +30,14 @@ from tests.env.conftest import write_latent_files
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return write_latent_files(tmp_path_factory.mktemp("latent"))
+
+
+def main(argv: list[str]) -> None:
+    """``pipeline/pretrain.py`` run as DVC runs it, in this process (so that a test can
+    patch bmi's classes)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(sys, "argv", [str(ROOT / "pipeline/pretrain.py"), *argv])
+        runpy.run_path(str(ROOT / "pipeline/pretrain.py"), run_name="__main__")
 
 
 def _params(tmp: Path, **pretrain: object) -> Path:
