@@ -22,11 +22,13 @@ the decoding cost depends on the architecture, not on the weights.
     python benchmarks/env.py --num-envs 256 --json
     python benchmarks/env.py --num-envs 256 --json --check   # exit 1 unless ratio >= 0.3
     python benchmarks/env.py --num-envs 256 --json --pretrain-iterations 20
+    python benchmarks/env.py --smoke --json   # 4 robots, 1 round of 2 steps, 1 PPO iteration
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import statistics
@@ -146,7 +148,8 @@ def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
     torch.manual_seed(0)
     env = TrackingEnv(cfg, ckpt.to(device), buffer, seed=0, device=device)
     env.record_physics = False
-    alg = make_ppo(env, pre, device)
+    with contextlib.redirect_stdout(sys.stderr):  # rsl-rl prints the models: keep --json's
+        alg = make_ppo(env, pre, device)         # stdout one JSON object
     alg.train_mode()
     obs, tracker = env.get_observations(), EpisodeTracker(env.num_envs)
     rates, seconds = [], []
@@ -159,7 +162,7 @@ def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
     return {"steps_per_s": statistics.median(rates), "iteration_s": statistics.median(seconds)}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--num-envs", type=int, default=256)
     parser.add_argument("--params", type=Path, default=Path("params.yaml"))
@@ -172,7 +175,11 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print only the JSON object")
     parser.add_argument("--check", action="store_true",
                         help=f"exit 1 unless ratio >= {TARGET_RATIO}")
-    args = parser.parse_args()
+    parser.add_argument("--smoke", action="store_true",
+                        help="tiny sizes (4 robots, one round of 2 steps, one PPO iteration)")
+    args = parser.parse_args(argv)
+    if args.smoke:
+        args.num_envs, args.rounds, args.steps, args.pretrain_iterations = 4, 1, 2, 1
     tune_allocator()
     cfg = load_section(EnvConfig, args.params, "env")
     cfg = dataclasses.replace(cfg, num_envs=args.num_envs)

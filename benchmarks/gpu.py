@@ -18,8 +18,9 @@ Rounds alternate and each figure is a median, as in ``env.py``. The decoder has 
 params' architecture and random weights (the cost does not depend on the weights).
 
     python benchmarks/gpu.py --params profiles/paper.yaml --num-envs 4096 --json
-    python benchmarks/gpu.py --device cpu --num-envs 8 --rounds 1 --steps 2 --iterations 1
-        # Warp's CPU device: a smoke run (minutes of kernel compilation, then slow)
+    python benchmarks/gpu.py --smoke --json
+        # Warp's CPU device, 4 robots, one round of 2 steps, one PPO iteration: a smoke
+        # run (kernel compilation first, cached on disk for the next run)
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from bmi.perf import tune_allocator
 GOAL_RATIO = 0.5
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--num-envs", type=int, default=4096)
     parser.add_argument("--params", type=Path, default=Path("profiles/paper.yaml"))
@@ -50,7 +51,16 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
     parser.add_argument("--iterations", type=int, default=5, help="timed PPO iterations")
     parser.add_argument("--json", action="store_true", help="print only the JSON object")
-    args = parser.parse_args()
+    parser.add_argument("--smoke", action="store_true",
+                        help="Warp's CPU device, 4 robots, one round of 2 steps, one PPO "
+                             "iteration")
+    args = parser.parse_args(argv)
+    if args.smoke:
+        args.device, args.num_envs, args.rounds, args.steps, args.iterations = \
+            "cpu", 4, 1, 2, 1
+    if args.json:  # Warp logs its banner and module loads to stdout otherwise
+        import warp
+        warp.config.log_level = warp.LOG_WARNING  # warp-lang >= 1.12 (config.quiet before)
     tune_allocator()
     cfg = load_section(EnvConfig, args.params, "env")
     warp = dataclasses.replace(cfg.warp, device=args.device)

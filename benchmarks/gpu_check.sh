@@ -18,6 +18,8 @@
 # wheels into /tmp/site. Where the packages are installed already, .whl/ can be absent.
 #
 #   OUT=/tmp/out bash benchmarks/gpu_check.sh
+#   SMOKE=1 OUT=/tmp/out bash benchmarks/gpu_check.sh   # no GPU: Warp's CPU device, 4
+#       robots, one PPO iteration, no parity run (CI runs it on the CPU device): does it run
 set -uo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-benchmarks/results/gpu_check}
@@ -48,20 +50,29 @@ EOF
 } > "$OUT/versions.txt" 2>&1
 cat "$OUT/versions.txt"
 
-# parity on cuda (the CPU-device tests, same tolerances); about a minute of compilation
-BMI_WARP_TEST_DEVICE=cuda timeout 150 "$PY" -m pytest -q -p no:cacheprovider \
-  tests/sim/test_mujoco_warp.py > "$OUT/parity.log" 2>&1
-echo "parity: exit $? ($(tail -1 "$OUT/parity.log"))"
+if [ "${SMOKE:-0}" = 1 ]; then
+  echo "smoke run (tests/sim/test_mujoco_warp.py passed on the CPU device)" > "$OUT/parity.log"
+  parity=0
+  sizes=(4) size_args=(--smoke) pretrain_args=(--smoke)
+else
+  # parity on cuda (the CPU-device tests, same tolerances); about a minute of compilation
+  BMI_WARP_TEST_DEVICE=cuda timeout 150 "$PY" -m pytest -q -p no:cacheprovider \
+    tests/sim/test_mujoco_warp.py > "$OUT/parity.log" 2>&1
+  parity=$?
+  sizes=(1024 4096 8192) size_args=(--rounds 5 --steps 50 --iterations 3)
+  # 20 PPO iterations of the paper profile's pretraining (its env, PPO and decoder sizes)
+  pretrain_args=(--num-envs 4096 --rounds 1 --steps 10 --iterations 20)
+fi
+echo "parity: exit $parity ($(tail -1 "$OUT/parity.log"))"
 
-for n in 1024 4096 8192; do
+for n in "${sizes[@]}"; do
   timeout 80 "$PY" benchmarks/gpu.py --params profiles/paper.yaml --num-envs "$n" \
-    --rounds 5 --steps 50 --iterations 3 --json > "$OUT/gpu_$n.json" 2> "$OUT/gpu_$n.log"
+    "${size_args[@]}" --json > "$OUT/gpu_$n.json" 2> "$OUT/gpu_$n.log"
   echo "gpu.py $n: exit $? $(cat "$OUT/gpu_$n.json")"
 done
 
-# 20 PPO iterations of the paper profile's pretraining (its env, PPO and decoder sizes)
-timeout 90 "$PY" benchmarks/gpu.py --params profiles/paper.yaml --num-envs 4096 \
-  --rounds 1 --steps 10 --iterations 20 --json > "$OUT/pretrain.json" 2> "$OUT/pretrain.log"
+timeout 90 "$PY" benchmarks/gpu.py --params profiles/paper.yaml "${pretrain_args[@]}" \
+  --json > "$OUT/pretrain.json" 2> "$OUT/pretrain.log"
 echo "pretrain: exit $? $(cat "$OUT/pretrain.json")"
 
 "$PY" - "$OUT" <<'EOF'
@@ -71,8 +82,8 @@ out = Path(sys.argv[1])
 summary = {"versions": (out / "versions.txt").read_text().splitlines()[-2:],
            "parity": (out / "parity.log").read_text().strip().splitlines()[-1:]}
 for path in [*sorted(out.glob("gpu_*.json")), out / "pretrain.json"]:
-    text = path.read_text().strip()
-    summary[path.stem] = json.loads(text) if text else None
+    lines = [x for x in path.read_text().splitlines() if x.startswith("{")]
+    summary[path.stem] = json.loads(lines[-1]) if lines else None
 (out / "summary.json").write_text(json.dumps(summary, indent=2))
 print(json.dumps(summary))
 EOF

@@ -5,20 +5,31 @@
 # NAME.whl.part-aa, -ab, ...: carry one part per call (the machine keeps the ones before
 # while it stays warm), then run gpu_check.sh, which joins them. The versions are those
 # of requirements-gpu.lock; the packages the machine's image already has are left out.
+#
+#   bash benchmarks/gpu_wheels.sh
+#   DRY_RUN=1 bash benchmarks/gpu_wheels.sh   # print the pins as JSON, download nothing
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PART_MB=${PART_MB:-60}
-grep -qxF '/.whl/' .git/info/exclude 2>/dev/null || echo '/.whl/' >> .git/info/exclude
-mkdir -p .whl
 pins=$(python3 - <<'EOF'
-import re
+import re, sys
 wanted = ["mujoco", "mujoco-core", "mujoco-studio", "glfw", "pyopengl", "mujoco-warp",
           "warp-lang", "etils", "rsl-rl-lib", "tensordict", "pyvers", "gitpython", "gitdb",
           "smmap"]  # what benchmarks/gpu.py and the parity tests import, beyond the image
 pins = dict(re.findall(r"^([a-z0-9._-]+)==(\S+)", open("requirements-gpu.lock").read(), re.M))
-print(" ".join(f"{name}=={pins[name]}" for name in wanted if name in pins))
+missing = [name for name in wanted if name not in pins]
+if missing:
+    sys.exit(f"requirements-gpu.lock pins none of {', '.join(missing)}")
+print(" ".join(f"{name}=={pins[name]}" for name in wanted))
 EOF
 )
+if [ "${DRY_RUN:-0}" = 1 ]; then
+  # shellcheck disable=SC2086
+  python3 -c 'import json, sys; print(json.dumps({"pins": sys.argv[1:]}))' $pins
+  exit 0
+fi
+grep -qxF '/.whl/' .git/info/exclude 2>/dev/null || echo '/.whl/' >> .git/info/exclude
+mkdir -p .whl
 # shellcheck disable=SC2086
 python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 \
   --implementation cp --platform manylinux_2_28_x86_64 --platform manylinux_2_27_x86_64 \

@@ -65,13 +65,17 @@ def caught(tree: Path, tests: list[str]) -> tuple[bool, str]:
     return proc.returncode != 0, first
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--list", type=Path, default=ROOT / "tools/planted_bugs.json")
     p.add_argument("--only", nargs="*", help="these ids only")
-    args = p.parse_args()
-    bugs = [b for b in load(args.list) if not args.only or b["id"] in args.only]
+    args = p.parse_args(argv)
+    bugs = load(args.list)
+    unknown = sorted(set(args.only or ()) - {b["id"] for b in bugs})
+    if unknown:
+        p.error(f"no planted bug {', '.join(unknown)} in {args.list}")
+    bugs = [b for b in bugs if not args.only or b["id"] in args.only]
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "tree"
         subprocess.run(["git", "worktree", "add", "--detach", "-q", str(tree), "HEAD"],

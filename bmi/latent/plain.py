@@ -74,13 +74,18 @@ class PlainPeriodicAutoencoder(nn.Module):
         arg = frequency[..., None] * self.time + phase[..., None]
         return amplitude[..., None] * torch.sin(2 * math.pi * arg) + offset[..., None]
 
-    def forward(self, x: torch.Tensor, horizon: int = 0) -> ForwardResult:
+    def forward(self, x: torch.Tensor, horizon: int | torch.Tensor = 0) -> ForwardResult:
+        """As ``PeriodicAutoencoder.forward``: ``horizon`` is N (windows 0 .. N) or a 1-D
+        tensor of the offsets to decode. Shape: ``x (B, d, H)`` -> prediction
+        ``(K, B, d, H)``."""
+        offsets = (torch.arange(horizon + 1, device=x.device) if isinstance(horizon, int)
+                   else horizon.to(x.device))
         z = self.encoder(x)
         p = self._params(z, update_stats=True)
-        steps = torch.arange(horizon + 1, dtype=x.dtype).view(-1, 1, 1)
+        steps = offsets.to(x.dtype).view(-1, 1, 1)
         phases = p.phase.unsqueeze(0) + p.frequency.unsqueeze(0) * self.dt * steps
         signal = self._signal(phases, p.frequency, p.amplitude, p.offset)
-        pred = self.decoder(signal.flatten(0, 1)).view(horizon + 1, *x.shape)
+        pred = self.decoder(signal.flatten(0, 1)).view(len(offsets), *x.shape)
         return ForwardResult(pred, z, signal, p)
 
     def decode_target(self, phase: torch.Tensor, frequency: torch.Tensor,

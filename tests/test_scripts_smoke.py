@@ -1,0 +1,214 @@
+"""Every script in benchmarks/ and tools/ runs, as a user types it, at tiny sizes.
+
+Each smoke run is a subprocess of the documented command with its smoke flag (or its
+smallest real inputs), and asserts what the script promises: its JSON keys with finite
+values, the files it writes, its exit status. ``SMOKE_RUNS`` names the test that runs
+each script; a script without one fails ``test_every_script_has_a_smoke_run``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from tests.conftest import ROOT, profile
+from tests.env.conftest import write_latent_files
+from tests.test_results_tables import _artifacts
+
+SMOKE_RUNS = {
+    "benchmarks/ablation.py": "tests/test_scripts_smoke.py::test_ablation",
+    "benchmarks/env.py": "tests/test_scripts_smoke.py::test_env_benchmark",
+    "benchmarks/finetune_levers.py":
+        "tests/test_finetune_levers.py::test_smoke_run_writes_every_figure",
+    "benchmarks/gpu.py": "tests/test_scripts_smoke.py::test_gpu_check_script",  # runs it twice
+    "benchmarks/gpu_check.sh": "tests/test_scripts_smoke.py::test_gpu_check_script",
+    "benchmarks/gpu_wheels.sh": "tests/test_scripts_smoke.py::test_gpu_wheels_dry_run",
+    "benchmarks/latent.py": "tests/test_scripts_smoke.py::test_latent_benchmark",
+    "benchmarks/step_profile.py": "tests/test_scripts_smoke.py::test_step_profile",
+    "tools/planted_bugs.py": "tests/test_scripts_smoke.py::test_planted_bugs_one_bug",
+    "tools/results_tables.py": "tests/test_scripts_smoke.py::test_results_tables_command",
+    "tools/retarget_check.py":
+        "tests/retarget/test_retarget_check.py::test_a_shared_clip_checks_plausible",
+    "tools/standing_check.py": "tests/test_scripts_smoke.py::test_standing_check",
+    "tools/write_mjcf.py": "tests/test_scripts_smoke.py::test_write_mjcf_reproduces_the_model",
+}
+"""Script -> the test that runs it."""
+
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "DVC_NO_ANALYTICS": "1"}
+URDF = ROOT.parent / "shared/robots/mit_humanoid/urdf/humanoid_R_sf.urdf"
+
+
+def _run(args: list[str], cwd: Path = ROOT, env: dict[str, str] | None = None,
+         timeout: float = 300) -> subprocess.CompletedProcess:
+    command = [sys.executable, *args] if args[0].endswith(".py") else args
+    proc = subprocess.run(command, cwd=cwd, env=env or ENV, capture_output=True, text=True,
+                          timeout=timeout)
+    assert proc.returncode == 0, f"{' '.join(args)}: exit {proc.returncode}\n{proc.stderr[-3000:]}"
+    return proc
+
+
+def _finite(obj: dict[str, Any], keys: tuple[str, ...]) -> None:
+    for key in keys:
+        value = obj[key]
+        assert isinstance(value, int | float) and math.isfinite(value), (key, value)
+
+
+def _json(stdout: str) -> dict[str, Any]:
+    """The one JSON object a ``--json`` run prints on stdout (nothing else there)."""
+    return json.loads(stdout)
+
+
+def test_every_script_has_a_smoke_run() -> None:
+    scripts = {str(p.relative_to(ROOT)) for folder in ("benchmarks", "tools")
+               for p in (ROOT / folder).iterdir() if p.suffix in (".py", ".sh")}
+    assert scripts == set(SMOKE_RUNS), scripts ^ set(SMOKE_RUNS)
+    for node in SMOKE_RUNS.values():
+        file, name = node.split("::")
+        assert f"def {name}(" in (ROOT / file).read_text(), node
+
+
+def test_env_benchmark() -> None:
+    out = _json(_run(["benchmarks/env.py", "--smoke", "--json"]).stdout)
+    assert out["num_envs"] == 4 and out["pretrain_iterations"] == 1
+    _finite(out, ("physics_steps_per_s", "env_steps_per_s", "ratio", "pretrain_steps_per_s",
+                  "pretrain_ratio"))
+    assert out["ratio"] == pytest.approx(out["env_steps_per_s"] / out["physics_steps_per_s"],
+                                         abs=1e-3)
+
+
+def test_step_profile() -> None:
+    out = _json(_run(["benchmarks/step_profile.py", "--smoke", "--json"]).stdout)
+    (row,) = out["sizes"]
+    assert row["num_envs"] == 4
+    _finite(row, ("physics_steps_per_s", "env_steps_per_s", "pretrain_steps_per_s",
+                  "env_ratio", "pretrain_ratio"))
+    for table in ("step_ms", "ppo_step_ms", "ppo_iteration_s"):
+        _finite(row[table], tuple(row[table]))
+    step = row["step_ms"]
+    assert step["physics"] > 0 and step["decode"] > 0 and step["total"] > step["physics"]
+    named = sum(v for k, v in step.items() if k != "total")  # the phases and "other"
+    assert named == pytest.approx(step["total"], abs=0.01)
+    ppo = row["ppo_iteration_s"]
+    assert ppo["update"] > 0 and ppo["env step"] > 0
+    assert sum(v for k, v in ppo.items() if k != "total") == pytest.approx(ppo["total"],
+                                                                           abs=1e-3)
+
+
+def test_latent_benchmark() -> None:
+    out = _json(_run(["benchmarks/latent.py", "--smoke", "--json"]).stdout)
+    assert (out["batch"], out["horizon"], out["samples"]) == (16, 5, 3)
+    _finite(out, ("train_windows_per_s", "train_windows_per_s_reference", "decode_per_s",
+                  "decode_per_s_reference", "train_speedup", "decode_speedup", "max_rel_diff"))
+    assert out["max_rel_diff"] <= 1e-4  # the same function, whatever the speed
+
+
+def _has_warp() -> bool:
+    try:
+        import mujoco_warp  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+warp_only = pytest.mark.skipif(not _has_warp(), reason="the gpu extra (MuJoCo Warp)")
+GPU_KEYS = ("physics_steps_per_s", "env_steps_per_s", "ratio", "ppo_iteration_s",
+            "ppo_env_steps_per_s")
+
+
+@warp_only
+@pytest.mark.slow
+def test_gpu_check_script(tmp_path: Path) -> None:
+    """gpu_check.sh in smoke mode, which runs ``benchmarks/gpu.py --smoke --json`` twice."""
+    env = {**ENV, "SMOKE": "1", "OUT": str(tmp_path), "PYTHON": sys.executable}
+    _run(["bash", "benchmarks/gpu_check.sh"], env=env, timeout=600)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["versions"][-1].startswith("mujoco ")
+    for key in ("gpu_4", "pretrain"):
+        out = summary[key]
+        assert (out["backend"], out["device"], out["num_envs"]) == ("warp", "cpu", 4)
+        _finite(out, GPU_KEYS)
+    assert _json((tmp_path / "gpu_4.json").read_text()) == summary["gpu_4"]  # JSON only
+
+
+def test_gpu_wheels_dry_run() -> None:
+    out = _json(_run(["bash", "benchmarks/gpu_wheels.sh"], env={**ENV, "DRY_RUN": "1"}).stdout)
+    lock = {line.split()[0] for line in (ROOT / "requirements-gpu.lock").read_text()
+            .splitlines() if "==" in line}
+    assert len(out["pins"]) == 14 and all(pin in lock for pin in out["pins"])
+    assert any(pin.startswith("mujoco-warp==") for pin in out["pins"])
+    assert not (ROOT / ".whl").exists() or any((ROOT / ".whl").iterdir())  # nothing made
+
+
+@pytest.mark.slow
+def test_ablation(tmp_path: Path) -> None:
+    from bmi.config import PrepareConfig, from_dict
+    from bmi.data.prepare import prepare
+    from bmi.data.prepared import write_prepared
+    from bmi.data.synthetic import write_synthetic_dataset
+
+    write_synthetic_dataset(tmp_path / "raw", trajectories=1, steps=80, seed=1)
+    splits = prepare(from_dict(PrepareConfig, profile("smoke")["prepare"], "prepare"),
+                     tmp_path / "raw")
+    write_prepared(tmp_path / "train", splits.train)
+    write_prepared(tmp_path / "unseen", splits.unseen)
+    files = write_latent_files(tmp_path)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(profile("smoke")))
+    _run(["pipeline/build_buffer.py", "--params", str(tmp_path / "params.yaml"),
+          "--model", str(files["model"]), "--prepared", str(tmp_path / "train"),
+          "--unseen", str(tmp_path / "unseen"), "--out", str(tmp_path / "buffers")])
+    proc = _run(["benchmarks/ablation.py", "--params", str(tmp_path / "params.yaml"),
+                 "--model", str(files["model"]), "--buffer", str(tmp_path / "buffers/buffer.pt"),
+                 "--prepared", str(tmp_path / "train"), "--unseen", str(tmp_path / "unseen"),
+                 "--out", str(tmp_path / "ablation"), "--iterations", "1", "--episodes", "1",
+                 "--levers", "noise"], timeout=600)
+    row = json.loads((tmp_path / "ablation/results.jsonl").read_text())
+    assert row["lever"] == "noise"
+    _finite(row, ("survival_normal", "survival_all", "kick_survival", "jump_time_pct",
+                  "decoded_kick_time_pct", "step_reward_last"))
+    assert "episode_length_last" in row  # None: no episode ended in one iteration
+    assert "| noise |" in proc.stdout
+
+
+@pytest.mark.slow
+def test_planted_bugs_one_bug() -> None:
+    proc = _run(["tools/planted_bugs.py", "--only", "env-action-scale"], timeout=600)
+    out = _json(proc.stdout)
+    assert (out["planted"], out["caught"], out["survivors"]) == (1, 1, [])
+    assert out["results"][0]["by"].startswith("tests/env/")
+
+
+def test_results_tables_command(tmp_path: Path) -> None:
+    artifacts = _artifacts(tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text((ROOT / "README.md").read_text())
+    args = ["tools/results_tables.py", "--artifacts", str(artifacts), "--readme", str(readme)]
+    assert "result tables rewritten" in _run(args).stdout
+    assert "| `pretrain@fld` | 600 |" in readme.read_text()
+    _run([*args, "--check"])  # now up to date: exit 0
+
+
+def test_standing_check() -> None:
+    out = _json(_run(["tools/standing_check.py"]).stdout)
+    assert set(out) >= {"free", "welded", "static_torque"}
+    for kp, row in out["free"].items():
+        fall = row["falls_below_0.60_at_s"]  # None: it stood the whole run
+        assert float(kp) > 0 and (fall is None or 0 < fall <= out["seconds"])
+        _finite(row, ("final_height",))
+    for kp, row in out["welded"].items():
+        assert float(kp) > 0
+        _finite(row, tuple(k for k in row if isinstance(row[k], int | float)))
+
+
+@pytest.mark.skipif(not URDF.is_file(), reason="FLD's URDF in ../shared/robots")
+def test_write_mjcf_reproduces_the_model(tmp_path: Path) -> None:
+    out = tmp_path / "mit_humanoid.xml"
+    _run(["tools/write_mjcf.py", str(URDF), str(out)])
+    assert out.read_text() == (ROOT / "bmi/robot/mit_humanoid.xml").read_text()
