@@ -63,6 +63,12 @@ PPO_PHASES = (("policy", "act"), ("storage", "process_env_step"),
 """(label, method of rsl-rl's PPO)."""
 
 
+RATE_ROWS = (("physics_steps_per_s", "physics alone"), ("env_steps_per_s", "environment"),
+             ("pretrain_steps_per_s", "pretraining"), ("env_ratio", "env / physics"),
+             ("pretrain_ratio", "pretraining / physics"))
+"""(key, title) of the rates table."""
+
+
 class PhaseTimer:
     """Accumulated wall seconds per label of wrapped callables."""
 
@@ -192,17 +198,16 @@ def markdown(results: list[dict[str, Any]]) -> str:
     labels = [label for label, _, _ in STEP_PHASES] + ["other", "total"]
     step = table(["env step phase (ms)", *sizes],
                  [[label, *(f"{r['step_ms'][label]:.2f}" for r in results)] for label in labels])
-    rates = table(["steps/s", *sizes], [
-        [key, *(f"{r.get(key, float('nan')):,.0f}" if "ratio" not in key
-                else f"{r.get(key, float('nan')):.2f}" for r in results)]
-        for key in ("physics_steps_per_s", "env_steps_per_s", "pretrain_steps_per_s",
-                    "env_ratio", "pretrain_ratio")])
+    rates = table(["policy steps/s", *sizes], [
+        [title, *(f"{r.get(key, float('nan')):,.0f}" if "ratio" not in key
+                  else f"{r.get(key, float('nan')):.2f}" for r in results)]
+        for key, title in RATE_ROWS])
     if "ppo_iteration_s" not in results[0]:
-        return step + "\n" + rates
+        return step + "\n\n" + rates
     keys = [label for label, _ in PPO_PHASES] + ["env step", "other", "total"]
     ppo = table(["PPO iteration phase (s)", *sizes],
                 [[k, *(f"{r['ppo_iteration_s'][k]:.3f}" for r in results)] for k in keys])
-    return step + "\n" + ppo + "\n" + rates
+    return step + "\n\n" + ppo + "\n\n" + rates
 
 
 def main(argv: list[str] | None = None) -> None:

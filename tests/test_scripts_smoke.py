@@ -8,6 +8,7 @@ each script; a script without one fails ``test_every_script_has_a_smoke_run``.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -23,6 +24,10 @@ from tests.conftest import ROOT, profile
 from tests.env.conftest import write_latent_files
 from tests.test_results_tables import _artifacts
 
+_spec = importlib.util.spec_from_file_location("speed_tables", ROOT / "tools/speed_tables.py")
+st = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(st)
+
 SMOKE_RUNS = {
     "benchmarks/ablation.py": "tests/test_scripts_smoke.py::test_ablation",
     "benchmarks/env.py": "tests/test_scripts_smoke.py::test_env_benchmark",
@@ -37,6 +42,7 @@ SMOKE_RUNS = {
     "tools/results_tables.py": "tests/test_scripts_smoke.py::test_results_tables_command",
     "tools/retarget_check.py":
         "tests/retarget/test_retarget_check.py::test_a_shared_clip_checks_plausible",
+    "tools/speed_tables.py": "tests/test_scripts_smoke.py::test_speed_tables",
     "tools/standing_check.py": "tests/test_scripts_smoke.py::test_standing_check",
     "tools/write_mjcf.py": "tests/test_scripts_smoke.py::test_write_mjcf_reproduces_the_model",
 }
@@ -193,6 +199,42 @@ def test_results_tables_command(tmp_path: Path) -> None:
     assert "result tables rewritten" in _run(args).stdout
     assert "| `pretrain@fld` | 600 |" in readme.read_text()
     _run([*args, "--check"])  # now up to date: exit 0
+
+
+@pytest.mark.slow
+def test_speed_tables(tmp_path: Path) -> None:
+    """--run renders the benchmarks' JSON into the block (and keeps it there), --check
+    accepts that block and refuses a hand-edited figure."""
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# t\n\nbefore\n\n{st.BEGIN}\nold\n{st.END}\n\nafter\n")
+    args = ["tools/speed_tables.py", "--readme", str(readme)]
+    assert "speed tables rewritten" in _run([*args, "--run", "--smoke"]).stdout
+    text = readme.read_text()
+    assert text.startswith(f"# t\n\nbefore\n\n{st.BEGIN}\n") and text.endswith(
+        f"{st.END}\n\nafter\n") and "old" not in text
+    data = st.embedded(text, readme)
+    assert set(data) >= {"latent", "env", "profile", "commit", "date"} and data["smoke"]
+    _finite(data["env"], ("physics_steps_per_s", "env_steps_per_s", "pretrain_steps_per_s"))
+    assert f"| 4 robots | {data['env']['physics_steps_per_s']:,.0f} |" in text
+    _run([*args, "--check"])
+    figure = f"{data['latent']['decode_per_s']:,.0f}"
+    readme.write_text(text.replace(f"| {figure} |", "| 1 |", 1))
+    proc = subprocess.run([sys.executable, *args, "--check"], cwd=ROOT, env=ENV,
+                          capture_output=True, text=True)
+    assert proc.returncode == 1 and "differ from their data" in proc.stderr
+    _run([*args, "--render"])  # rendered anew from the block's own data
+    assert readme.read_text() == text
+
+
+def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None:
+    assert st.main(["--check"]) == 0  # the committed README: tables = their data
+    readme = tmp_path / "README.md"
+    readme.write_text("# no block\n")
+    with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin"):
+        st.main(["--readme", str(readme), "--check"])
+    readme.write_text(f"{st.BEGIN}\n| a |\n{st.DATA}{{not json -->\n{st.END}\n")
+    with pytest.raises(SystemExit, match="speed block's data is not JSON"):
+        st.main(["--readme", str(readme), "--check"])
 
 
 def test_standing_check() -> None:
