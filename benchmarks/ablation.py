@@ -34,7 +34,7 @@ from pipeline import evaluate, pretrain
 
 NORMAL_MOTIONS = ("run", "jog", "step_fast", "back", "side_left", "jog_slow", "side_right",
                   "stride", "step")
-"""The nine motions of issue 9's survival target."""
+"""The nine normal motions whose survival the ablation reports."""
 
 FLD_REWARDS: dict[str, Any] = {
     "track_lin_vel": {"weight": 1.0, "params": {"tolerance": 5.0}},
@@ -59,8 +59,8 @@ LEVERS: dict[str, dict[str, Any]] = {
     "fld_rewards": {"env.rewards": FLD_REWARDS},
     "critic_target": {"env.critic_target": True},
 }
-"""Lever -> overrides of the cpu profile: ``previous`` is the defaults before issue 9 (joint
-velocity noise 0.75, falls only, uniform sampling); ``noise``, ``tracking`` and
+"""Lever -> overrides of the cpu profile: ``previous`` is the defaults before this
+ablation (joint velocity noise 0.75, falls only, uniform sampling); ``noise``, ``tracking`` and
 ``sampling`` add one lever each, cumulatively (``sampling`` is the cpu profile itself);
 the last three each add one more on top of ``sampling``."""
 

@@ -10,11 +10,14 @@
     bmi view latent --motion NAME # replay a decoded latent sample of that motion
     bmi view motions              # the latent buffers' motions: trained, then unseen
     bmi view live FILE.mcap       # stream an evaluation rollout live to the Foxglove app
+    bmi export POLICY_DIR --out DIR   # a trained policy and its motion generator as ONNX
+    bmi play --onnx DIR --motion NAME # the exported controller in MuJoCo, without torch
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 from pathlib import Path
@@ -205,6 +208,52 @@ def _live(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_inputs(args: argparse.Namespace) -> tuple[Path, Path, Path]:
+    """policy.pt, model.pt, buffer.pt of a policy folder: its own model.pt (a fine-tuning
+    run's decoder) or its variant's trained one, and its variant's buffer."""
+    folder, artifacts = Path(args.policy_dir), Path(args.artifacts)
+    policy = folder / "policy.pt"
+    if not policy.is_file():
+        raise BmiError(f"{policy}: missing (POLICY_DIR is a pretrain or finetune output "
+                       "folder, e.g. artifacts/pretrain/scae)")
+    variant = None
+    if args.model is None or args.buffer is None:
+        try:
+            variant = json.loads((folder / "summary.json").read_text())["variant"]
+        except (OSError, ValueError, KeyError):
+            raise BmiError(f"{folder / 'summary.json'}: no variant recorded: pass --model "
+                           "and --buffer") from None
+    model = args.model or (folder / "model.pt" if (folder / "model.pt").is_file()
+                           else artifacts / f"train_latent/{variant}/model.pt")
+    # a fine-tuning run (variant "bmi") starts from SCAE's model, its encoder unchanged
+    buffer = args.buffer or artifacts / "build_buffer/{}/buffer.pt".format(
+        "scae" if variant == "bmi" else variant)
+    return policy, Path(model), Path(buffer)
+
+
+def _export(args: argparse.Namespace) -> int:
+    from bmi.export.exporter import FILES, export
+
+    policy, model, buffer = _export_inputs(args)
+    params = params_file(args.params, "export")
+    export(policy, model, buffer, params, Path(args.out))
+    print(f"{args.out}: {', '.join(FILES)} (policy {policy}, decoder {model})")
+    code = 0
+    for motion in args.check or ():
+        from bmi.export.sim_to_sim import sim_to_sim
+
+        result = sim_to_sim(Path(args.out), policy, model, buffer, params, motion)
+        print(json.dumps(result))
+        code = code or int(not result["passed"])
+    return code
+
+
+def _play(args: argparse.Namespace) -> int:
+    from bmi.export.play import play
+
+    return play(Path(args.onnx), args.motion, args.episodes, args.seconds)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bmi", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -274,6 +323,29 @@ def build_parser() -> argparse.ArgumentParser:
     live.add_argument("--speed", type=float, default=1.0, help="x real time (0: at once)")
     live.add_argument("--loop", action="store_true", help="start over at the end")
     live.set_defaults(func=_live)
+    ex = sub.add_parser("export", help="a trained policy and its motion generator as ONNX")
+    ex.add_argument("policy_dir", help="a pretrain or finetune output folder "
+                                       "(artifacts/pretrain/scae, artifacts/finetune/bmi)")
+    ex.add_argument("--out", required=True, help="the export folder to write")
+    ex.add_argument("--params", help="params file (default: ./params.yaml)")
+    ex.add_argument("--artifacts", default="artifacts", help="where the latent models are")
+    ex.add_argument("--model", help="the latent model.pt (default: the folder's own, else "
+                                    "train_latent/<variant>/model.pt)")
+    ex.add_argument("--buffer", help="the latent buffer.pt (default: "
+                                     "build_buffer/<variant>/buffer.pt)")
+    ex.add_argument("--check", action="append", metavar="MOTION",
+                    help="then the sim-to-sim check on this motion's evaluation episodes "
+                         "(repeatable; exit 1 unless it passes)")
+    ex.set_defaults(func=_export)
+    play = sub.add_parser("play", help="run an exported controller in MuJoCo (numpy, "
+                                       "onnxruntime; no torch)")
+    play.add_argument("--onnx", required=True, help="an export folder (bmi export)")
+    play.add_argument("--motion", required=True, help="the motion to track")
+    play.add_argument("--episodes", type=int, default=1,
+                      help="episodes, references evenly spaced over the motion's windows")
+    play.add_argument("--seconds", type=float, help="episode length (default: the "
+                                                    "evaluation's)")
+    play.set_defaults(func=_play)
     return parser
 
 

@@ -1,0 +1,72 @@
+"""The motion generator of a BMI policy as one module: latent parameters -> target.
+
+A policy's observation needs the reference it tracks: the latent phase dynamics
+(``phase += f dt``, wrapped to [-0.5, 0.5)) and the decoded target state. This module is
+that half of the controller, built from a latent checkpoint, for ONNX export.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.dft_conv import conv1d_at, dft_conv1d
+
+
+class MotionGenerator(nn.Module):
+    """The decoded target of latent parameters, and the phase one policy step later.
+
+    Inputs, each ``(B, c)`` float32: ``phase``, ``frequency`` (Hz), ``amplitude``,
+    ``offset``. Outputs: ``target (B, 27)``, the de-normalised target state at ``phase``
+    (the environment's ``LatentReferences.decode``), and ``next_phase (B, c)``, the phase
+    after one policy step of ``dt`` s (``LatentReferences.advance``; ``y - floor(y)``
+    with ``y = phase + f dt + 0.5`` is ``torch.remainder(y, 1)`` to the bit).
+    """
+
+    input_names = ("phase", "frequency", "amplitude", "offset")
+    output_names = ("target", "next_phase")
+
+    def __init__(self, checkpoint: LatentCheckpoint, dt: float) -> None:
+        super().__init__()
+        model = copy.deepcopy(checkpoint.model).cpu().eval()
+        self.register_buffer("time", model.time.detach().clone())  # (H,) the window's, s
+        self.register_buffer("mean", checkpoint.mean.detach().cpu().clone())
+        self.register_buffer("std", checkpoint.std.detach().cpu().clone())
+        self.dt, self.target_frame = dt, model.target_frame
+        self.channels = model.latent_channels
+        with torch.no_grad():  # the decoder with its batch norms folded, as buffers
+            layers = model._folded_decoder()
+        self._hidden = len(layers) - 1
+        for k, (weight, bias, spectrum) in enumerate(layers):
+            self.register_buffer(f"weight{k}", weight.detach().clone())
+            self.register_buffer(f"bias{k}", bias.detach().clone())
+            if spectrum is not None:
+                self.register_buffer(f"spectrum{k}_re", spectrum[0].detach().clone())
+                self.register_buffer(f"spectrum{k}_im", spectrum[1].detach().clone())
+        self.eval()
+
+    def forward(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
+                offset: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``PeriodicAutoencoder.decode_target`` in eval mode, de-normalised, and the
+        phase advance."""
+        time = self.time.view(-1, 1, 1)  # the latent curves over the window, (H, B, c)
+        h = amplitude * torch.sin(2.0 * math.pi * (frequency * time + phase)) + offset
+        for k in range(self._hidden):
+            spectrum = (getattr(self, f"spectrum{k}_re"), getattr(self, f"spectrum{k}_im"))
+            h = F.elu(dft_conv1d(h, getattr(self, f"weight{k}"), getattr(self, f"bias{k}"),
+                                 spectrum))
+        k = self._hidden
+        target = conv1d_at(h, getattr(self, f"weight{k}"), getattr(self, f"bias{k}"),
+                           self.target_frame)
+        y = phase + frequency * self.dt + 0.5
+        return target * self.std + self.mean, y - torch.floor(y) - 0.5
+
+    def dummy_inputs(self) -> tuple[torch.Tensor, ...]:
+        """One robot's inputs (export is for one robot: batch 1)."""
+        c = self.channels
+        return (torch.zeros(1, c), torch.ones(1, c), torch.ones(1, c), torch.zeros(1, c))
