@@ -193,8 +193,8 @@ def test_planted_bugs_one_bug() -> None:
 
 def test_results_tables_command(tmp_path: Path) -> None:
     artifacts = _artifacts(tmp_path)
-    readme = tmp_path / "README.md"
-    readme.write_text((ROOT / "README.md").read_text())
+    readme = tmp_path / "results.md"
+    readme.write_text((ROOT / "docs/results.md").read_text())
     args = ["tools/results_tables.py", "--artifacts", str(artifacts), "--readme", str(readme)]
     assert "result tables rewritten" in _run(args).stdout
     assert "| `pretrain@fld` | 600 |" in readme.read_text()
@@ -227,7 +227,7 @@ def test_speed_tables(tmp_path: Path) -> None:
 
 
 def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None:
-    assert st.main(["--check"]) == 0  # the committed README: tables = their data
+    assert st.main(["--check"]) == 0  # the committed docs/speed.md: tables = their data
     readme = tmp_path / "README.md"
     readme.write_text("# no block\n")
     with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin"):

@@ -1,12 +1,12 @@
-"""Regenerate the README's result tables from the artifacts of a ``dvc repro``.
+"""Regenerate the result tables of docs/results.md from the artifacts of a ``dvc repro``.
 
-The block between ``BEGIN`` and ``END`` in README.md is replaced by tables computed from
+The block between ``BEGIN`` and ``END`` in docs/results.md is replaced by tables computed from
 ``artifacts/`` (nothing is typed by hand): the latent models, the policy-learning
 stages, BMI's decoder update, the evaluation means, Table 1, per-motion survival and
 tracking, the fidelity of the kick and jump references, the unseen motions and the
 retargeted clips.
 
-    python tools/results_tables.py            # rewrite the block in README.md
+    python tools/results_tables.py            # rewrite the block in docs/results.md
     python tools/results_tables.py --check    # exit 1 when the block is out of date
 """
 
@@ -331,9 +331,10 @@ def splice(text: str, block: str, path: Path) -> str:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--artifacts", type=Path, default=Path("artifacts"))
-    p.add_argument("--readme", type=Path, default=Path("README.md"))
+    p.add_argument("--readme", type=Path, default=Path("docs/results.md"),
+                   help="the Markdown file holding the block")
     p.add_argument("--check", action="store_true",
-                   help="exit 1 if the README's block differs from the artifacts'")
+                   help="exit 1 if the file's block differs from the artifacts'")
     args = p.parse_args(argv)
     text = args.readme.read_text()
     new = splice(text, results_block(args.artifacts), args.readme)

@@ -1,6 +1,6 @@
-"""Regenerate the README's speed figures by running the benchmarks.
+"""Regenerate the speed figures of docs/speed.md by running the benchmarks.
 
-The block between ``BEGIN`` and ``END`` in README.md holds the tables of three benchmark
+The block between ``BEGIN`` and ``END`` in docs/speed.md holds the tables of three benchmark
 runs, made on one machine in one sitting, and the JSON they were rendered from (an HTML
 comment at the block's end), so that no figure is typed by hand:
 
@@ -15,7 +15,7 @@ comment at the block's end), so that no figure is typed by hand:
     python tools/speed_tables.py --check            # exit 1 unless the tables are the
                                                     # rendering of the block's own JSON
     python tools/speed_tables.py --render           # the same JSON, rendered anew
-    python tools/speed_tables.py --run --smoke --readme /tmp/README.md   # tiny sizes
+    python tools/speed_tables.py --run --smoke --readme /tmp/speed.md    # tiny sizes
 """
 
 from __future__ import annotations
@@ -117,7 +117,7 @@ def _parts(text: str, path: Path) -> tuple[int, int]:
 
 
 def embedded(text: str, path: Path) -> dict[str, Any]:
-    """The JSON the README's block was rendered from."""
+    """The JSON the block was rendered from."""
     start, end = _parts(text, path)
     inner = text[start:end]
     at = inner.rfind(DATA)
@@ -133,7 +133,8 @@ def embedded(text: str, path: Path) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--readme", type=Path, default=ROOT / "README.md")
+    p.add_argument("--readme", type=Path, default=ROOT / "docs/speed.md",
+                   help="the Markdown file holding the block")
     p.add_argument("--run", action="store_true", help="run the benchmarks, rewrite the block")
     p.add_argument("--check", action="store_true",
                    help="exit 1 unless the block's tables render its own data")

@@ -1,6 +1,6 @@
 """Can the robot stand at FLD's default pose with zero action? Prints one JSON object.
 
-Evidence for the standing criterion of the robot model (see the README). Zero action
+Evidence for the standing criterion of the robot model (see docs/environment.md). Zero action
 means PD targets = the default pose (hip pitch -0.4, knee 0.9, ankle -0.45 rad). For
 each leg stiffness kp (kd 5, arms unchanged) the robot starts at the default pose with
 the lower foot 1 mm above the floor and is simulated for 5 s:
