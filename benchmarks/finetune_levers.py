@@ -16,8 +16,12 @@ Markdown table of the means and ranges over the seeds.
         --model artifacts/train_latent/scae/model.pt \\
         --buffer artifacts/build_buffer/scae/buffer.pt --prepared artifacts/prepare/train
 
-``--levers official`` runs a subset. On 2 cores, about 3 minutes per fine-tuning run of
-50 iterations and under a minute per evaluation.
+``--levers official`` runs a subset; runs already in ``OUT`` are not run again, and
+``--tables`` prints the tables of every result collected there (the newest row of each
+lever and seed) without running anything. After the lever table comes the decoder drift:
+the decoded kick and jump of fixed references and the decoder's distance from the
+original, per lever and measured outer iteration (seed means). On 2 cores, about 3
+minutes per fine-tuning run of 50 iterations and under a minute per evaluation.
 """
 
 from __future__ import annotations
@@ -177,20 +181,76 @@ def markdown(aggregated: list[dict[str, Any]]) -> str:
     return table(head, rows)
 
 
+DRIFT = (("drift/kick/kick_time_pct", "decoded kick %", ".1f"),
+         ("drift/kick/kick_height", "decoded kick height (m)", ".3f"),
+         ("drift/kick/kick_foot_peak", "kicking-foot peak (m)", ".3f"),
+         ("drift/jump/jump_time_pct", "decoded jump %", ".1f"),
+         ("drift/motion_distance", "decoder drift", ".2f"))
+"""The decoder-drift figures of a BMI run's ``summary.json`` (``drift`` rows)."""
+
+
+def drift_table(out: Path, levers: list[str], seeds: list[int]) -> str:
+    """Per lever and measured outer iteration: the seeds' mean of the decoded kick and jump
+    of the fixed references and of the decoder's distance from the original, read from
+    each BMI run's ``summary.json``."""
+    rows = []
+    for lever in levers:
+        runs = [json.loads(f.read_text())["drift"] for seed in seeds
+                if (f := out / f"{lever}/seed{seed}/summary.json").is_file()]
+        if not runs:
+            continue
+        for k, first in enumerate(runs[0]):
+            at = [run[k] for run in runs if len(run) > k]
+            rows.append([lever, str(len(at)), f"{first['outer_iteration']:.0f}",
+                         *(format(statistics.fmean(r[key] for r in at), fmt)
+                           for key, _, fmt in DRIFT)])
+    return table(["lever", "seeds", "outer iteration", *(title for _, title, _ in DRIFT)],
+                 rows)
+
+
+def collected(out: Path, levers: list[str]) -> list[dict[str, Any]]:
+    """The newest row of every (lever, seed) in ``OUT/results.jsonl``, levers in order."""
+    latest: dict[tuple[str, int], dict[str, Any]] = {}
+    path = out / "results.jsonl"
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            row = json.loads(line)
+            latest[(row["lever"], row["seed"])] = row
+    return [latest[key] for lever in levers for key in sorted(latest) if key[0] == lever]
+
+
+def tables(out: Path, levers: list[str], seeds: list[int]) -> str:
+    """The lever table over every row collected in ``out`` and the drift table."""
+    baseline = json.loads((out / "baseline.json").read_text())
+    rows = collected(out, levers)
+    if not rows:
+        raise SystemExit(f"{out / 'results.jsonl'}: no results of levers {', '.join(levers)}")
+    aggregated = aggregate(rows, baseline)
+    (out / "summary.json").write_text(json.dumps(aggregated, indent=1) + "\n")
+    return markdown(aggregated) + "\n\n" + drift_table(out, levers, seeds)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--params", type=Path, default=Path("params.yaml"))
-    p.add_argument("--policy", type=Path, required=True, help="pretrain@scae's policy.pt")
-    p.add_argument("--model", type=Path, required=True, help="train_latent@scae's model.pt")
-    p.add_argument("--buffer", type=Path, required=True, help="build_buffer@scae's buffer.pt")
+    p.add_argument("--policy", type=Path, help="pretrain@scae's policy.pt")
+    p.add_argument("--model", type=Path, help="train_latent@scae's model.pt")
+    p.add_argument("--buffer", type=Path, help="build_buffer@scae's buffer.pt")
     p.add_argument("--prepared", type=Path, default=Path("artifacts/prepare/train"))
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--seeds", default="0,1,2", help="comma-separated finetune.seed values")
     p.add_argument("--levers", default=",".join(LEVERS),
                    help=f"comma-separated subset of {', '.join(LEVERS)}")
+    p.add_argument("--tables", action="store_true",
+                   help="run nothing: the tables of every result already in OUT")
     args = p.parse_args(argv)
     names = lever_names(p, args.levers, LEVERS)
     seeds = [int(s) for s in args.seeds.split(",") if s]
+    if args.tables:
+        print(tables(args.out, names, seeds))
+        return 0
+    if None in (args.policy, args.model, args.buffer):
+        p.error("--policy, --model and --buffer are needed to run levers")
     params = yaml.safe_load(args.params.read_text())
     data = PreparedDataset.load(args.prepared)
     data = dataclasses.replace(data, motions=data.motions[data.motions["motion"].isin(MOTIONS)])
@@ -198,18 +258,15 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     start = evaluate(args.out / "params.yaml", args.policy, args.model, buffer, data)
-    baseline = {f"scae/{k}": v for k, v in start.items()}
-    rows = []
+    (args.out / "baseline.json").write_text(json.dumps(
+        {f"scae/{k}": v for k, v in start.items()}, indent=1) + "\n")
     for name in names:
         for seed in seeds:
             row = run_lever(name, seed, params, args, buffer, data)
             print(json.dumps(row), flush=True)
             with open(args.out / "results.jsonl", "a") as f:
                 f.write(json.dumps(row) + "\n")
-            rows.append(row)
-    aggregated = aggregate(rows, baseline)
-    (args.out / "summary.json").write_text(json.dumps(aggregated, indent=1) + "\n")
-    print(markdown(aggregated))
+    print(tables(args.out, names, seeds))
     return 0
 
 

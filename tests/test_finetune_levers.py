@@ -81,6 +81,29 @@ def test_smoke_run_writes_every_figure(tmp_path: Path) -> None:
     summary = json.loads((tmp_path / "levers/summary.json").read_text())
     assert summary[0]["seeds"] == 2 and "scae/kick_survival" in summary[0]
     assert "| official | 2 |" in proc.stdout
+    # the drift table: the fixed references before the first update and after the last
+    assert "| official | 2 | 0 | " in proc.stdout and "| official | 2 | 1 | " in proc.stdout
+    again = subprocess.run([sys.executable, str(ROOT / "benchmarks/finetune_levers.py"),
+                            "--out", "levers", "--tables", "--levers", "official",
+                            "--seeds", "0,1"], cwd=tmp_path, env=env, capture_output=True,
+                           text=True)
+    assert again.returncode == 0, again.stderr[-2000:]
+
+    def rows(text: str) -> list[str]:
+        return [line for line in text.splitlines() if line.startswith("| official |")]
+    assert rows(again.stdout) == rows(proc.stdout) and len(rows(proc.stdout)) == 3
+
+
+def test_tables_take_the_newest_row_of_each_lever_and_seed(tmp_path: Path) -> None:
+    rows = [{"lever": "official", "seed": 0, "x": 1.0}, {"lever": "before", "seed": 1, "x": 2.0},
+            {"lever": "official", "seed": 0, "x": 3.0}, {"lever": "before", "seed": 0, "x": 4.0}]
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    got = fl.collected(tmp_path, ["before", "official"])
+    assert [(r["lever"], r["seed"], r["x"]) for r in got] == [
+        ("before", 0, 4.0), ("before", 1, 2.0), ("official", 0, 3.0)]
+    with pytest.raises(SystemExit, match="no results of levers iterations"):
+        (tmp_path / "baseline.json").write_text("{}")
+        fl.tables(tmp_path, ["iterations"], [0])
 
 
 def test_an_unknown_lever_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]
