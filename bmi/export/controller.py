@@ -31,11 +31,11 @@ import onnxruntime as ort
 from mujoco import rollout
 
 from bmi.errors import BmiError
+from bmi.robot.constants import FOOT_GEOMS
 
 FORMAT = "bmi.export/1"
-_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+"""The export folder's format (``metadata.json``), written by ``bmi.export.exporter``."""
 _CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
-_FOOT_GEOMS = ("left_foot", "right_foot")
 
 
 def _session(path: Path) -> ort.InferenceSession:
@@ -89,7 +89,6 @@ class EpisodeResult:
     state: np.ndarray
     target: np.ndarray
     action: np.ndarray
-    obs: np.ndarray
 
     @property
     def state_mse(self) -> float:
@@ -175,7 +174,7 @@ class ExportedController:
         mujoco.mj_kinematics(m, d)
         lowest = min(float((d.geom_xpos[g] + (_CORNERS * m.geom_size[g])
                             @ d.geom_xmat[g].reshape(3, 3).T)[:, 2].min())
-                     for g in (m.geom(name).id for name in _FOOT_GEOMS))
+                     for g in (m.geom(name).id for name in FOOT_GEOMS))
         qpos[2] = self.meta["reset"]["clearance"] - lowest
         qvel = np.concatenate([quat_rotate(quat, t[0:3]), t[3:6], np.zeros(m.nu)])
         return qpos, qvel
@@ -225,11 +224,10 @@ class ExportedController:
         out_state = np.zeros((1, self.decimation, len(state)))
         out_sensor = np.zeros((1, self.decimation, self.model.nsensordata))
         log: dict[str, list[np.ndarray]] = {k: [] for k in ("qpos", "state", "target",
-                                                            "action", "obs")}
+                                                            "action")}
         fell = False
         for _ in range(steps):
             log["target"].append(target)
-            log["obs"].append(obs)
             raw = self.act(obs)
             action = np.clip(np.nan_to_num(raw, nan=0.0, posinf=a["clip"], neginf=-a["clip"]),
                              -a["clip"], a["clip"]).astype(np.float32)

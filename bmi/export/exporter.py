@@ -35,8 +35,10 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section, to_dict
+from bmi.env.tracking_env import _RESET_CLEARANCE
 from bmi.errors import BmiError
 from bmi.eval.evaluation import evaluation_env
+from bmi.export.controller import FORMAT
 from bmi.export.motion_generator import MotionGenerator
 from bmi.io import atomic_dir, sha256
 from bmi.latent.buffer import LatentBuffer
@@ -44,12 +46,9 @@ from bmi.latent.checkpoint import load_latent_model
 from bmi.rl import checkpoint as ckpt_io
 from bmi.robot.constants import JOINT_NAMES, MJCF_PATH
 
-FORMAT = "bmi.export/1"
 FILES = ("policy.onnx", "motion.onnx", "motions.npz", "metadata.json", "robot.xml")
 METADATA_KEYS = ("format", "policy", "motion", "observation", "action", "robot",
                  "termination", "reset", "evaluate", "sources", "params")
-RESET_CLEARANCE = 0.002
-"""The environment's reset clearance (``bmi.env.tracking_env``), m."""
 
 
 class _Runner:
@@ -155,7 +154,7 @@ def metadata(env: Any, cfg: EnvConfig, eval_cfg: EvaluateConfig,
                   "decimation": cfg.decimation},
         "termination": {"min_base_height": t.min_base_height, "max_tilt": t.max_tilt,
                         "base_contact": t.base_contact},
-        "reset": {"clearance": RESET_CLEARANCE,
+        "reset": {"clearance": _RESET_CLEARANCE,
                   "state": "joints = clip(target joints, ranges), zero joint velocity; "
                            "base: zero yaw with the target's gravity, the target's "
                            "velocities, lowest sole corner at clearance"},

@@ -23,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import math
 from pathlib import Path
 from typing import Any
 
@@ -85,8 +86,8 @@ def _compare(controller: ExportedController, torch_eps: list[Episode],
     fell_torch = [e.fell for e in torch_eps]
     fell_onnx = [e.fell for e in onnx_eps]
     out = {"motion": motion, "episodes": len(torch_eps), "steps_compared": min(compared),
-           "max_action_diff_same_state": max(same_state),
-           "max_target_diff_same_phase": max(targets),
+           "max_action_diff_same_state": max(same_state, default=math.nan),  # NaN: every
+           "max_target_diff_same_phase": max(targets, default=math.nan),   # episode fell at once
            "max_action_diff_closed_loop": max(drift),
            "survival_torch": float(np.mean([not f for f in fell_torch])),
            "survival_onnx": float(np.mean([not f for f in fell_onnx])),
