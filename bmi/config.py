@@ -313,7 +313,13 @@ class IkConfig(Checked):
         "joint name without left_/right_ -> [low, high] rad, narrower than the model's")
 
     def _check(self) -> None:
+        from bmi.robot.constants import JOINT_NAMES
+
+        joints = sorted({n.split("_", 1)[1] for n in JOINT_NAMES})
         for name, pair in self.joint_ranges.items():
+            _require(name in joints, "joint_ranges",
+                     f"entry {name!r} names no joint; the joints (without left_/right_): "
+                     f"{', '.join(joints)}")
             _require(len(pair) == 2 and pair[0] < pair[1], "joint_ranges",
                      f"entry {name!r} must be [low, high] with low < high")
 

@@ -76,6 +76,16 @@ def test_unknown_and_missing_sections(smoke_params: dict) -> None:
         validate_params(smoke_params, "p")
 
 
+def test_a_joint_range_naming_no_joint_is_one_line(smoke_params: dict) -> None:
+    smoke_params["retarget"]["ik"]["joint_ranges"] = {"hip_yaww": [-1.0, 1.0]}
+    with pytest.raises(BmiError) as err:
+        validate_params(smoke_params, "params.yaml")
+    (line,) = str(err.value).splitlines()
+    assert "'retarget.ik.joint_ranges' entry 'hip_yaww' names no joint; the joints (without " \
+           "left_/right_): ankle, elbow, hip_abad, hip_pitch, hip_yaw, knee, shoulder_abad, " \
+           "shoulder_pitch, shoulder_yaw" in line and line.startswith("params.yaml")
+
+
 def test_negative_learning_rate_is_rejected(smoke_params: dict) -> None:
     smoke_params["train_latent"]["learning_rate"] = -1e-4
     with pytest.raises(BmiError, match=r"'train_latent.learning_rate' must be > 0"):
