@@ -34,6 +34,8 @@ stages:
       - bmi/data/fetch.py
       - bmi/retarget/__init__.py
       - bmi/retarget/fetch.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
     params:
       - fetch_mocap
     outs:

@@ -251,7 +251,8 @@ def _export(args: argparse.Namespace) -> int:
 def _play(args: argparse.Namespace) -> int:
     from bmi.export.play import play
 
-    return play(Path(args.onnx), args.motion, args.episodes, args.seconds)
+    return play(Path(args.onnx), args.motion, args.episodes, args.seconds,
+                Path(args.mcap) if args.mcap else None)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -345,6 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="episodes, references evenly spaced over the motion's windows")
     play.add_argument("--seconds", type=float, help="episode length (default: the "
                                                     "evaluation's)")
+    play.add_argument("--mcap", help="write the first episode here (Foxglove MCAP)")
     play.set_defaults(func=_play)
     return parser
 

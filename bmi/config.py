@@ -22,6 +22,7 @@ from typing import Any, Literal, TypeVar
 import yaml
 
 from bmi.errors import BmiError
+from bmi.robot.constants import JOINT_NAMES
 
 T = TypeVar("T")
 
@@ -313,8 +314,6 @@ class IkConfig(Checked):
         "joint name without left_/right_ -> [low, high] rad, narrower than the model's")
 
     def _check(self) -> None:
-        from bmi.robot.constants import JOINT_NAMES
-
         joints = sorted({n.split("_", 1)[1] for n in JOINT_NAMES})
         for name, pair in self.joint_ranges.items():
             _require(name in joints, "joint_ranges",

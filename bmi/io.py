@@ -4,6 +4,9 @@ An output is written under a temporary name beside its final path and renamed wh
 complete (``os.replace`` is atomic on one file system), so a killed stage never leaves
 a file that looks finished. Tensor files are untrusted input: they are loaded with
 ``weights_only=True`` so that a pickle can never run code.
+
+torch is imported by the tensor functions alone: the torch-free controller of ``bmi play``
+(``bmi.export.controller``) writes its files with the others.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import torch
 import yaml
 
 from bmi.errors import BmiError
@@ -94,6 +96,8 @@ def save_tensors(path: str | Path, data: Any) -> None:
     Saving to a buffer first keeps the archive's inner name fixed ("archive"); saving to
     a path would embed the temporary file's random name, so equal data gave unequal files.
     """
+    import torch
+
     buffer = io.BytesIO()
     torch.save(data, buffer)
     with atomic_path(path) as tmp:
@@ -106,6 +110,8 @@ def load_tensors(path: str | Path, what: str = "file") -> Any:
     Raises ``BmiError`` naming the file for a missing, empty, truncated, non-torch or
     code-carrying file.
     """
+    import torch
+
     path = Path(path)
     if not path.is_file():
         raise BmiError(f"{path}: {what} not found")

@@ -114,10 +114,10 @@ def step_messages(ep: EpisodeArrays, t: int) -> dict[str, dict[str, Any]]:
                       "right_foot": bool(ep.contacts[t, 2])},
         "/latent": {k: [float(x) for x in ep.latent[t, i]]
                     for i, k in enumerate(("phase", "frequency", "amplitude", "offset"))},
-        "/reward": {"total": float(ep.reward[t]),
-                    "terms": {n: float(x) for n, x in zip(ep.term_names, ep.terms[t],
-                                                          strict=True)}},
-    }
+    } | ({"/reward": {"total": float(ep.reward[t]),
+                      "terms": {n: float(x) for n, x in zip(ep.term_names, ep.terms[t],
+                                                            strict=True)}}}
+         if ep.term_names else {})  # no reward terms: a controller outside training
 
 
 def write_episode(path: Path, model: mujoco.MjModel, ep: EpisodeArrays,
@@ -131,9 +131,10 @@ def write_episode(path: Path, model: mujoco.MjModel, ep: EpisodeArrays,
         writer = open_mcap(tmp, allow_overwrite=True, context=context, writer_options=options)
         scene = SceneUpdateChannel("/scene", context=context)
         tf = FrameTransformsChannel("/tf", context=context)
+        logged = step_messages(ep, 0) if len(ep.qpos) else {}
         channels = {topic: Channel(topic, schema={"title": name, **SCHEMAS[name]},
                                    message_encoding="json", context=context)
-                    for topic, name in TOPICS.items() if name in SCHEMAS}
+                    for topic, name in TOPICS.items() if topic in logged}
         scene.log(foxglove.scene(model, 0), log_time=0)
         for t in range(len(ep.qpos)):
             ns = round((t + 1) * ep.dt * 1e9)

@@ -85,10 +85,15 @@ class EpisodeResult:
     motion: str
     row: int
     fell: bool
-    qpos: np.ndarray
-    state: np.ndarray
-    target: np.ndarray
-    action: np.ndarray
+    qpos: np.ndarray  # (T, nq) after each step
+    qvel: np.ndarray  # (T, nv)
+    state: np.ndarray  # (T, 27) the robot's latent state after each step
+    target: np.ndarray  # (T, 27) the target it tracked in that step
+    action: np.ndarray  # (T, 18) clipped
+    pd_target: np.ndarray  # (T, 18)
+    torque: np.ndarray  # (T, 18) applied in the step's last physics step
+    contacts: np.ndarray  # (T, 3) base, left foot, right foot
+    latent: np.ndarray  # (T, 4, c) phase, frequency, amplitude, offset of the target
 
     @property
     def state_mse(self) -> float:
@@ -135,7 +140,13 @@ class ExportedController:
         self.theta_mean = np.array(obs["theta_mean"], dtype=np.float32)
         self.theta_std = np.array(obs["theta_std"], dtype=np.float32)
         self._data = mujoco.MjData(self.model)
-        self._touch = self.model.sensor_adr[self.model.sensor("base_touch").id]
+        sensor = self.model.sensor
+        self._touch = [self.model.sensor_adr[sensor(f"{k}_touch").id]
+                       for k in ("base", "left_foot", "right_foot")]
+        names = self.meta["robot"]["joint_names"]
+        first, last = sensor(f"{names[0]}_torque").id, sensor(f"{names[-1]}_torque").id
+        self._torque = slice(self.model.sensor_adr[first],
+                             self.model.sensor_adr[last] + self.model.sensor_dim[last])
         self._pool = rollout.Rollout(nthread=1)
 
     def close(self) -> None:
@@ -223,11 +234,13 @@ class ExportedController:
         warm = np.zeros((1, self.model.nv))
         out_state = np.zeros((1, self.decimation, len(state)))
         out_sensor = np.zeros((1, self.decimation, self.model.nsensordata))
-        log: dict[str, list[np.ndarray]] = {k: [] for k in ("qpos", "state", "target",
-                                                            "action")}
+        log: dict[str, list[np.ndarray]] = {k: [] for k in (
+            "qpos", "qvel", "state", "target", "action", "pd_target", "torque", "contacts",
+            "latent")}
         fell = False
         for _ in range(steps):
             log["target"].append(target)
+            log["latent"].append(np.stack([phase, *theta]))
             raw = self.act(obs)
             action = np.clip(np.nan_to_num(raw, nan=0.0, posinf=a["clip"], neginf=-a["clip"]),
                              -a["clip"], a["clip"]).astype(np.float32)
@@ -240,11 +253,15 @@ class ExportedController:
             state = out_state[0, -1].copy()
             qpos, qvel = state[1:1 + nq], state[1 + nq:]
             robot = robot_state(qpos, qvel)
+            sensors = out_sensor[0, -1]
             log["qpos"].append(qpos.copy())
+            log["qvel"].append(qvel.copy())
             log["state"].append(robot.astype(np.float32))
             log["action"].append(action)
-            if not np.isfinite(state).all() or self._fell(qpos, robot,
-                                                           out_sensor[0, -1, self._touch]):
+            log["pd_target"].append(ctrl[0, 0].copy())
+            log["torque"].append(sensors[self._torque].copy())
+            log["contacts"].append(sensors[self._touch] > 0)
+            if not np.isfinite(state).all() or self._fell(qpos, robot, sensors[self._touch[0]]):
                 fell = True
                 break
             phase = next_phase

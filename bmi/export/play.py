@@ -1,6 +1,7 @@
 """``bmi play``: an exported controller tracking one motion, with its survival and error.
 
-Torch-free: numpy, MuJoCo and onnxruntime (``bmi.export.controller``).
+Torch-free: numpy, MuJoCo and onnxruntime (``bmi.export.controller``), and the
+evaluation's MCAP writer (``bmi.eval.mcap_log``).
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bmi.eval.mcap_log import EpisodeArrays, write_episode
 from bmi.export.controller import EpisodeResult, ExportedController
 
 
@@ -22,8 +24,18 @@ def summary(results: list[EpisodeResult], dt: float) -> dict[str, float]:
             "joint_rmse": float(np.mean([r.joint_rmse for r in results]))}
 
 
-def play(folder: Path, motion: str, episodes: int, seconds: float | None) -> int:
-    """Play ``episodes`` episodes of ``motion``; print one line each and the summary."""
+def episode_arrays(r: EpisodeResult, dt: float) -> EpisodeArrays:
+    """A played episode as the evaluation's MCAP writer takes it (no reward terms)."""
+    return EpisodeArrays(r.qpos, r.qvel, r.torque, r.state, r.target, r.action, r.pd_target,
+                         r.contacts, r.latent, np.zeros(len(r.qpos)),
+                         np.zeros((len(r.qpos), 0)), (), dt)
+
+
+def play(folder: Path, motion: str, episodes: int, seconds: float | None,
+         mcap: Path | None = None) -> int:
+    """Play ``episodes`` episodes of ``motion``; print one line each and the summary;
+    write the first episode to ``mcap`` (Foxglove MCAP, the evaluation's topics but
+    ``/reward``)."""
     controller = ExportedController(folder)
     try:
         results = []
@@ -39,4 +51,9 @@ def play(folder: Path, motion: str, episodes: int, seconds: float | None) -> int
     print(f"{motion}: survival {s['survival_rate']:.2f} over {s['episodes']} episodes, "
           f"mean time alive {s['mean_time_alive_s']:.2f} s, state MSE {s['state_mse']:.4f}, "
           f"joint RMSE {s['joint_rmse']:.4f} rad")
+    if mcap is not None:
+        write_episode(mcap, controller.model, episode_arrays(results[0], controller.dt),
+                      {"source": "bmi play", "export": str(folder), "motion": motion,
+                       "row": str(results[0].row)})
+        print(f"{mcap}: the episode of row {results[0].row}")
     return 0

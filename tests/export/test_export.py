@@ -15,11 +15,13 @@ import onnxruntime as ort
 import pytest
 import torch
 import yaml
+from mcap.reader import make_reader
 from tensordict import TensorDict
 
 from bmi.config import EnvConfig, PretrainConfig, load_section
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
+from bmi.eval.mcap_log import TOPICS
 from bmi.export.controller import ExportedController
 from bmi.export.exporter import FILES, METADATA_KEYS, export
 from bmi.export.sim_to_sim import ACTION_TOLERANCE, sim_to_sim
@@ -120,17 +122,28 @@ _NO_TORCH = """
 import sys
 sys.modules["torch"] = None  # any import of torch now raises ImportError
 from bmi.cli import main
-main(["play", "--onnx", sys.argv[1], "--motion", "jog", "--episodes", "2", "--seconds", "0.5"])
+main(["play", "--onnx", sys.argv[1], "--motion", "jog", "--episodes", "2", "--seconds", "0.5",
+      "--mcap", sys.argv[2]])
 """
 
 
-def test_bmi_play_runs_without_torch(trained: dict[str, Path]) -> None:
-    proc = subprocess.run([sys.executable, "-c", _NO_TORCH, str(trained["out"])], env=ENV,
-                          capture_output=True, text=True, timeout=120)
+def test_bmi_play_runs_without_torch(trained: dict[str, Path], tmp_path: Path) -> None:
+    mcap = tmp_path / "jog.mcap"
+    proc = subprocess.run([sys.executable, "-c", _NO_TORCH, str(trained["out"]), str(mcap)],
+                          env=ENV, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = proc.stdout.strip().splitlines()
-    assert len(lines) == 3 and lines[-1].startswith("jog: survival ")
-    assert "over 2 episodes" in lines[-1]
+    assert len(lines) == 4 and lines[2].startswith("jog: survival ")
+    assert "over 2 episodes" in lines[2] and lines[3].startswith(f"{mcap}: the episode of row")
+    with open(mcap, "rb") as f:  # the evaluation's topics but the reward, one message a step
+        reader = make_reader(f, validate_crcs=True)
+        topics = [c.topic for c in reader.get_summary().channels.values()]
+        counts = {t: 0 for t in topics}
+        for _, channel, _ in reader.iter_messages():
+            counts[channel.topic] += 1
+    assert set(topics) == set(TOPICS) - {"/reward"}
+    steps = counts["/robot/state"]
+    assert 1 <= steps <= 25 and counts["/tf"] == steps and counts["/scene"] == 1
 
 
 def test_an_unknown_motion_names_the_exports_motions(trained: dict[str, Path]) -> None:
