@@ -77,6 +77,7 @@ class PhysicsRecord(NamedTuple):
     torque: torch.Tensor  # (N, 18), applied in the last physics step
     contacts: torch.Tensor  # (N, 3) bool: torso, left foot, right foot
     pd_target: torch.Tensor  # (N, 18)
+    action: torch.Tensor  # (N, 18) the step's action, clipped (a restart zeroes env.action)
 
 
 class TrackedStep(NamedTuple):
@@ -238,7 +239,7 @@ class TrackingEnv(VecEnv):
                   "log": self._episode_log(done_ids, fell, terminated, time_outs, diverged)}
         if self.record_physics:
             self.post_physics = PhysicsRecord(*(x.to("cpu", copy=True) for x in (
-                self.sim.qpos, self.sim.qvel, self.torque, self.contacts, targets)))
+                self.sim.qpos, self.sim.qvel, self.torque, self.contacts, targets, action)))
         refs = self.references
         self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
                                    refs.offset.clone(), self.state.clone(), ~diverged)

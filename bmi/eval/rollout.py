@@ -60,11 +60,10 @@ def run_episodes(env: TrackingEnv, policy: torch.nn.Module, rows: list[int],
             action = policy(obs)
         obs, reward, dones, extras = env.step(action)
         phys, tracked = env.post_physics, env.tracked
-        for name in ("qpos", "qvel", "torque", "contacts", "pd_target"):
+        for name in ("qpos", "qvel", "torque", "contacts", "pd_target", "action"):
             record[name].append(getattr(phys, name).numpy())
         record["state"].append(tracked.state.cpu().numpy())
         record["target"].append(target)
-        record["action"].append(env.action.cpu().numpy().copy())
         record["latent"].append(torch.stack([tracked.phase, tracked.frequency,
                                              tracked.amplitude, tracked.offset], 1).cpu().numpy())
         record["reward"].append(reward.cpu().numpy())

@@ -13,9 +13,6 @@ controller in its torch-free loop (``bmi.export.controller``). Two comparisons:
 - **closed loop**: each loop runs its own episodes from the same start; which episodes
   fall (the survival), and how far the actions drift apart over the first ``steps``
   steps (float32 differences of about 1e-6 grow along a trajectory).
-
-A fallen torch episode's last recorded action is the reset's zero (``TrackingEnv``
-restarts it within the step), so the comparisons end one step before its end.
 """
 
 from __future__ import annotations
@@ -70,8 +67,7 @@ def _compare(controller: ExportedController, torch_eps: list[Episode],
     same_state, targets, drift, compared = [], [], [], []
     for t_ep, o_ep in zip(torch_eps, onnx_eps, strict=True):
         a = t_ep.arrays
-        valid = len(a.action) - int(t_ep.fell)  # the last action of a fall is the reset's
-        k = min(steps, valid)
+        k = min(steps, len(a.action))
         compared.append(k)
         for t in range(1, k):
             theta = tuple(a.latent[t, i] for i in (1, 2, 3))

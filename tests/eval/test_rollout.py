@@ -85,14 +85,21 @@ def test_episodes_that_time_out_are_full_length_and_did_not_fall() -> None:
     env.close()
 
 
+class _Constant(torch.nn.Module):
+    def forward(self, obs: dict[str, torch.Tensor]) -> torch.Tensor:
+        return torch.full((len(obs["policy"]), 18), 0.25)
+
+
 def test_episodes_end_at_their_first_fall() -> None:
     ckpt = tiny_checkpoint()
     buffer = tiny_buffer(ckpt)
     params = env_params()["termination"] | {"min_base_height": 5.0}  # every base "too low"
     env = _eval_env(ckpt, buffer, termination=params)
-    episodes = run_episodes(env, _Zero(), [1, 2, 3, 4], ["run"] * 4, 0.0)
+    episodes = run_episodes(env, _Constant(), [1, 2, 3, 4], ["run"] * 4, 0.0)
     assert [len(e.arrays.qpos) for e in episodes] == [1] * 4  # fell on the first step
     assert all(e.fell for e in episodes)
+    for e in episodes:  # the action of the falling step, not the restart's zero
+        np.testing.assert_array_equal(e.arrays.action, np.full((1, 18), 0.25, np.float32))
     env.close()
 
 
