@@ -186,8 +186,19 @@ class RewardTerm:
         """A tracking term's squared error ``(N,)``."""
         return TRACKING_ERRORS[self.name](d)
 
+    def evaluate(self, d: StepData, tolerance: float | None = None
+                 ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """``(weight * term (N,), squared error (N,))``; the error is None for a term that
+        tracks nothing. ``tolerance``: a tracking term's current one (an adaptive
+        tolerance's), default its params'."""
+        if not self.tracking:
+            return self.weight * self.fn(d, **self.params), None
+        error = self.error(d)
+        tol = self.params["tolerance"] if tolerance is None else tolerance
+        return self.weight * gaussian(error, tol), error
+
     def __call__(self, d: StepData) -> torch.Tensor:
-        return self.weight * self.fn(d, **self.params)
+        return self.evaluate(d)[0]
 
 
 def build_terms(config: Mapping[str, RewardTermConfig]) -> list[RewardTerm]:

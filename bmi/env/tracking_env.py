@@ -16,15 +16,18 @@ One policy step (``step``), in this order:
    ``min_base_height``, tilt above ``max_tilt``), tracking (gravity-z and body-height
    errors against the current target's pose, ``bmi.env.reference_bodies``), divergence;
    time-outs at ``episode_length_s`` (``time_limit``; see ``spread_time_outs``), reported
-   as ``extras["time_outs"]``, so PPO bootstraps them; finished episodes update the
-   height curriculum and the sampler;
-7. phases advance by ``f dt``; finished environments draw new references
+   as ``extras["time_outs"]``, so PPO bootstraps them;
+7. finished episodes: the learning they feed (``_finish_episodes``: the height
+   curriculum, the sampler's failure rates, the divergence count), then the episode log
+   (``_episode_log``, read-only: reward sums, termination causes, curriculum, tolerances,
+   sampler) in ``extras["log"]``;
+8. phases advance by ``f dt``; finished environments draw new references
    (``bmi.env.sampling``);
-8. one batched decode gives every environment its next target; the reference bodies
+9. one batched decode gives every environment its next target; the reference bodies
    follow it;
-9. finished environments restart from their new reference state
-   (``bmi.env.reset``);
-10. observations (``bmi.env.observations``).
+10. finished environments restart from their new reference state (``bmi.env.reset``),
+    their episode reward sums from zero;
+11. observations (``bmi.env.observations``).
 
 Evaluation builds the environment with ``end_on_tracking=False``: tracking failures are
 then recorded (``tracking_failed``) but end no episode, so episodes end on falls only.
@@ -48,7 +51,7 @@ from bmi.env.observations import ObservationData, noise_vector, observations
 from bmi.env.reference_bodies import ReferenceBodies
 from bmi.env.references import LatentReferences
 from bmi.env.reset import reference_state
-from bmi.env.rewards import StepData, build_terms, gaussian
+from bmi.env.rewards import StepData, build_terms
 from bmi.env.sampling import ReferenceSampler
 from bmi.env.state import robot_state
 from bmi.errors import BmiError
@@ -235,6 +238,8 @@ class TrackingEnv(VecEnv):
         time_outs = (self.episode_length_buf >= self.time_limit) & ~terminated
         dones = terminated | time_outs
         done_ids = dones.nonzero().flatten()
+        # 7. finished episodes: learning, then the log
+        self._finish_episodes(done_ids, terminated, diverged)
         extras = {"time_outs": time_outs.to(self.device),
                   "log": self._episode_log(done_ids, fell, terminated, time_outs, diverged)}
         if self.record_physics:
@@ -243,18 +248,18 @@ class TrackingEnv(VecEnv):
         refs = self.references
         self.tracked = TrackedStep(refs.phase, refs.frequency.clone(), refs.amplitude.clone(),
                                    refs.offset.clone(), self.state.clone(), ~diverged)
-        # 7. phases and new references
+        # 8. phases and new references
         self.references.advance()
         self._draw(done_ids)
-        # 8. next targets
+        # 9. next targets
         self.target = self.references.decode().float()
         self.reference_bodies.advance(self.target)
-        # 9. restarts
+        # 10. restarts
         if len(done_ids):
             self.reference_bodies.restart(done_ids, self.target[done_ids])
             self._reset_robots(done_ids)
             self._read_state(done_ids)
-        # 10. observations
+        # 11. observations
         self.obs = self._observations()
         return (self.obs.to(self.device), reward.to(self.device), dones.to(self.device),
                 extras)
@@ -272,8 +277,6 @@ class TrackingEnv(VecEnv):
         self.reference_bodies.restart(env_ids, self.target[env_ids])
         self._reset_robots(env_ids)
         self._read_state(env_ids)
-        for sums in self.episode_sums.values():
-            sums[env_ids] = 0.0
         self.obs = self._observations()
 
     def spread_time_outs(self) -> None:
@@ -356,11 +359,9 @@ class TrackingEnv(VecEnv):
         terms = torch.empty(self.num_envs, len(self.terms), device=self.device)
         tolerance, errors = self.tolerances.tolerance, {}
         for k, term in enumerate(self.terms):
-            if term.tracking:
-                errors[term.name] = term.error(step)
-                value = term.weight * gaussian(errors[term.name], tolerance[term.name])
-            else:
-                value = term(step)
+            value, error = term.evaluate(step, tolerance.get(term.name))
+            if error is not None:
+                errors[term.name] = error
             value = torch.nan_to_num(value, nan=0.0, posinf=0.0, neginf=0.0) * self.dt
             value = torch.where(diverged, 0.0, value)
             self.episode_sums[term.name] += value
@@ -402,6 +403,8 @@ class TrackingEnv(VecEnv):
         dev = self.sim.device
         self.sim.reset(env_ids.to(dev), qpos.to(dev), qvel.to(dev))
         self.episode_length_buf[env_ids] = 0
+        for sums in self.episode_sums.values():
+            sums[env_ids] = 0.0
         self.time_limit[env_ids] = self.max_episode_length
         self.action[env_ids] = 0.0
         self.last_action[env_ids] = 0.0
@@ -413,25 +416,31 @@ class TrackingEnv(VecEnv):
             self.base_height, self.added_base_mass.float(), self.contacts[:, 1:], self.target),
             self.default_joint_pos.float(), self._noise, self.generator)
 
+    def _finish_episodes(self, done_ids: torch.Tensor, terminated: torch.Tensor,
+                         diverged: torch.Tensor) -> None:
+        """What finished episodes teach: the height curriculum their lengths, the sampler
+        their cells' failures; and the count of diverged robots."""
+        self.diverged_total += int(diverged.sum())
+        if len(done_ids) == 0:
+            return
+        lengths = self.episode_length_buf[done_ids].float() / self.max_episode_length
+        self.curriculum.update(lengths)
+        self.sampler.record(self.cell[done_ids], terminated[done_ids])
+
     def _episode_log(self, done_ids: torch.Tensor, fell: torch.Tensor,
                      terminated: torch.Tensor, time_outs: torch.Tensor,
                      diverged: torch.Tensor) -> dict[str, float]:
-        n_div = int(diverged.sum())
-        self.diverged_total += n_div
-        log: dict[str, float] = {"Sim/diverged": float(n_div),
+        """The step's log (read-only): divergence, and for finished episodes their mean
+        reward sums per second, termination causes and the learning state."""
+        log: dict[str, float] = {"Sim/diverged": float(diverged.sum()),
                                  "Sim/diverged_total": float(self.diverged_total)}
         if len(done_ids) == 0:
             return log
         for name, sums in self.episode_sums.items():
             log[f"Episode_Reward/{name}"] = float(sums[done_ids].mean()) / \
                 self.cfg.episode_length_s
-            sums[done_ids] = 0.0
         log |= {f"Episode_Termination/{cause}": float(count) for cause, count in
                 T.termination_counts(fell, terminated, time_outs, diverged).items()}
-        # learning state: curriculum and sampler see every finished episode
-        lengths = self.episode_length_buf[done_ids].float() / self.max_episode_length
-        self.curriculum.update(lengths)
-        self.sampler.record(self.cell[done_ids], terminated[done_ids])
         log["Curriculum/height_error"] = self.curriculum.threshold
         log["Curriculum/mean_length"] = self.curriculum.mean_length
         return log | self.tolerances.log() | self.sampler.motion_log()

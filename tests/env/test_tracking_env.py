@@ -403,6 +403,25 @@ def test_finished_episodes_feed_the_curriculum_and_the_sampler(
     env.close()
 
 
+def test_the_episode_log_only_reads(ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    """The log of finished episodes changes nothing: the curriculum, the sampler, the
+    reward sums and the divergence count stay; the same call gives the same log."""
+    env = TrackingEnv(_no_tracking(_quiet(num_envs=3)), ckpt, buffer, seed=8)
+    env.step(torch.full((3, 18), 0.3))
+    done = torch.arange(3)
+    flags = torch.tensor([True, False, False]), torch.zeros(3, dtype=torch.bool)
+    before = (env.curriculum.state_dict(), env.sampler.failure_rate.clone(),
+              {k: v.clone() for k, v in env.episode_sums.items()}, env.diverged_total)
+    first = env._episode_log(done, flags[0], flags[0], ~flags[0], flags[1])
+    assert env._episode_log(done, flags[0], flags[0], ~flags[0], flags[1]) == first
+    assert env.curriculum.state_dict() == before[0] and env.diverged_total == before[3]
+    torch.testing.assert_close(env.sampler.failure_rate, before[1])
+    for k, v in env.episode_sums.items():
+        torch.testing.assert_close(v, before[2][k])
+    assert first["Episode_Termination/fall"] == 1.0
+    env.close()
+
+
 def test_a_restarted_robot_starts_with_zero_actions(ckpt: LatentCheckpoint,
                                                     buffer: LatentBuffer) -> None:
     cfg = _no_tracking(_quiet(num_envs=2, episode_length_s=0.1))  # 5 steps, then time-outs
