@@ -32,6 +32,7 @@ class ReferenceBodies:
         self.base_height = torch.zeros(num_envs, dtype=torch.float64, device=device)
         self.vertical_velocity = torch.zeros(num_envs, dtype=torch.float64, device=device)
         self.heights = torch.zeros(num_envs, len(TRACKED_BODIES), device=device)
+        self._last_pose: tuple[torch.Tensor, torch.Tensor, torch.Tensor] | None = None
 
     def _pose(self, target: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Floor height ``(n,)``, body heights at base height 0 ``(n, B)``, world v_z ``(n,)``."""
@@ -44,18 +45,24 @@ class ReferenceBodies:
         v_z = quat_rotate(quat, t[:, layout.LIN_VEL])[:, 2]
         return -soles.amin(dim=1), bodies, v_z
 
-    def restart(self, env_ids: torch.Tensor, target: torch.Tensor) -> None:
-        """Put ``env_ids``' references on the floor at their targets ``(n, 27)``."""
+    def restart(self, env_ids: torch.Tensor, target: torch.Tensor | None = None) -> None:
+        """Put ``env_ids``' references on the floor at their targets ``(n, 27)``; without
+        ``target``, at the targets of the last ``advance`` (their pose is reused)."""
         if len(env_ids) == 0:
             return
-        floor, bodies, v_z = self._pose(target)
+        if target is None:
+            if self._last_pose is None:
+                raise ValueError("restart without targets reuses the last advance's: none yet")
+            floor, bodies, v_z = (x[env_ids] for x in self._last_pose)
+        else:
+            floor, bodies, v_z = self._pose(target)
         self.base_height[env_ids] = floor + self.clearance
         self.vertical_velocity[env_ids] = v_z
         self.heights[env_ids] = (bodies + self.base_height[env_ids, None]).float()
 
     def advance(self, target: torch.Tensor) -> None:
         """One policy step of every reference to its new target ``(N, 27)``."""
-        floor, bodies, v_z = self._pose(target)
+        floor, bodies, v_z = self._last_pose = self._pose(target)
         self.base_height, self.vertical_velocity = contact_or_flight(
             self.base_height, self.vertical_velocity, floor, v_z, self.dt)
         self.heights = (bodies + self.base_height[:, None]).float()

@@ -256,7 +256,7 @@ class TrackingEnv(VecEnv):
         self.reference_bodies.advance(self.target)
         # 10. restarts
         if len(done_ids):
-            self.reference_bodies.restart(done_ids, self.target[done_ids])
+            self.reference_bodies.restart(done_ids)  # at the targets just advanced to
             self._reset_robots(done_ids)
             self._read_state(done_ids)
         # 11. observations

@@ -134,6 +134,27 @@ def test_reference_bodies_follow_the_target_pose(ckpt: LatentCheckpoint,
     env.close()
 
 
+def test_a_restart_at_the_advanced_targets_reuses_their_pose() -> None:
+    from bmi.env.reference_bodies import ReferenceBodies
+    from bmi.robot.kinematics import load_model
+
+    model = load_model()
+    g = torch.Generator().manual_seed(3)
+    target = 0.2 * torch.randn(5, 27, generator=g)
+    target[:, 6:9] = torch.tensor([0.1, -0.2, -1.0])
+    a, b = (ReferenceBodies(model, 5, 0.02, 0.002) for _ in range(2))
+    with pytest.raises(ValueError, match="none yet"):
+        a.restart(torch.tensor([1]))
+    for bodies in (a, b):
+        bodies.advance(target)
+    ids = torch.tensor([1, 3])
+    a.restart(ids)
+    b.restart(ids, target[ids])
+    for x, y in ((a.heights, b.heights), (a.base_height, b.base_height),
+                 (a.vertical_velocity, b.vertical_velocity)):
+        torch.testing.assert_close(x, y, rtol=0, atol=0)
+
+
 def test_spread_time_outs_cuts_only_the_first_episodes_and_keeps_lengths_true(
         ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
     cfg = env_config(num_envs=3, episode_length_s=0.1)  # 5 policy steps of 0.02 s
