@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bmi.config import PrepareConfig, load_section, to_dict
-from bmi.data.prepare import prepare
+from bmi.config import PrepareConfig, load_section
+from bmi.data.prepare import prepare, split_params
 from bmi.data.prepared import write_prepared
 from bmi.io import atomic_dir, write_yaml
 from bmi.stage import parser, run
@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> None:
     with atomic_dir(args.out) as train, atomic_dir(args.unseen_out) as unseen:
         for folder, data in ((train, splits.train), (unseen, splits.unseen)):
             write_prepared(folder, data)
-            write_yaml(folder / "params.yaml", {"prepare": to_dict(cfg)})
+            write_yaml(folder / "params.yaml", split_params(cfg, data))
     for what, data, out in (("training", splits.train, args.out),
                             ("unseen", splits.unseen, args.unseen_out)):
         print(f"prepared {len(data.motions)} {what} motions, {len(data.frames)} frames -> {out}")

@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 import pandas as pd
 
-from bmi.config import PrepareConfig
+from bmi.config import PrepareConfig, to_dict
 from bmi.data.convert import full_to_latent, raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.data.motion_file import MotionChecks, load_motion
@@ -106,3 +106,12 @@ def prepare(cfg: PrepareConfig, dataset_dir: Path,
     unseen = PreparedDataset(full, np.ascontiguousarray(full_to_latent(full)), mean, std,
                              cfg.dt, frames, motions)
     return PreparedSplits(train, unseen)
+
+
+def split_params(cfg: PrepareConfig, split: PreparedDataset) -> dict:
+    """What one written split came from: the ``prepare`` params but ``retargeted`` (which
+    decides only where clips go) and the split's motions. Written beside the split, it
+    changes exactly when the split does: a switch between ``unseen`` and ``none`` leaves
+    the training split's record, and so its DVC hash, as it was."""
+    params = {k: v for k, v in to_dict(cfg).items() if k != "retargeted"}
+    return {"prepare": params, "motions": list(split.motion_names)}

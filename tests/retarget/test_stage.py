@@ -17,7 +17,7 @@ import yaml
 
 from bmi.config import PrepareConfig, from_dict
 from bmi.data.motion_file import validate_motion
-from bmi.data.prepare import checks_from, prepare
+from bmi.data.prepare import checks_from, prepare, split_params
 from bmi.data.prepared import PreparedDataset, write_prepared
 from bmi.data.synthetic import write_synthetic_dataset
 from bmi.errors import BmiError
@@ -95,10 +95,17 @@ def test_the_retargeted_switch_decides_what_trains_and_what_is_only_evaluated(
     assert splits.unseen.motion_names == [] and splits.unseen.full.shape == (0, 52)
     assert not np.array_equal(splits.train.mean, alone.mean)  # the clip is trained on
 
+    # what each split records of its making: the training split's is the same with the
+    # clips unseen or left out (its DVC hash does not move), the unseen split's is not
+    unseen_splits = prepare(cfg, tmp_path / "raw", folder)
     (folder / "manifest.json").write_text('{"motions": {"a": 1}}')
     none = dataclasses.replace(cfg, retargeted="none")
     splits = prepare(none, tmp_path / "raw", folder)  # the manifest is not even read
     assert splits.train.motion_names == dataset and splits.unseen.motion_names == []
+    assert split_params(none, splits.train) == split_params(cfg, unseen_splits.train)
+    assert split_params(cfg, unseen_splits.unseen)["motions"] == ["mocap_run"]
+    assert split_params(none, splits.unseen)["motions"] == []
+    assert "retargeted" not in split_params(cfg, splits.train)["prepare"]
     with pytest.raises(BmiError, match=r"rt/manifest.json: not a retarget manifest"):
         prepare(cfg, tmp_path / "raw", folder)
 
