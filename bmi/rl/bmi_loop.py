@@ -120,8 +120,8 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
             rows.append(metrics | pending)
             pending = {}
         # ------------------------------------------------ the loss check on D
-        check = {"decoder/check/motion_target_frame":
-                 decoder_losses(latent, pairs, cfg.beta, ddp)["decoder/motion"],
+        before = decoder_losses(latent, pairs, cfg.beta, ddp)
+        check = {"decoder/check/motion_target_frame": before["decoder/motion"],
                  "decoder/check/motion_last_frame":
                  decoder_losses(latent, pairs, cfg.beta, ddp, frame=last_frame)
                  ["decoder/motion"]}
@@ -137,7 +137,7 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
             if losses["decoder/motion"] < cfg.decoder_stop_loss:
                 run.stopped_at = k + 1
         else:  # frozen or never learning: D's loss is still measured, nothing learns
-            losses = decoder_losses(latent, pairs, cfg.beta, ddp)
+            losses = before
         if k + 1 == cfg.iterations:
             run.per_dimension_last = _per_dimension(latent, pairs, ddp)
         decoder = losses | check | {"decoder/pairs": float(len(pairs)),
