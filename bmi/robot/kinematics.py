@@ -150,8 +150,12 @@ def pose_heights(model: mujoco.MjModel, qpos: torch.Tensor,
 
     Batched forward kinematics (``BatchKinematics``) on ``qpos``'s device; the sole
     heights are the lowest corners of the foot boxes. Translating a pose's base by ``h``
-    adds ``h`` to every height.
+    adds ``h`` to every height. A few poses on the CPU (``SMALL_BATCH`` or fewer, a reset's
+    handful) go through MuJoCo's own ``mj_kinematics`` one by one instead: the batched
+    version costs the same fixed time for 1 pose as for 256.
     """
+    if qpos.device.type == "cpu" and len(qpos) <= SMALL_BATCH:
+        return _pose_heights_mujoco(model, qpos, bodies)
     kin = batch_kinematics(model)
     geoms = [model.geom(name).id for name in FOOT_GEOMS]
     pos, rot = kin.bodies(qpos)
@@ -161,6 +165,30 @@ def pose_heights(model: mujoco.MjModel, qpos: torch.Tensor,
     z = centre[..., None, 2] + torch.einsum("fcj,mfj->mfc", corners, grot[:, :, 2])
     heights = pos[:, [model.body(name).id for name in bodies], 2]
     return z.amin(dim=-1), heights
+
+
+SMALL_BATCH = 16
+"""Poses up to which ``pose_heights`` uses MuJoCo's kinematics pose by pose (CPU)."""
+_DATA: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+
+
+def _pose_heights_mujoco(model: mujoco.MjModel, qpos: torch.Tensor, bodies: tuple[str, ...]
+                         ) -> tuple[torch.Tensor, torch.Tensor]:
+    """``pose_heights`` by ``mj_kinematics``, one pose at a time (float64 inside)."""
+    cached = _DATA.get(id(model))
+    if cached is None or cached[0] is not model:
+        cached = (model, mujoco.MjData(model))
+        _DATA[id(model)] = cached
+    data = cached[1]
+    ids = [model.body(name).id for name in bodies]
+    poses = qpos.detach().double().numpy()
+    soles, heights = np.empty((len(poses), len(FOOT_GEOMS))), np.empty((len(poses), len(ids)))
+    for i, pose in enumerate(poses):
+        data.qpos[:] = pose
+        mujoco.mj_kinematics(model, data)
+        soles[i] = sole_heights(model, data)
+        heights[i] = data.xpos[ids, 2]
+    return (torch.from_numpy(soles).to(qpos.dtype), torch.from_numpy(heights).to(qpos.dtype))
 
 
 def lowest_foot_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:

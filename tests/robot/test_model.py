@@ -129,3 +129,21 @@ def test_batch_kinematics_equals_mujoco(model: mujoco.MjModel) -> None:
         ids = [model.body(n).id for n in TRACKED_BODIES]
         np.testing.assert_allclose(heights[k], data.xpos[ids, 2], atol=1e-12)
     assert batch_kinematics(model) is kin  # cached per model
+
+
+def test_a_few_poses_take_mujocos_path_with_the_same_heights(model: mujoco.MjModel) -> None:
+    from bmi.robot.kinematics import SMALL_BATCH, pose_heights
+
+    rng = np.random.default_rng(1)
+    qpos = np.tile(model.qpos0, (SMALL_BATCH + 8, 1))
+    qpos[:, :3] = rng.normal(size=(len(qpos), 3))
+    quat = rng.normal(size=(len(qpos), 4))
+    qpos[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qpos[:, 7:] = rng.uniform(model.jnt_range[1:, 0], model.jnt_range[1:, 1],
+                              size=(len(qpos), 18))
+    batched = pose_heights(model, torch.from_numpy(qpos))  # above SMALL_BATCH: in torch
+    few = pose_heights(model, torch.from_numpy(qpos[:5]))  # MuJoCo, pose by pose
+    for a, b in zip(few, batched, strict=True):
+        assert a.dtype == torch.float64 and a.shape == (5, b.shape[1])
+        torch.testing.assert_close(a, b[:5], rtol=0, atol=1e-12)
+    assert pose_heights(model, torch.from_numpy(qpos[:2]).float())[0].dtype == torch.float32
