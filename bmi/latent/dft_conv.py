@@ -81,11 +81,14 @@ def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     flat = x.reshape(length, batch * c_in)
     x_r = (fwd_r @ flat).view(bins, batch, c_in)  # two products, not one split in two:
     x_i = (fwd_i @ flat).view(bins, batch, c_in)  # the split's backward zero-fills and copies
-    y_r = torch.baddbmm(torch.bmm(x_r, s_r), x_i, s_i, alpha=-1.0)  # Re(X S)
-    y_i = torch.baddbmm(torch.bmm(x_r, s_i), x_i, s_r)  # Im(X S)
+    # accumulated in place: an out-of-place baddbmm / addmm first copies its summand into
+    # a new tensor (a fifth of the decoder's time at 512 windows); the products' backward
+    # needs their inputs only, so autograd allows it
+    y_r = torch.bmm(x_r, s_r).baddbmm_(x_i, s_i, alpha=-1.0)  # Re(X S)
+    y_i = torch.bmm(x_r, s_i).baddbmm_(x_i, s_r)  # Im(X S)
     if bias is not None:  # a constant lives in the DC bin alone: B * C adds, not L * B * C
         y_r[0] += bias * (length + (kernel - 1) // 2)
-    y = torch.addmm(inv_r @ y_r.view(bins, batch * c_out), inv_i, y_i.view(bins, batch * c_out))
+    y = (inv_r @ y_r.view(bins, batch * c_out)).addmm_(inv_i, y_i.view(bins, batch * c_out))
     return y.view(length, batch, c_out)
 
 
@@ -101,7 +104,7 @@ def conv1d_at(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     if not 0 <= index < length:
         raise ValueError(f"output position {index} is outside a window of {length}")
     lo, hi = max(0, index - pad), min(length, index + pad + 1)
-    part = x[lo:hi].permute(1, 0, 2).reshape(x.shape[1], -1)  # (B, (hi - lo) C_in)
-    taps = weight[..., lo - index + pad: hi - index + pad].permute(2, 1, 0)
-    y = part @ taps.reshape(-1, weight.shape[0])
+    taps = weight[..., lo - index + pad: hi - index + pad].permute(2, 1, 0)  # (T, C_in, C_out)
+    # one product per input position, summed: no batch-major copy of the whole input
+    y = torch.bmm(x[lo:hi], taps).sum(0)
     return y if bias is None else y + bias

@@ -174,7 +174,7 @@ class PeriodicAutoencoder(nn.Module):
         layers = self._folded_decoder()
         h = z
         for weight, bias, spectrum in layers[:-1]:
-            h = F.elu(dft_conv1d(h, weight, bias, spectrum))
+            h = F.elu(dft_conv1d(h, weight, bias, spectrum), inplace=True)
         weight, bias, _ = layers[-1]
         return conv1d_at(h, weight, bias, self.target_frame)
 
