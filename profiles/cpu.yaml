@@ -171,7 +171,7 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
   device: cpu
   nproc_per_node: 1             # processes (GPUs) training together with torchrun; G > 1:
                                 # each simulates num_envs / G robots (bmi.rl.distributed)
-  iterations: 600
+  iterations: 700               # 256 x 24 x 700 = 4.3M environment steps per policy
   num_steps_per_env: 24
   checkpoint_interval: 25       # iterations between resumable checkpoints
   policy:

@@ -1,7 +1,9 @@
-# Profile "long": the cpu profile with several times its budgets, for a 2-core machine left
-# running for an afternoon (about 4 hours): 3x the latent iterations, the paper's 3000 PPO
-# iterations (5x the cpu profile's, still at 256 envs: 1/16 of the paper's samples), 3x the
-# BMI iterations, 2x the evaluation episodes.
+# Profile "long": the cpu profile with larger budgets, for a 2-core machine left running
+# for two hours or so (sized for about 130 minutes, from the cpu profile's stage times):
+# 2x the latent iterations, 2200 PPO iterations per policy (13.5M environment steps, 3.1x
+# the cpu profile's; still 256 envs: 1/22 of the paper's samples), the official 50 BMI
+# iterations (100 drifted the decoder further and kicked less: docs/results.md), 2x the
+# evaluation episodes.
 fetch:
   dataset: fld_mit_humanoid     # or "synthetic": 13 small generated motions, no download
   upstream_ref: main            # git ref of mit-biomimetics/fld; files are SHA-256 pinned
@@ -87,7 +89,7 @@ train_latent:
   decay: 1.0                    # alpha
   learning_rate: 1.0e-3         # paper: 1e-4 over ~100k updates; this schedule makes 360
   weight_decay: 5.0e-4
-  iterations: 270
+  iterations: 180
   epochs: 1
   minibatches: 4
   samples_per_iteration: 1024   # groups drawn per iteration (0 = all)
@@ -173,7 +175,7 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
   device: cpu
   nproc_per_node: 1             # processes (GPUs) training together with torchrun; G > 1:
                                 # each simulates num_envs / G robots (bmi.rl.distributed)
-  iterations: 3000
+  iterations: 2200
   num_steps_per_env: 24
   checkpoint_interval: 25       # iterations between resumable checkpoints
   policy:
@@ -198,7 +200,7 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
 
 finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   seed: 0
-  iterations: 150               # K outer iterations (official: 50, the paper's BMI table)
+  iterations: 50                # K outer iterations (official: 50, the paper's BMI table)
   ppo_iterations: 1             # M1 PPO iterations per outer iteration, filling D
   decoder_epochs: 1             # M2 = decoder_epochs x decoder_minibatches decoder updates
   decoder_minibatches: 2

@@ -37,10 +37,12 @@ def test_long_profile_is_the_cpu_profile_with_larger_budgets() -> None:
     cpu, long = profile("cpu"), profile("long")
     assert long["train_latent"]["fidelity"]["episodes_per_motion"] == \
         long["evaluate"]["episodes_per_motion"]  # the same references as the evaluation
-    budgets = {("train_latent", "iterations"): 3, ("pretrain", "iterations"): 5,
-               ("finetune", "iterations"): 3, ("evaluate", "episodes_per_motion"): 2}
-    for (section, key), factor in budgets.items():
-        assert long[section][key] == factor * cpu[section][key], (section, key)
+    budgets = {("train_latent", "iterations"): 2 * cpu["train_latent"]["iterations"],
+               ("pretrain", "iterations"): 2200,  # its comment: 13.5M steps at 256 envs
+               ("evaluate", "episodes_per_motion"): 2 * cpu["evaluate"]["episodes_per_motion"]}
+    assert long["env"]["num_envs"] * long["pretrain"]["num_steps_per_env"] * 2200 == 13_516_800
+    for (section, key), value in budgets.items():
+        assert long[section][key] == value, (section, key)
         long[section][key] = cpu[section][key]
     long["train_latent"]["fidelity"] = cpu["train_latent"]["fidelity"]
     assert long == cpu  # nothing else differs
