@@ -38,6 +38,8 @@ SMOKE_RUNS = {
     "benchmarks/gpu_wheels.sh": "tests/test_scripts_smoke.py::test_gpu_wheels_dry_run",
     "benchmarks/latent.py": "tests/test_scripts_smoke.py::test_latent_benchmark",
     "benchmarks/step_profile.py": "tests/test_scripts_smoke.py::test_step_profile",
+    "tools/learning_curves.py":
+        "tests/test_learning_curves.py::test_block_rewrite_check_and_hand_edit",
     "tools/planted_bugs.py": "tests/test_scripts_smoke.py::test_planted_bugs_one_bug",
     "tools/results_tables.py": "tests/test_scripts_smoke.py::test_results_tables_command",
     "tools/retarget_check.py":
@@ -224,6 +226,33 @@ def test_speed_tables(tmp_path: Path) -> None:
     assert proc.returncode == 1 and "differ from their data" in proc.stderr
     _run([*args, "--render"])  # rendered anew from the block's own data
     assert readme.read_text() == text
+    # before/after: this tree against itself, in turns; a block after the speed block
+    out = _run([*args, "--compare", str(ROOT), "--smoke", "--repeats", "2"]).stdout
+    assert "before/after table rewritten" in out
+    text = readme.read_text()
+    assert text.index(st.END) < text.index(st.CMP_BEGIN) < text.index(st.CMP_END)
+    cmp = st.embedded(text, readme, "before/after")
+    assert cmp["repeats"] == 2 and [len(cmp["runs"][k]) for k in ("before", "after")] == [2, 2]
+    for run in cmp["runs"]["before"] + cmp["runs"]["after"]:
+        _finite(run, ("physics_steps_per_s", "env_steps_per_s", "pretrain_steps_per_s",
+                      "ratio", "pretrain_ratio"))
+    median = st._median([r["env_steps_per_s"] for r in cmp["runs"]["after"]])
+    assert "| environment (steps/s) | " in text and f"{median:,.0f}" in text
+    _run([*args, "--check"])
+    at = text.index(st.CMP_BEGIN)  # a figure of the before/after block edited by hand
+    edited = text[at:].replace("| env / physics |", "| env / physics | 9 |", 1)
+    readme.write_text(text[:at] + edited)
+    proc = subprocess.run([sys.executable, *args, "--check"], cwd=ROOT, env=ENV,
+                          capture_output=True, text=True)
+    assert proc.returncode == 1 and "before/after tables differ" in proc.stderr
+    _run([*args, "--render"])
+    assert readme.read_text() == text
+
+
+def test_speed_tables_median_and_bad_baseline(tmp_path: Path) -> None:
+    assert st._median([3.0, 1.0, 2.0]) == 2.0 and st._median([4.0, 1.0, 2.0, 3.0]) == 2.5
+    with pytest.raises(SystemExit, match="no benchmarks/env.py: not a checkout"):
+        st.compare(tmp_path, 4, None, None, 1, True)
 
 
 def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None:
@@ -232,7 +261,7 @@ def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None
     readme.write_text("# no block\n")
     with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin"):
         st.main(["--readme", str(readme), "--check"])
-    readme.write_text(f"{st.BEGIN}\n| a |\n{st.DATA}{{not json -->\n{st.END}\n")
+    readme.write_text(f"{st.BEGIN}\n| a |\n{st.SPEED.marker}{{not json -->\n{st.END}\n")
     with pytest.raises(SystemExit, match="speed block's data is not JSON"):
         st.main(["--readme", str(readme), "--check"])
 
