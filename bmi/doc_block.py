@@ -1,0 +1,54 @@
+"""Generated parts of Markdown files that carry the JSON they were rendered from.
+
+Used by ``tools/speed_tables.py`` and ``tools/learning_curves.py`` (no pipeline stage).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+
+class DataBlock:
+    """A generated part of a Markdown file that carries the JSON it was rendered from.
+
+    The block runs from ``begin`` to ``end`` (HTML comments) and ends with
+    ``<!-- {label} data: {json} -->``, so that a tool can render it anew from its own data
+    and a test can check that no figure in it was edited by hand.
+    """
+
+    def __init__(self, label: str, begin: str, end: str) -> None:
+        self.label, self.begin, self.end = label, begin, end
+        self.marker = f"<!-- {label} data: "
+
+    def make(self, markdown: str, data: Any) -> str:
+        """The whole block: markers, ``markdown`` and ``data`` as JSON."""
+        return f"{self.begin}\n{markdown}\n{self.marker}{json.dumps(data)} -->\n{self.end}"
+
+    def span(self, text: str, path: Path) -> tuple[int, int]:
+        """Start and end offsets of the block in ``text`` (read from ``path``)."""
+        start, end = text.find(self.begin), text.find(self.end)
+        if start < 0 or end < start:
+            raise SystemExit(f"{path}: no '{self.begin}' ... '{self.end}' block")
+        return start, end + len(self.end)
+
+    def data(self, text: str, path: Path) -> Any:
+        """The JSON the block in ``text`` was rendered from."""
+        start, end = self.span(text, path)
+        inner = text[start:end]
+        at = inner.rfind(self.marker)
+        if at < 0:
+            raise SystemExit(f"{path}: the {self.label} block has no "
+                             f"'{self.marker.strip()}' comment")
+        raw = inner[at + len(self.marker):inner.index(" -->", at)]
+        try:
+            return json.loads(raw)
+        except json.JSONDecodeError as exc:
+            raise SystemExit(f"{path}: the {self.label} block's data is not JSON "
+                             f"({exc})") from None
+
+    def replace(self, text: str, path: Path, block: str) -> str:
+        """``text`` with the block replaced by ``block``."""
+        start, end = self.span(text, path)
+        return text[:start] + block + text[end:]
