@@ -59,7 +59,7 @@ def _csv(path: Path) -> list[dict[str, str]]:
         raise SystemExit(f"{path}: cannot read: {exc}") from None
 
 
-def _tsv_column(path: Path) -> list[float]:
+def tsv_column(path: Path) -> list[float]:
     """The value column of a dvclive ``step<TAB>value`` file, one entry per step."""
     try:
         with open(path, newline="") as f:
@@ -79,7 +79,7 @@ def latent_tables(artifacts: Path) -> str:
                      fmt(m["decoded_jump_time_ratio"], 2)])
         plots = artifacts / f"train_latent/{v}/live/plots/metrics/eval"
         for name in ("motion_error", "latent_error"):
-            values = _tsv_column(plots / f"{name}.tsv")
+            values = tsv_column(plots / f"{name}.tsv")
             curves.append([f"{v} {name.split('_')[0]}"]
                           + [fmt(values[i - 1], 2) if i <= len(values) else "-"
                              for i in CURVE_ITERATIONS])
@@ -118,7 +118,7 @@ def learning_curves(artifacts: Path, points: int = 6, window: int = 20) -> str:
             (f"finetune@{r}", f"finetune/{r}") for r in FINETUNE_RUNS]:
         plots = artifacts / folder / "live/plots/metrics"
         for metric in ("mean_reward", "mean_episode_length"):
-            values = _tsv_column(plots / f"{metric}.tsv")
+            values = tsv_column(plots / f"{metric}.tsv")
             ends = [round(len(values) * (i + 1) / points) for i in range(points)]
             cells = []
             for end in ends:
