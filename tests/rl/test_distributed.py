@@ -163,7 +163,7 @@ def _decoder_worker(rank: int, port: int, out: str) -> None:
     ddp = init_distributed("cpu")
     ckpt = tiny_checkpoint()
     freeze_all_but_decoder(ckpt.model)
-    opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-2)
+    opt = torch.optim.SGD(decoder_parameters(ckpt.model), lr=1.0)
     losses = update_decoder(ckpt, opt, _pairs_of(rank), 1, 1, 1.0,
                             torch.Generator().manual_seed(rank), ddp)
     torch.save({"losses": losses,
@@ -177,7 +177,10 @@ def test_two_processes_take_the_step_of_one_process_on_the_union_of_their_pairs(
         tmp_path: Path) -> None:
     """The stop rule reads the all-reduced loss: it is the loss of one process holding
     both processes' pairs, and the decoder step is that process's step (one minibatch of
-    equal size per process, batch norms frozen: the mean of the two means is the mean)."""
+    equal size per process, batch norms frozen: the mean of the two means is the mean).
+    Plain SGD at rate 1, so that the step is the gradient itself: Adam's first step is
+    about lr x sign(gradient), which hides a wrong gradient scale and turns a rounding
+    difference in a near-zero gradient element into a step of up to lr."""
     mp.start_processes(_decoder_worker, args=(_free_port(), str(tmp_path)), nprocs=2,
                        start_method="spawn")
     r0, r1 = (torch.load(tmp_path / f"decoder{r}.pt", weights_only=True) for r in (0, 1))
@@ -186,7 +189,7 @@ def test_two_processes_take_the_step_of_one_process_on_the_union_of_their_pairs(
     a, b = _pairs_of(0), _pairs_of(1)
     union = PairBuffer(*([torch.cat(getattr(a, n) + getattr(b, n))] for n in
                          ("phase", "frequency", "amplitude", "offset", "state")))
-    opt = torch.optim.Adam(decoder_parameters(ckpt.model), lr=1e-2)
+    opt = torch.optim.SGD(decoder_parameters(ckpt.model), lr=1.0)
     losses = update_decoder(ckpt, opt, union, 1, 1, 1.0, torch.Generator().manual_seed(0))
     assert r0["losses"] == r1["losses"]
     for key, value in losses.items():
