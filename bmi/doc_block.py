@@ -6,6 +6,7 @@ Used by ``tools/speed_tables.py`` and ``tools/learning_curves.py`` (no pipeline 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +48,12 @@ class DataBlock:
         except json.JSONDecodeError as exc:
             raise SystemExit(f"{path}: the {self.label} block's data is not JSON "
                              f"({exc})") from None
+
+    def current(self, text: str, path: Path, render: Callable[[Any], str]) -> bool:
+        """Whether the block in ``text`` is ``render`` of its own data (no hand edits)."""
+        start, end = self.span(text, path)
+        data = self.data(text, path)
+        return text[start:end] == self.make(render(data), data)
 
     def replace(self, text: str, path: Path, block: str) -> str:
         """``text`` with the block replaced by ``block``."""

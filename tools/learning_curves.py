@@ -31,6 +31,7 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bmi.doc_block import DataBlock
+from bmi.io import atomic_path
 from bmi.markdown import table
 from tools.results_tables import tsv_column
 
@@ -89,7 +90,7 @@ def summarise(runs: dict[str, dict[str, Any]], points: int, window: int) -> dict
 
 
 def _fmt(value: float, digits: int) -> str:
-    return "-" if value is None or math.isnan(value) else f"{value:,.{digits}f}"
+    return "-" if math.isnan(value) else f"{value:,.{digits}f}"
 
 
 def render(summary: dict[str, Any]) -> str:
@@ -121,10 +122,9 @@ def draw(runs: dict[str, dict[str, Any]], path: Path) -> None:
         ax.grid(alpha=0.3)
     axes[0].legend()
     fig.tight_layout()
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=100)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
     plt.close(fig)
-    tmp.replace(path)
 
 
 def _parse_runs(items: list[str]) -> dict[str, Path]:
@@ -153,9 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.check:
         if args.readme is None or args.runs:
             p.error("--check takes --readme and no runs")
-        text = args.readme.read_text()
-        start, end = BLOCK.span(text, args.readme)
-        if text[start:end] != BLOCK.make(render(s := BLOCK.data(text, args.readme)), s):
+        if not BLOCK.current(args.readme.read_text(), args.readme, render):
             print(f"{args.readme}: the learning curves differ from their data: regenerate "
                   "with tools/learning_curves.py", file=sys.stderr)
             return 1
@@ -171,9 +169,8 @@ def main(argv: list[str] | None = None) -> int:
         print(markdown)
         return 0
     text = args.readme.read_text()
-    tmp = args.readme.with_suffix(".md.tmp")
-    tmp.write_text(BLOCK.replace(text, args.readme, BLOCK.make(markdown, summary)))
-    tmp.replace(args.readme)
+    with atomic_path(args.readme) as tmp:
+        tmp.write_text(BLOCK.replace(text, args.readme, BLOCK.make(markdown, summary)))
     print(f"{args.readme}: learning curves rewritten ({', '.join(runs)})")
     return 0
 

@@ -36,12 +36,14 @@ import platform
 import subprocess
 import sys
 from pathlib import Path
+from statistics import median as _median
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.step_profile import markdown as profile_markdown
 from bmi.doc_block import DataBlock
+from bmi.io import atomic_path
 from bmi.markdown import table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -147,12 +149,6 @@ def render(data: dict[str, Any]) -> str:
     return f"{head}\n\n{latent}\n{rates}\n\n{profile}"
 
 
-def _median(values: list[float]) -> float:
-    ordered = sorted(values)
-    mid = len(ordered) // 2
-    return ordered[mid] if len(ordered) % 2 else 0.5 * (ordered[mid - 1] + ordered[mid])
-
-
 def render_compare(data: dict[str, Any]) -> str:
     """The before/after block's Markdown: medians over the runs of each tree."""
     before, after = data["runs"]["before"], data["runs"]["after"]
@@ -227,8 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     SPEED.span(text, args.readme)  # the speed block must be there
     if args.check:
         for kind in kinds:
-            start, end = _KINDS[kind][0].span(text, args.readme)
-            if text[start:end] != block(embedded(text, args.readme, kind), kind):
+            where, draw = _KINDS[kind]
+            if not where.current(text, args.readme, draw):
                 print(f"{args.readme}: the {kind} tables differ from their data: regenerate "
                       f"with tools/speed_tables.py", file=sys.stderr)
                 return 1
@@ -251,9 +247,8 @@ def main(argv: list[str] | None = None) -> int:
         data = measure(args.num_envs, args.sizes, args.model, args.buffer, args.smoke)
         text = SPEED.replace(text, args.readme, block(data))
         done = f"speed tables rewritten ({data['commit']}, {data['machine']})"
-    tmp = args.readme.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    tmp.replace(args.readme)
+    with atomic_path(args.readme) as tmp:
+        tmp.write_text(text)
     print(f"{args.readme}: {done}")
     return 0
 
