@@ -52,6 +52,12 @@ def test_equal_wall_time_figures_by_hand(tmp_path: Path) -> None:
     text = lc.render(s)
     assert "| b | episode length | 100.0 | 250.0 | 350.0 |" in text
     assert "| a | env steps (M) | 0.00 | 0.00 | 0.00 |" in text
+    # up to the longer run's end (b: 8 s): a ended at 6 s, its 8 s cell is a dash
+    s = lc.summarise(runs, points=2, window=2, span="longest")
+    assert s["times_s"] == [4.0, 8.0]
+    text = lc.render(s)
+    assert "| a | episode length | 35.0 | - | 50.0 |" in text
+    assert "| b | episode length | 150.0 | 350.0 | 350.0 |" in text
 
 
 def test_block_rewrite_check_and_hand_edit(tmp_path: Path) -> None:

@@ -42,6 +42,11 @@ def _artifacts(root: Path) -> Path:
             f"{i}\t{'nan' if i == 0 else i}\n" for i in range(12)))
         _write(plots / "mean_episode_length.tsv", "step\tmean_episode_length\n" + "".join(
             f"{i}\t{10 * i}\n" for i in range(12)))
+        for name, seconds in (("collect_s", 45.0), ("update_s", 15.0)):  # 12 min in all
+            _write(plots / f"{name}.tsv", f"step\t{name}\n" + "".join(
+                f"{i}\t{seconds}\n" for i in range(12)))
+        _write(a / folder / "config.yaml",
+               "env:\n  num_envs: 256\npretrain:\n  iterations: 600\n  num_steps_per_env: 24\n")
     for v in ("fld", "scae"):
         _write(a / f"pretrain/{v}/summary.json", json.dumps(summary))
     groups = {"lin_vel": 1.0, "ang_vel": 2.0, "gravity": 0.1, "leg_joints": 5.0,

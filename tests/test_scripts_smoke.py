@@ -41,6 +41,8 @@ SMOKE_RUNS = {
     "tools/learning_curves.py":
         "tests/test_learning_curves.py::test_block_rewrite_check_and_hand_edit",
     "tools/planted_bugs.py": "tests/test_scripts_smoke.py::test_planted_bugs_one_bug",
+    "tools/profile_tables.py":
+        "tests/test_profile_tables.py::test_block_rewrite_check_and_hand_edit",
     "tools/results_tables.py": "tests/test_scripts_smoke.py::test_results_tables_command",
     "tools/retarget_check.py":
         "tests/retarget/test_retarget_check.py::test_a_shared_clip_checks_plausible",

@@ -5,8 +5,9 @@ Each run is a policy stage's output folder (``artifacts/pretrain/<variant>``,
 resolved ``config.yaml``. A run's clock is the sum of its iterations' own collection and
 update seconds (``collect_s`` + ``update_s``: start-up, checkpoints and logging are not
 counted); its samples are ``env.num_envs x pretrain.num_steps_per_env`` per iteration.
-At ``--points`` evenly spaced times up to the shortest run's end, each cell is the mean
-over the ``--window`` iterations up to that time; the last column is each run's own end.
+At ``--points`` evenly spaced times up to the shortest run's end (``--span longest``: the
+longest's), each cell is the mean over the ``--window`` iterations up to that time; the
+last column is each run's own end.
 
     python tools/learning_curves.py before=/tmp/old/artifacts/pretrain/scae \\
         after=artifacts/pretrain/scae                      # print the table
@@ -70,11 +71,13 @@ def _window_mean(values: list[float], end: int, window: int) -> float:
     return sum(chunk) / len(chunk) if chunk else math.nan
 
 
-def summarise(runs: dict[str, dict[str, Any]], points: int, window: int) -> dict[str, Any]:
-    """The figures of the table: at ``points`` equal times (s) up to the shortest run's
-    end, and at each run's end, per run: iterations, env steps and each metric's mean
-    over the ``window`` iterations up to then."""
-    horizon = min(run["wall"][-1] for run in runs.values())
+def summarise(runs: dict[str, dict[str, Any]], points: int, window: int,
+              span: str = "shortest") -> dict[str, Any]:
+    """The figures of the table: at ``points`` equal times (s) up to the ``span``
+    (shortest or longest) run's end, and at each run's end, per run: iterations, env
+    steps and each metric's mean over the ``window`` iterations up to then."""
+    ends = [run["wall"][-1] for run in runs.values()]
+    horizon = {"shortest": min, "longest": max}[span](ends)
     times = [horizon * (k + 1) / points for k in range(points)]
     out: dict[str, Any] = {"times_s": times, "window": window, "runs": {}}
     for label, run in runs.items():
@@ -97,9 +100,12 @@ def render(summary: dict[str, Any]) -> str:
     header = ["run", "figure"] + [f"{t / 60:.1f} min" for t in summary["times_s"]] + ["end"]
     rows = []
     for label, cells in summary["runs"].items():
-        rows.append([label, "env steps (M)"] + [_fmt(c["steps"] / 1e6, 2) for c in cells])
+        end_s = cells[-1]["time_s"]  # a time after a run's end: a dash (--span longest)
+        shown = [c if c["time_s"] <= end_s + 1e-9 else None for c in cells]
+        rows.append([label, "env steps (M)"]
+                    + [_fmt(c["steps"] / 1e6, 2) if c else "-" for c in shown])
         for metric, name in METRICS.items():
-            rows.append([label, name] + [_fmt(c[metric], 1) for c in cells])
+            rows.append([label, name] + [_fmt(c[metric], 1) if c else "-" for c in shown])
     end = " ".join(f"{label}: {cells[-1]['time_s'] / 60:.1f} min, {cells[-1]['iterations']} "
                    f"iterations." for label, cells in summary["runs"].items())
     return (f"Wall time of collection and update; each figure the mean over the "
@@ -127,12 +133,13 @@ def draw(runs: dict[str, dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def _parse_runs(items: list[str]) -> dict[str, Path]:
-    runs = {}
+def parse_runs(items: list[str], metavar: str = "LABEL=FOLDER") -> dict[str, Path]:
+    """``LABEL=PATH`` arguments as ``{label: path}``; a malformed or repeated label exits."""
+    runs: dict[str, Path] = {}
     for item in items:
         label, sep, path = item.partition("=")
         if not sep or not label or not path:
-            raise SystemExit(f"{item}: give a run as LABEL=FOLDER")
+            raise SystemExit(f"{item}: give a run as {metavar}")
         if label in runs:
             raise SystemExit(f"{label}: two runs with one label")
         runs[label] = Path(path)
@@ -145,6 +152,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("runs", nargs="*", metavar="LABEL=FOLDER", help="policy stage outputs")
     p.add_argument("--points", type=int, default=6)
     p.add_argument("--window", type=int, default=20)
+    p.add_argument("--span", choices=("shortest", "longest"), default="shortest",
+                   help="the times run up to the shortest run's end (equal wall time) or "
+                        "the longest's (runs of different budgets; later cells of a run "
+                        "that ended are dashes)")
     p.add_argument("--readme", type=Path, help="a Markdown file with the block to rewrite")
     p.add_argument("--png", type=Path, help="draw the curves against wall time here")
     p.add_argument("--check", action="store_true",
@@ -160,8 +171,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.runs or args.points < 1 or args.window < 1:
         p.error("give runs as LABEL=FOLDER, and --points and --window of at least 1")
-    runs = {label: load_run(path) for label, path in _parse_runs(args.runs).items()}
-    summary = summarise(runs, args.points, args.window)
+    runs = {label: load_run(path) for label, path in parse_runs(args.runs).items()}
+    summary = summarise(runs, args.points, args.window, args.span)
     markdown = render(summary)
     if args.png is not None:
         draw(runs, args.png)

@@ -44,14 +44,14 @@ def fmt(value: Any, digits: int = 3) -> str:
     return f"{value:,.{digits}f}"
 
 
-def _json(path: Path) -> dict[str, Any]:
+def read_json(path: Path) -> dict[str, Any]:
     try:
         return json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise SystemExit(f"{path}: cannot read: {exc}") from None
 
 
-def _csv(path: Path) -> list[dict[str, str]]:
+def read_csv(path: Path) -> list[dict[str, str]]:
     try:
         with open(path, newline="") as f:
             return list(csv.DictReader(f))
@@ -72,7 +72,7 @@ def latent_tables(artifacts: Path) -> str:
     """Final errors and decoded fidelity ratios per variant; error curves."""
     rows, curves = [], []
     for v in VARIANTS:
-        m = _json(artifacts / f"train_latent/{v}/metrics.json")
+        m = read_json(artifacts / f"train_latent/{v}/metrics.json")
         rows.append([f"`{v}`", fmt(m["beta"], 0), str(m["iterations"]),
                      fmt(m["motion_error"]), fmt(m["latent_error"]),
                      fmt(m["decoded_kick_time_ratio"], 2), fmt(m["decoded_kick_height_ratio"], 2),
@@ -97,7 +97,7 @@ def training_table(artifacts: Path) -> str:
                        for v in VARIANTS] + [(f"`finetune@{r}`", artifacts
                                                / f"finetune/{r}/summary.json")
                                               for r in FINETUNE_RUNS]:
-        s = _json(path)
+        s = read_json(path)
         rows.append([name, str(s["iterations"]),
                      f"{fmt(s['mean_reward_first'], 2)} -> {fmt(s['mean_reward_last'], 2)}",
                      f"{fmt(s['mean_episode_length_first'], 1)} -> "
@@ -134,7 +134,7 @@ def learning_curves(artifacts: Path, points: int = 6, window: int = 20) -> str:
 def finetune_line(artifacts: Path) -> str:
     """BMI's decoder update in a few sentences: its loss, the official frame's, the
     breakdown by state group, and how the decoded kick and jump drifted."""
-    s = _json(artifacts / "finetune/bmi/summary.json")
+    s = read_json(artifacts / "finetune/bmi/summary.json")
     stopped = (f"the decoder was frozen after outer iteration {s['decoder_stopped_at']}"
                if s["decoder_stopped_at"] is not None
                else "the stop rule did not fire (the loss stayed above "
@@ -173,7 +173,7 @@ def evaluation_table(artifacts: Path) -> str:
     """Means over the motions per policy."""
     rows = []
     for p in POLICIES:
-        m = _json(artifacts / f"evaluate/{p}/metrics.json")
+        m = read_json(artifacts / f"evaluate/{p}/metrics.json")
         mean = m["mean"]
         rows.append([f"`{p}`", fmt(mean["survival_rate"], 2),
                      fmt(mean["robust_survival_rate"], 2), fmt(mean["mean_time_alive_s"], 1),
@@ -192,7 +192,7 @@ def table1(artifacts: Path) -> str:
              fmt(r["jump_time_episode_pct"], 1), fmt(r["kick_survival"], 2),
              fmt(r["jump_survival"], 2), fmt(r["paper_kick_time_pct"], 1),
              fmt(r["paper_kick_height_m"]), fmt(r["paper_jump_time_pct"], 1)]
-            for r in _csv(artifacts / "report/table1.csv")]
+            for r in read_csv(artifacts / "report/table1.csv")]
     return table(["row", "kick time %", "kick height (m)", "jump time %",
                   "kick time % (whole episode)", "jump time % (whole episode)",
                   "kick survival", "jump survival",
@@ -203,14 +203,14 @@ def motions_table(artifacts: Path) -> str:
     """Per motion: survival and tracking failures of each policy."""
     rows = [[r["motion"]] + [fmt(r[f"{p}_survival"], 2) for p in POLICIES]
             + [fmt(r[f"{p}_tracking_failure"], 2) for p in POLICIES]
-            for r in _csv(artifacts / "report/motions.csv")]
+            for r in read_csv(artifacts / "report/motions.csv")]
     return table(["motion"] + [f"{p} survival" for p in POLICIES]
                  + [f"{p} tracking failures" for p in POLICIES], rows)
 
 
 def fidelity_table(artifacts: Path) -> str:
     """The kick and jump motions: dataset, decoded references, policies."""
-    by_key = {(r["motion"], r["source"]): r for r in _csv(artifacts / "report/fidelity.csv")}
+    by_key = {(r["motion"], r["source"]): r for r in read_csv(artifacts / "report/fidelity.csv")}
     rows = []
     for motion in FIDELITY_MOTIONS:
         for source in FIDELITY_SOURCES:
@@ -232,7 +232,7 @@ def unseen_table(artifacts: Path) -> str:
                                                "clip_kick_time_pct")),
              " / ".join(fmt(r[k], 1) for k in ("jump_time_pct", "decoded_jump_time_pct",
                                                "clip_jump_time_pct"))]
-            for r in sorted(_csv(artifacts / "report/unseen.csv"),
+            for r in sorted(read_csv(artifacts / "report/unseen.csv"),
                             key=lambda r: (r["motion"], POLICIES.index(r["policy"])))]
     if not rows:
         return "(no unseen motion: `prepare.retargeted` is not `unseen`)"
@@ -247,7 +247,7 @@ def retarget_tables(artifacts: Path) -> str:
     path = artifacts / "retarget/validation.json"
     if not path.is_file():
         return "(no retarget stage output)"
-    v = _json(path)
+    v = read_json(path)
 
     def cm(x: float) -> str:
         return fmt(round(100 * x, 2) + 0.0, 2)  # + 0.0: no "-0.00"
@@ -277,7 +277,7 @@ def retarget_tables(artifacts: Path) -> str:
 
 
 def _motion_count(artifacts: Path) -> int:
-    return len(_csv(artifacts / "report/motions.csv"))
+    return len(read_csv(artifacts / "report/motions.csv"))
 
 
 def results_block(artifacts: Path) -> str:
