@@ -90,3 +90,8 @@ def test_bad_runs_are_named(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="update_s.tsv: cannot read"):
         lc.main([f"x={a}"])
     assert math.isnan(lc._window_mean([float("nan")], 1, 5))
+
+
+@pytest.mark.parametrize("page", ["README.md", "docs/results.md", "docs/long.md"])
+def test_the_committed_blocks_render_their_data(page: str) -> None:
+    assert lc.main(["--check", "--readme", str(ROOT / page)]) == 0
