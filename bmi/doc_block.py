@@ -5,10 +5,14 @@ Used by ``tools/speed_tables.py`` and ``tools/learning_curves.py`` (no pipeline 
 
 from __future__ import annotations
 
+import argparse
 import json
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+from bmi.io import atomic_path
 
 
 class DataBlock:
@@ -59,3 +63,42 @@ class DataBlock:
         """``text`` with the block replaced by ``block``."""
         start, end = self.span(text, path)
         return text[:start] + block + text[end:]
+
+    def check(self, path: Path, render: Callable[[Any], str], tool: str) -> int:
+        """Exit status of a tool's ``--check``: 0 if the block in ``path`` is current, else 1
+        with a message naming ``tool`` to regenerate it."""
+        if self.current(path.read_text(), path, render):
+            return 0
+        print(f"{path}: the {self.label} block differs from its data: regenerate it with "
+              f"{tool}", file=sys.stderr)
+        return 1
+
+    def write(self, path: Path, markdown: str, data: Any) -> None:
+        """Replace the block in ``path`` by ``markdown`` and ``data`` (atomically)."""
+        text = path.read_text()
+        with atomic_path(path) as tmp:
+            tmp.write_text(self.replace(text, path, self.make(markdown, data)))
+
+    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
+        """A tool's ``--readme FILE`` (the file holding the block) and ``--check``."""
+        parser.add_argument("--readme", type=Path,
+                            help="a Markdown file with the block to rewrite")
+        parser.add_argument("--check", action="store_true",
+                            help="exit 1 unless the --readme block renders its own data")
+
+    def check_command(self, parser: argparse.ArgumentParser, args: argparse.Namespace,
+                      render: Callable[[Any], str], tool: str) -> int:
+        """``--check``: takes ``--readme`` and no runs (``args.runs``); ``check``'s status."""
+        if args.readme is None or args.runs:
+            parser.error("--check takes --readme and no runs")
+        return self.check(args.readme, render, tool)
+
+    def output(self, readme: Path | None, markdown: str, data: Any, what: str) -> int:
+        """Print ``markdown`` (no ``readme``) or write the block into ``readme``, saying
+        so with ``what`` (the runs it was made from); exit status 0."""
+        if readme is None:
+            print(markdown)
+            return 0
+        self.write(readme, markdown, data)
+        print(f"{readme}: {self.label} block rewritten ({what})")
+        return 0

@@ -156,19 +156,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="the times run up to the shortest run's end (equal wall time) or "
                         "the longest's (runs of different budgets; later cells of a run "
                         "that ended are dashes)")
-    p.add_argument("--readme", type=Path, help="a Markdown file with the block to rewrite")
     p.add_argument("--png", type=Path, help="draw the curves against wall time here")
-    p.add_argument("--check", action="store_true",
-                   help="exit 1 unless the --readme block's table renders its own data")
+    BLOCK.add_arguments(p)
     args = p.parse_args(argv)
     if args.check:
-        if args.readme is None or args.runs:
-            p.error("--check takes --readme and no runs")
-        if not BLOCK.current(args.readme.read_text(), args.readme, render):
-            print(f"{args.readme}: the learning curves differ from their data: regenerate "
-                  "with tools/learning_curves.py", file=sys.stderr)
-            return 1
-        return 0
+        return BLOCK.check_command(p, args, render, "tools/learning_curves.py")
     if not args.runs or args.points < 1 or args.window < 1:
         p.error("give runs as LABEL=FOLDER, and --points and --window of at least 1")
     runs = {label: load_run(path) for label, path in parse_runs(args.runs).items()}
@@ -176,14 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     markdown = render(summary)
     if args.png is not None:
         draw(runs, args.png)
-    if args.readme is None:
-        print(markdown)
-        return 0
-    text = args.readme.read_text()
-    with atomic_path(args.readme) as tmp:
-        tmp.write_text(BLOCK.replace(text, args.readme, BLOCK.make(markdown, summary)))
-    print(f"{args.readme}: learning curves rewritten ({', '.join(runs)})")
-    return 0
+    return BLOCK.output(args.readme, markdown, summary, ', '.join(runs))
 
 
 if __name__ == "__main__":

@@ -28,7 +28,6 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bmi.doc_block import DataBlock
-from bmi.io import atomic_path
 from bmi.markdown import table
 from tools.learning_curves import parse_runs
 from tools.results_tables import read_csv, read_json, tsv_column
@@ -107,31 +106,16 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="*", metavar="LABEL=ARTIFACTS",
                    help="the artifacts/ folder of each profile's run")
-    p.add_argument("--readme", type=Path, help="a Markdown file with the block to rewrite")
-    p.add_argument("--check", action="store_true",
-                   help="exit 1 unless the --readme block's table renders its own data")
+    BLOCK.add_arguments(p)
     args = p.parse_args(argv)
     if args.check:
-        if args.readme is None or args.runs:
-            p.error("--check takes --readme and no runs")
-        if not BLOCK.current(args.readme.read_text(), args.readme, render):
-            print(f"{args.readme}: the profile tables differ from their data: regenerate "
-                  "with tools/profile_tables.py", file=sys.stderr)
-            return 1
-        return 0
+        return BLOCK.check_command(p, args, render, "tools/profile_tables.py")
     if not args.runs:
         p.error("give runs as LABEL=ARTIFACTS")
     paths = parse_runs(args.runs, "LABEL=ARTIFACTS")
     data = {"runs": {label: load_run(path) for label, path in paths.items()}}
     markdown = render(data)
-    if args.readme is None:
-        print(markdown)
-        return 0
-    text = args.readme.read_text()
-    with atomic_path(args.readme) as tmp:
-        tmp.write_text(BLOCK.replace(text, args.readme, BLOCK.make(markdown, data)))
-    print(f"{args.readme}: profile tables rewritten ({', '.join(data['runs'])})")
-    return 0
+    return BLOCK.output(args.readme, markdown, data, ', '.join(data['runs']))
 
 
 if __name__ == "__main__":
