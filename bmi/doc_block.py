@@ -1,6 +1,7 @@
 """Generated parts of Markdown files that carry the JSON they were rendered from.
 
-Used by ``tools/speed_tables.py`` and ``tools/learning_curves.py`` (no pipeline stage).
+Used by ``tools/speed_tables.py``, ``tools/learning_curves.py`` and
+``tools/profile_tables.py`` (no pipeline stage imports it).
 """
 
 from __future__ import annotations
