@@ -8,6 +8,7 @@ stages:
       - pipeline/fetch.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/stage.py
@@ -27,6 +28,7 @@ stages:
       - pipeline/fetch_mocap.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/stage.py
@@ -49,6 +51,7 @@ stages:
       - pipeline/retarget.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/stage.py
@@ -96,6 +99,7 @@ stages:
       - pipeline/prepare.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/stage.py
@@ -127,6 +131,7 @@ stages:
       - pipeline/train_latent.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/perf.py
@@ -193,6 +198,7 @@ stages:
       - pipeline/build_buffer.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/stage.py
@@ -230,6 +236,7 @@ stages:
       - pipeline/pretrain.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/perf.py
@@ -302,6 +309,7 @@ stages:
       - pipeline/finetune.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/perf.py
@@ -404,6 +412,7 @@ stages:
         - pipeline/evaluate.py
         - bmi/__init__.py
         - bmi/config.py
+        - bmi/data/names.py
         - bmi/errors.py
         - bmi/io.py
         - bmi/perf.py
@@ -475,6 +484,7 @@ stages:
       - pipeline/report.py
       - bmi/__init__.py
       - bmi/config.py
+      - bmi/data/names.py
       - bmi/errors.py
       - bmi/io.py
       - bmi/markdown.py

@@ -21,6 +21,7 @@ from typing import Any, Literal, TypeVar
 
 import yaml
 
+from bmi.data.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
 from bmi.errors import BmiError
 from bmi.robot.constants import JOINT_NAMES
 
@@ -268,6 +269,10 @@ class PrepareConfig(Checked):
                  "must name at least one motion")
         names = [*self.motions, *(s.name for s in self.extra_sources)]
         _require(len(set(names)) == len(names), "motions", "has duplicate names")
+        for name in self.motions:
+            _require(name in DATASET_MOTIONS, "motions",
+                     f"entry {name!r} is no motion of the dataset; its motions: "
+                     f"{', '.join(DATASET_MOTIONS)} (your own files go in 'extra_sources')")
         _require(self.min_base_height < self.max_base_height, "min_base_height",
                  "must be < 'max_base_height'")
 
@@ -343,8 +348,15 @@ class RetargetConfig(Checked):
 
     def _check(self) -> None:
         _require(len(set(self.clips)) == len(self.clips), "clips", "has duplicate names")
-        for clip in self.validate:
+        for clip in self.clips:
+            _require(clip in DEEPMIMIC_CLIPS, "clips",
+                     f"entry {clip!r} is no pinned DeepMimic clip; the clips: "
+                     f"{', '.join(DEEPMIMIC_CLIPS)}")
+        for clip, motion in self.validate.items():
             _require(clip in self.clips, "validate", f"names clip {clip!r}, not in 'clips'")
+            _require(motion in DATASET_MOTIONS, "validate",
+                     f"entry {clip!r}: {motion!r} is no motion of the dataset; its motions: "
+                     f"{', '.join(DATASET_MOTIONS)}")
 
 
 @dataclass(frozen=True)
@@ -682,6 +694,21 @@ def validate_params(data: dict[str, Any], source: str) -> dict[str, Any]:
     if missing:
         raise BmiError(f"{source}: missing params section '{missing[0]}'")
     try:
-        return {name: from_dict(cls, data[name], name) for name, cls in SECTIONS.items()}
+        configs = {name: from_dict(cls, data[name], name) for name, cls in SECTIONS.items()}
+        _check_motion_names(configs)
     except BmiError as exc:
         raise BmiError(f"{source}: {exc}") from None
+    return configs
+
+
+def _check_motion_names(configs: dict[str, Any]) -> None:
+    """Keys of one section that name another's motions: ``build_buffer``'s figure motions
+    are trained ones."""
+    prepare, retarget = configs["prepare"], configs["retarget"]
+    trained = [*prepare.motions, *(s.name for s in prepare.extra_sources)]
+    if prepare.retargeted == "train" and configs["fetch_mocap"].mocap != "none":
+        trained += [retarget.motion_prefix + clip for clip in retarget.clips]
+    for name in configs["build_buffer"].phase_figure_motions:
+        if name not in trained:
+            raise BmiError(f"params key 'build_buffer.phase_figure_motions' entry {name!r} is "
+                           f"no trained motion; the trained motions: {', '.join(trained)}")

@@ -88,6 +88,49 @@ def test_a_joint_range_naming_no_joint_is_one_line(smoke_params: dict) -> None:
            "shoulder_pitch, shoulder_yaw" in line and line.startswith("params.yaml")
 
 
+@pytest.mark.parametrize(("section", "key", "value", "expected"), [
+    ("prepare", "motions", ["run", "jumpp"],
+     "'prepare.motions' entry 'jumpp' is no motion of the dataset; its motions: run, jog, "),
+    ("retarget", "clips", ["run", "moonwalk"],
+     "'retarget.clips' entry 'moonwalk' is no pinned DeepMimic clip; the clips: run, jog, "
+     "jump, kick, spinkick, backflip, cartwheel"),
+    ("retarget", "validate", {"run": "sprint"},
+     "'retarget.validate' entry 'run': 'sprint' is no motion of the dataset; its motions: "),
+    ("build_buffer", "phase_figure_motions", ["run", "mocap_run"],
+     "'build_buffer.phase_figure_motions' entry 'mocap_run' is no trained motion; the "
+     "trained motions: run, jog, "),
+])
+def test_a_motion_or_clip_name_that_does_not_exist_is_one_line(
+        section: str, key: str, value: object, expected: str) -> None:
+    params = profile("cpu")
+    params[section][key] = value
+    with pytest.raises(BmiError) as err:
+        validate_params(params, "params.yaml")
+    (line,) = str(err.value).splitlines()
+    assert line.startswith("params.yaml: ") and expected in line
+
+
+def test_figure_motions_may_be_trained_retargeted_clips() -> None:
+    params = profile("cpu")
+    params["build_buffer"]["phase_figure_motions"] = ["run", "mocap_kick"]
+    with pytest.raises(BmiError, match="'mocap_kick' is no trained motion"):
+        validate_params(params, "p")  # unseen clips are not trained
+    params["prepare"]["retarget" + "ed"] = "train"
+    validate_params(params, "p")
+    params["fetch_mocap"]["mocap"] = "none"  # no clips fetched: nothing retargeted
+    with pytest.raises(BmiError, match="'mocap_kick' is no trained motion"):
+        validate_params(params, "p")
+
+
+def test_the_checked_names_are_the_pinned_files() -> None:
+    from bmi.data import fetch
+    from bmi.data.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
+    from bmi.retarget import fetch as mocap_fetch
+
+    assert fetch.MOTIONS == DATASET_MOTIONS
+    assert mocap_fetch.CLIPS == DEEPMIMIC_CLIPS
+
+
 def test_negative_learning_rate_is_rejected(smoke_params: dict) -> None:
     smoke_params["train_latent"]["learning_rate"] = -1e-4
     with pytest.raises(BmiError, match=r"'train_latent.learning_rate' must be > 0"):
