@@ -68,7 +68,7 @@ from bmi.robot.kinematics import (
 from bmi.sim.make import make_simulator
 from bmi.sim.simulator import Simulator
 
-_RESET_CLEARANCE = 0.002
+RESET_CLEARANCE = 0.002
 """m between the lowest foot corner and the floor at reset."""
 
 
@@ -149,7 +149,7 @@ class TrackingEnv(VecEnv):
         self.references = LatentReferences(checkpoint, buffer, self.num_envs, self.dt, device,
                                            normalization)
         self.sampler = ReferenceSampler(cfg.sampling, buffer, device)
-        self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, _RESET_CLEARANCE,
+        self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, RESET_CLEARANCE,
                                                 device)
         self.curriculum = T.HeightCurriculum(cfg.termination.tracking)
         self.end_on_tracking = end_on_tracking
@@ -399,7 +399,7 @@ class TrackingEnv(VecEnv):
 
     def _reset_robots(self, env_ids: torch.Tensor) -> None:
         """Reference-state initialisation of ``env_ids`` from ``self.target``."""
-        qpos, qvel = reference_state(self._model, self.target[env_ids], _RESET_CLEARANCE)
+        qpos, qvel = reference_state(self._model, self.target[env_ids], RESET_CLEARANCE)
         dev = self.sim.device
         self.sim.reset(env_ids.to(dev), qpos.to(dev), qvel.to(dev))
         self.episode_length_buf[env_ids] = 0

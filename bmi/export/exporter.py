@@ -35,7 +35,7 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section, to_dict
-from bmi.env.tracking_env import _RESET_CLEARANCE
+from bmi.env.tracking_env import RESET_CLEARANCE
 from bmi.errors import BmiError
 from bmi.eval.evaluation import evaluation_env
 from bmi.export.controller import FORMAT
@@ -154,7 +154,7 @@ def metadata(env: Any, cfg: EnvConfig, eval_cfg: EvaluateConfig,
                   "decimation": cfg.decimation},
         "termination": {"min_base_height": t.min_base_height, "max_tilt": t.max_tilt,
                         "base_contact": t.base_contact},
-        "reset": {"clearance": _RESET_CLEARANCE,
+        "reset": {"clearance": RESET_CLEARANCE,
                   "state": "joints = clip(target joints, ranges), zero joint velocity; "
                            "base: zero yaw with the target's gravity, the target's "
                            "velocities, lowest sole corner at clearance"},

@@ -82,8 +82,8 @@ def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     x_r = (fwd_r @ flat).view(bins, batch, c_in)  # two products, not one split in two:
     x_i = (fwd_i @ flat).view(bins, batch, c_in)  # the split's backward zero-fills and copies
     # accumulated in place: an out-of-place baddbmm / addmm first copies its summand into
-    # a new tensor (a fifth of the decoder's time at 512 windows); the products' backward
-    # needs their inputs only, so autograd allows it
+    # a new tensor, a full pass over the activations; the products' backward needs their
+    # inputs only, so autograd allows it
     y_r = torch.bmm(x_r, s_r).baddbmm_(x_i, s_i, alpha=-1.0)  # Re(X S)
     y_i = torch.bmm(x_r, s_i).baddbmm_(x_i, s_r)  # Im(X S)
     if bias is not None:  # a constant lives in the DC bin alone: B * C adds, not L * B * C

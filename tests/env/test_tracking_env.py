@@ -13,7 +13,7 @@ import torch
 
 from bmi.config import EnvConfig, from_dict
 from bmi.env import layout
-from bmi.env.tracking_env import _RESET_CLEARANCE, TrackingEnv
+from bmi.env.tracking_env import RESET_CLEARANCE, TrackingEnv
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
@@ -117,7 +117,7 @@ def test_reset_starts_from_the_reference_state(ckpt: LatentCheckpoint,
     for i in range(4):
         data.qpos[:] = env.sim.qpos[i].numpy()
         mujoco.mj_kinematics(env._model, data)
-        assert lowest_foot_point(env._model, data) == pytest.approx(_RESET_CLEARANCE, abs=1e-9)
+        assert lowest_foot_point(env._model, data) == pytest.approx(RESET_CLEARANCE, abs=1e-9)
     env.close()
 
 
