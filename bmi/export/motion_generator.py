@@ -42,12 +42,14 @@ class MotionGenerator(nn.Module):
         with torch.no_grad():  # the decoder with its batch norms folded, as buffers
             layers = model._folded_decoder()
         self._hidden = len(layers) - 1
-        for k, (weight, bias, spectrum) in enumerate(layers):
+        for k, (weight, bias, spectrum) in enumerate(layers[:-1]):
             self.register_buffer(f"weight{k}", weight.detach().clone())
             self.register_buffer(f"bias{k}", bias.detach().clone())
-            if spectrum is not None:
-                self.register_buffer(f"spectrum{k}_re", spectrum[0].detach().clone())
-                self.register_buffer(f"spectrum{k}_im", spectrum[1].detach().clone())
+            self.register_buffer(f"spectrum{k}_re", spectrum[0].detach().clone())
+            self.register_buffer(f"spectrum{k}_im", spectrum[1].detach().clone())
+        weight, bias, _ = layers[-1]  # the last layer computes the target frame only
+        self.register_buffer(f"weight{self._hidden}", weight.detach().clone())
+        self.register_buffer(f"bias{self._hidden}", bias.detach().clone())
         self.eval()
 
     def forward(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,

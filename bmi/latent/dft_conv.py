@@ -14,6 +14,10 @@ mixing is four batched products over the F bins, and the inverse DFT (cropped to
 outputs) is two more matrix products. Everything is a GEMM: no FFT calls, no layout
 copies, and autograd's backward of a GEMM is GEMMs again. On a 2-core CPU this trains
 about 4x and decodes about 6x faster than ``nn.Conv1d`` (``benchmarks/latent.py``).
+
+Without autograd (the environment's decode) ``dft_conv1d_inference`` computes the same in
+fewer, larger products: the real and imaginary DFT matrices stacked, so each DFT is one
+GEMM, and the frequency-domain products written into one preallocated buffer.
 """
 
 from __future__ import annotations
@@ -54,6 +58,15 @@ def _matrices(length: int, kernel: int, dtype: torch.dtype, device: str
                      for t in (fwd_r, fwd_i, inv_r, inv_i))
 
 
+@functools.lru_cache(maxsize=32)
+def _stacked_matrices(length: int, kernel: int, dtype: torch.dtype, device: str
+                      ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Forward ``[D_r; D_i] (2F, L)`` and cropped inverse ``[E_r, E_i] (L, 2F)``."""
+    with torch.inference_mode(False):
+        fwd_r, fwd_i, inv_r, inv_i = _matrices(length, kernel, dtype, device)
+        return torch.cat([fwd_r, fwd_i]).contiguous(), torch.cat([inv_r, inv_i], 1).contiguous()
+
+
 def kernel_spectrum(weight: torch.Tensor, length: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Real and imaginary spectra of a Conv1d weight for windows of ``length``.
 
@@ -92,19 +105,56 @@ def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     return y.view(length, batch, c_out)
 
 
-def conv1d_at(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
-              index: int) -> torch.Tensor:
-    """One output position ``index`` of the same-padded convolution, time-major input.
+def dft_conv1d_inference(x: torch.Tensor, spectrum: tuple[torch.Tensor, torch.Tensor],
+                         bias: torch.Tensor | None, kernel: int) -> torch.Tensor:
+    """``dft_conv1d`` without autograd: the same function in fewer, larger products.
+
+    Each DFT is one product with the stacked real and imaginary matrices (a GEMM of
+    inner size 2F instead of two of F, and no second pass of the inverse over its
+    output); the frequency-domain products go into one preallocated ``(2, F, B, C_out)``
+    buffer. Shape: ``x (L, B, C_in)``, ``spectrum = kernel_spectrum(weight, L)``
+    -> ``(L, B, C_out)``. Refuses tensors that need gradients (it writes in place).
+    """
+    length, batch, c_in = x.shape
+    s_r, s_i = spectrum
+    if torch.is_grad_enabled() and (x.requires_grad or s_r.requires_grad):
+        raise RuntimeError("dft_conv1d_inference has no backward: use dft_conv1d")
+    bins, c_out = s_r.shape[0], s_r.shape[2]
+    fwd, inv = _stacked_matrices(length, kernel, x.dtype, str(x.device))
+    spec = (fwd @ x.reshape(length, batch * c_in)).view(2, bins, batch, c_in)
+    y = torch.empty(2, bins, batch, c_out, dtype=x.dtype, device=x.device)
+    torch.bmm(spec[0], s_r, out=y[0]).baddbmm_(spec[1], s_i, alpha=-1.0)  # Re(X S)
+    torch.bmm(spec[0], s_i, out=y[1]).baddbmm_(spec[1], s_r)  # Im(X S)
+    if bias is not None:
+        y[0, 0] += bias * dft_size(length, kernel)
+    return (inv @ y.view(2 * bins, batch * c_out)).view(length, batch, c_out)
+
+
+def conv1d_taps(weight: torch.Tensor, length: int, index: int) -> torch.Tensor:
+    """The kernel taps that output position ``index`` of a window of ``length`` applies.
 
     Output t sees inputs t - P .. t + P that lie in the window, through kernel taps
-    k = P - t + (input index). Shape: ``x (L, B, C_in)``, ``weight (C_out, C_in, K)``
-    -> ``(B, C_out)``.
+    k = P - t + (input index). Shape: ``weight (C_out, C_in, K)`` -> ``(T, C_in, C_out)``,
+    one ``C_in x C_out`` matrix per input position in the window's range, contiguous.
     """
-    length, pad = x.shape[0], (weight.shape[-1] - 1) // 2
+    pad = (weight.shape[-1] - 1) // 2
     if not 0 <= index < length:
         raise ValueError(f"output position {index} is outside a window of {length}")
     lo, hi = max(0, index - pad), min(length, index + pad + 1)
-    taps = weight[..., lo - index + pad: hi - index + pad].permute(2, 1, 0)  # (T, C_in, C_out)
+    return weight[..., lo - index + pad: hi - index + pad].permute(2, 1, 0).contiguous()
+
+
+def conv1d_at(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
+              index: int, taps: torch.Tensor | None = None) -> torch.Tensor:
+    """One output position ``index`` of the same-padded convolution, time-major input.
+
+    Shape: ``x (L, B, C_in)``, ``weight (C_out, C_in, K)`` -> ``(B, C_out)``. ``taps``
+    may pass a precomputed ``conv1d_taps(weight, L, index)``.
+    """
+    length, pad = x.shape[0], (weight.shape[-1] - 1) // 2
+    if taps is None:
+        taps = conv1d_taps(weight, length, index)
+    lo = max(0, index - pad)
     # one product per input position, summed: no batch-major copy of the whole input
-    y = torch.bmm(x[lo:hi], taps).sum(0)
+    y = torch.bmm(x[lo:lo + len(taps)], taps).sum(0)
     return y if bias is None else y + bias

@@ -36,7 +36,13 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from bmi.latent.dft_conv import conv1d_at, dft_conv1d, kernel_spectrum
+from bmi.latent.dft_conv import (
+    conv1d_at,
+    conv1d_taps,
+    dft_conv1d,
+    dft_conv1d_inference,
+    kernel_spectrum,
+)
 
 
 class LatentParams(NamedTuple):
@@ -165,7 +171,8 @@ class PeriodicAutoencoder(nn.Module):
 
         In eval mode the decoder's batch norms are folded into the convolutions and the
         last layer computes the target frame only; without autograd the folded kernel
-        spectra are cached until a parameter changes. In training mode this is
+        spectra and taps are cached until a parameter changes, and the convolutions are
+        ``dft_conv1d_inference``. In training mode this is
         ``decode(...)[..., target_frame]``.
         """
         z = self._signal(phase, frequency, amplitude, offset)  # (H, B, c)
@@ -173,10 +180,14 @@ class PeriodicAutoencoder(nn.Module):
             return self._decode(z)[self.target_frame]
         layers = self._folded_decoder()
         h = z
-        for weight, bias, spectrum in layers[:-1]:
-            h = F.elu(dft_conv1d(h, weight, bias, spectrum), inplace=True)
-        weight, bias, _ = layers[-1]
-        return conv1d_at(h, weight, bias, self.target_frame)
+        if torch.is_grad_enabled():
+            for weight, bias, spectrum in layers[:-1]:
+                h = F.elu(dft_conv1d(h, weight, bias, spectrum), inplace=True)
+        else:
+            for weight, bias, spectrum in layers[:-1]:
+                h = F.elu(dft_conv1d_inference(h, spectrum, bias, weight.shape[-1]), inplace=True)
+        weight, bias, taps = layers[-1]
+        return conv1d_at(h, weight, bias, self.target_frame, taps)
 
     def _folded_decoder(self) -> list:
         cacheable = not torch.is_grad_enabled()
@@ -192,7 +203,8 @@ class PeriodicAutoencoder(nn.Module):
             bias = (conv.bias - norm.running_mean) * scale + norm.bias
             layers.append((weight, bias, kernel_spectrum(weight, self.window)))
         last = self.decoder_convs[-1]
-        layers.append((last.weight, last.bias, None))
+        layers.append((last.weight, last.bias,
+                       conv1d_taps(last.weight, self.window, self.target_frame)))
         if cacheable:
             self._decode_cache = (key, layers)
         return layers

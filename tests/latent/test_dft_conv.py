@@ -4,7 +4,14 @@ import pytest
 import torch
 import torch.nn.functional as F
 
-from bmi.latent.dft_conv import conv1d_at, dft_conv1d, dft_size
+from bmi.latent.dft_conv import (
+    conv1d_at,
+    conv1d_taps,
+    dft_conv1d,
+    dft_conv1d_inference,
+    dft_size,
+    kernel_spectrum,
+)
 
 
 def tm(x: torch.Tensor) -> torch.Tensor:
@@ -63,6 +70,38 @@ def test_conv1d_at_is_that_column(index: int) -> None:
     assert torch.allclose(conv1d_at(tm(x), w, b, index), full[..., index], atol=1e-4)
     with pytest.raises(ValueError, match="outside a window of 51"):
         conv1d_at(tm(x), w, b, 51)
+
+
+@pytest.mark.parametrize(("c_in", "c_out", "length", "bias"),
+                         [(3, 5, 11, True), (8, 16, 51, True), (27, 4, 7, False)])
+def test_inference_path_equals_conv1d(c_in: int, c_out: int, length: int, bias: bool) -> None:
+    torch.manual_seed(4)
+    x = torch.randn(4, c_in, length, dtype=torch.float64)
+    w = torch.randn(c_out, c_in, length, dtype=torch.float64)
+    b = torch.randn(c_out, dtype=torch.float64) if bias else None
+    with torch.no_grad():
+        fast = dft_conv1d_inference(tm(x), kernel_spectrum(w, length), b, length)
+    ref = F.conv1d(x, w, b, padding=(length - 1) // 2)
+    assert fast.shape == (length, 4, c_out)
+    assert torch.allclose(fast.permute(1, 2, 0), ref, atol=1e-10)
+
+
+def test_inference_path_refuses_tensors_that_need_gradients() -> None:
+    x = torch.randn(7, 2, 3, requires_grad=True)
+    w = torch.randn(4, 3, 7)
+    with pytest.raises(RuntimeError, match="no backward: use dft_conv1d"):
+        dft_conv1d_inference(x, kernel_spectrum(w, 7), None, 7)
+
+
+@pytest.mark.parametrize(("index", "taps"), [(0, 26), (25, 51), (50, 26), (40, 36)])
+def test_conv1d_taps_are_the_positions_in_range(index: int, taps: int) -> None:
+    torch.manual_seed(5)
+    x, w, b = torch.randn(5, 6, 51), torch.randn(7, 6, 51), torch.randn(7)
+    t = conv1d_taps(w, 51, index)
+    assert t.shape == (taps, 6, 7) and t.is_contiguous()
+    assert torch.equal(conv1d_at(tm(x), w, b, index, t), conv1d_at(tm(x), w, b, index))
+    with pytest.raises(ValueError, match="outside a window of 51"):
+        conv1d_taps(w, 51, -1)
 
 
 def test_even_kernel_is_refused() -> None:

@@ -78,6 +78,9 @@ def test_decode_target_equals_that_frame_of_decode(frame: int | None) -> None:
         ref = plain.decode_target(*params)
     assert torch.allclose(fast_last, full, atol=1e-4)
     assert torch.equal(fast_last, again)
+    with_grad = m.decode_target(*params)  # the differentiable path (BMI's decoder update)
+    assert with_grad.requires_grad
+    assert torch.allclose(with_grad, fast_last, atol=1e-5)
     assert ((fast_last - ref).abs().max() / ref.abs().max()) < 1e-4
     with torch.no_grad():  # the cache follows parameter updates
         m.decoder_convs[0].weight.mul_(1.1)
