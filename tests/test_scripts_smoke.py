@@ -259,10 +259,15 @@ def test_speed_tables_median_and_bad_baseline(tmp_path: Path) -> None:
 
 def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None:
     assert st.main(["--check"]) == 0  # the committed docs/speed.md: tables = their data
+    assert st.main(["--readme", str(ROOT / "README.md"), "--check"]) == 0  # its before/after
     readme = tmp_path / "README.md"
     readme.write_text("# no block\n")
-    with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin"):
+    with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin.* or '<!-- speed "
+                                         "before/after: begin"):
         st.main(["--readme", str(readme), "--check"])
+    readme.write_text(f"{st.CMP_BEGIN}\nold\n{st.CMP_END}\n")  # only a before/after block
+    with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin"):
+        st.main(["--readme", str(readme), "--run", "--smoke"])
     readme.write_text(f"{st.BEGIN}\n| a |\n{st.SPEED.marker}{{not json -->\n{st.END}\n")
     with pytest.raises(SystemExit, match="speed block's data is not JSON"):
         st.main(["--readme", str(readme), "--check"])

@@ -20,10 +20,12 @@ comment at the block's end), so that no figure is typed by hand:
 A second block, between ``CMP_BEGIN`` and ``CMP_END``, compares two trees: ``--compare
 TREE`` runs ``benchmarks/env.py`` of another checkout (a worktree of an earlier commit)
 and of this one in turns, ``--repeats`` times each, with the same arguments, and renders
-their medians side by side:
+their medians side by side. It may live in another file than the speed block (the
+README holds it); ``--check`` and ``--render`` handle whichever blocks a file holds:
 
     git worktree add /tmp/before <commit>
-    python tools/speed_tables.py --compare /tmp/before --model ... --buffer ...
+    python tools/speed_tables.py --compare /tmp/before --readme README.md --model ... \\
+        --buffer ...
 """
 
 from __future__ import annotations
@@ -184,9 +186,12 @@ def embedded(text: str, path: Path, kind: str = "speed") -> dict[str, Any]:
     return _KINDS[kind][0].data(text, path)
 
 
-def _kinds_in(text: str) -> list[str]:
-    """The block kinds present: the speed block always (its absence is an error)."""
-    return ["speed"] + (["before/after"] if CMP_BEGIN in text else [])
+def _kinds_in(text: str, path: Path) -> list[str]:
+    """The block kinds present in ``text``; a file with neither block is an error."""
+    kinds = [kind for kind, (where, _) in _KINDS.items() if where.begin in text]
+    if not kinds:
+        raise SystemExit(f"{path}: no '{BEGIN}' or '{CMP_BEGIN}' block")
+    return kinds
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -219,8 +224,7 @@ def main(argv: list[str] | None = None) -> int:
         text = args.readme.read_text()
     except OSError as exc:
         raise SystemExit(f"{args.readme}: cannot read: {exc}") from None
-    kinds = _kinds_in(text)
-    SPEED.span(text, args.readme)  # the speed block must be there
+    kinds = _kinds_in(text, args.readme)
     if args.check:
         for kind in kinds:
             where, draw = _KINDS[kind]
@@ -236,14 +240,15 @@ def main(argv: list[str] | None = None) -> int:
                                                           kind))
         done = "speed tables rendered anew"
     elif args.compare is not None:
-        data = compare(args.compare.resolve(), args.num_envs, args.model, args.buffer,
-                       args.repeats, args.smoke)
         if "before/after" not in kinds:  # a new block right after the speed block
             end = SPEED.span(text, args.readme)[1]
             text = text[:end] + f"\n\n{CMP_BEGIN}\n{CMP_END}" + text[end:]
+        data = compare(args.compare.resolve(), args.num_envs, args.model, args.buffer,
+                       args.repeats, args.smoke)
         text = BEFORE_AFTER.replace(text, args.readme, block(data, "before/after"))
         done = f"before/after table rewritten ({data['before']} -> {data['after']})"
     else:
+        SPEED.span(text, args.readme)  # --run rewrites the speed block: it must be there
         data = measure(args.num_envs, args.sizes, args.model, args.buffer, args.smoke)
         text = SPEED.replace(text, args.readme, block(data))
         done = f"speed tables rewritten ({data['commit']}, {data['machine']})"
