@@ -21,11 +21,11 @@ A second block, between ``CMP_BEGIN`` and ``CMP_END``, compares two trees: ``--c
 TREE`` runs ``benchmarks/env.py`` of another checkout (a worktree of an earlier commit)
 and of this one in turns, ``--repeats`` times each, with the same arguments, and renders
 their medians side by side. It may live in another file than the speed block (the
-README holds it); ``--check`` and ``--render`` handle whichever blocks a file holds:
+README holds it, and ``--compare`` writes there by default); ``--check`` and ``--render``
+handle whichever blocks a file holds:
 
     git worktree add /tmp/before <commit>
-    python tools/speed_tables.py --compare /tmp/before --readme README.md --model ... \\
-        --buffer ...
+    python tools/speed_tables.py --compare /tmp/before --model ... --buffer ...
 """
 
 from __future__ import annotations
@@ -197,8 +197,9 @@ def _kinds_in(text: str, path: Path) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--readme", type=Path, default=ROOT / "docs/speed.md",
-                   help="the Markdown file holding the block")
+    p.add_argument("--readme", type=Path,
+                   help="the Markdown file holding the block (default: README.md for "
+                        "--compare, docs/speed.md otherwise)")
     p.add_argument("--run", action="store_true", help="run the benchmarks, rewrite the block")
     p.add_argument("--check", action="store_true",
                    help="exit 1 unless the block's tables render its own data")
@@ -220,6 +221,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("--repeats must be at least 1")
     if (args.model is None) != (args.buffer is None):
         p.error("--model and --buffer go together")
+    if args.readme is None:
+        args.readme = ROOT / ("README.md" if args.compare is not None else "docs/speed.md")
     try:
         text = args.readme.read_text()
     except OSError as exc:
