@@ -127,8 +127,10 @@ def test_the_checked_names_are_the_pinned_files() -> None:
     from bmi.data.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
     from bmi.retarget import fetch as mocap_fetch
 
-    assert fetch.MOTIONS == DATASET_MOTIONS
-    assert mocap_fetch.CLIPS == DEEPMIMIC_CLIPS
+    assert tuple(fetch.PINNED) == fetch.MOTIONS == DATASET_MOTIONS  # the paper's order
+    pinned_clips = tuple(f.removeprefix("humanoid3d_").removesuffix(".txt")
+                         for f in mocap_fetch.PINNED if f != mocap_fetch.CHARACTER_FILE)
+    assert pinned_clips == mocap_fetch.CLIPS == DEEPMIMIC_CLIPS
 
 
 def test_negative_learning_rate_is_rejected(smoke_params: dict) -> None:

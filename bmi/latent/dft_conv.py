@@ -105,18 +105,22 @@ def dft_conv1d(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
     return y.view(length, batch, c_out)
 
 
-def dft_conv1d_inference(x: torch.Tensor, spectrum: tuple[torch.Tensor, torch.Tensor],
-                         bias: torch.Tensor | None, kernel: int) -> torch.Tensor:
+def dft_conv1d_inference(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor | None,
+                         spectrum: tuple[torch.Tensor, torch.Tensor] | None = None
+                         ) -> torch.Tensor:
     """``dft_conv1d`` without autograd: the same function in fewer, larger products.
 
     Each DFT is one product with the stacked real and imaginary matrices (a GEMM of
     inner size 2F instead of two of F, and no second pass of the inverse over its
     output); the frequency-domain products go into one preallocated ``(2, F, B, C_out)``
-    buffer. Shape: ``x (L, B, C_in)``, ``spectrum = kernel_spectrum(weight, L)``
-    -> ``(L, B, C_out)``. Refuses tensors that need gradients (it writes in place).
+    buffer. Arguments and shapes as ``dft_conv1d``'s. Refuses tensors that need
+    gradients (it writes in place).
     """
     length, batch, c_in = x.shape
-    s_r, s_i = spectrum
+    kernel = weight.shape[-1]
+    if kernel % 2 != 1:
+        raise ValueError("dft_conv1d_inference needs an odd kernel size")
+    s_r, s_i = spectrum if spectrum is not None else kernel_spectrum(weight, length)
     if torch.is_grad_enabled() and (x.requires_grad or s_r.requires_grad):
         raise RuntimeError("dft_conv1d_inference has no backward: use dft_conv1d")
     bins, c_out = s_r.shape[0], s_r.shape[2]

@@ -179,13 +179,10 @@ class PeriodicAutoencoder(nn.Module):
         if self.training:
             return self._decode(z)[self.target_frame]
         layers = self._folded_decoder()
+        conv = dft_conv1d if torch.is_grad_enabled() else dft_conv1d_inference
         h = z
-        if torch.is_grad_enabled():
-            for weight, bias, spectrum in layers[:-1]:
-                h = F.elu(dft_conv1d(h, weight, bias, spectrum), inplace=True)
-        else:
-            for weight, bias, spectrum in layers[:-1]:
-                h = F.elu(dft_conv1d_inference(h, spectrum, bias, weight.shape[-1]), inplace=True)
+        for weight, bias, spectrum in layers[:-1]:
+            h = F.elu(conv(h, weight, bias, spectrum), inplace=True)
         weight, bias, taps = layers[-1]
         return conv1d_at(h, weight, bias, self.target_frame, taps)
 

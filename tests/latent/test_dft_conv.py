@@ -80,17 +80,21 @@ def test_inference_path_equals_conv1d(c_in: int, c_out: int, length: int, bias: 
     w = torch.randn(c_out, c_in, length, dtype=torch.float64)
     b = torch.randn(c_out, dtype=torch.float64) if bias else None
     with torch.no_grad():
-        fast = dft_conv1d_inference(tm(x), kernel_spectrum(w, length), b, length)
+        fast = dft_conv1d_inference(tm(x), w, b, kernel_spectrum(w, length))
+        unspecified = dft_conv1d_inference(tm(x), w, b)  # the spectrum computed inside
     ref = F.conv1d(x, w, b, padding=(length - 1) // 2)
     assert fast.shape == (length, 4, c_out)
     assert torch.allclose(fast.permute(1, 2, 0), ref, atol=1e-10)
+    assert torch.equal(unspecified, fast)
 
 
 def test_inference_path_refuses_tensors_that_need_gradients() -> None:
     x = torch.randn(7, 2, 3, requires_grad=True)
     w = torch.randn(4, 3, 7)
     with pytest.raises(RuntimeError, match="no backward: use dft_conv1d"):
-        dft_conv1d_inference(x, kernel_spectrum(w, 7), None, 7)
+        dft_conv1d_inference(x, w, None, kernel_spectrum(w, 7))
+    with torch.no_grad(), pytest.raises(ValueError, match="odd kernel size"):
+        dft_conv1d_inference(x, torch.randn(4, 3, 6), None)
 
 
 @pytest.mark.parametrize(("index", "taps"), [(0, 26), (25, 51), (50, 26), (40, 36)])

@@ -147,3 +147,70 @@ def test_a_few_poses_take_mujocos_path_with_the_same_heights(model: mujoco.MjMod
         assert a.dtype == torch.float64 and a.shape == (5, b.shape[1])
         torch.testing.assert_close(a, b[:5], rtol=0, atol=1e-12)
     assert pose_heights(model, torch.from_numpy(qpos[:2]).float())[0].dtype == torch.float32
+
+
+TREE_XML = """
+<mujoco>
+  <worldbody>
+    <body name="root" pos="0 0 1">
+      <freejoint/>
+      <geom type="box" size="0.1 0.1 0.1"/>
+      <body name="a" pos="0.2 0 0" quat="0.9 0.1 0.3 0"><joint type="hinge" axis="0 1 0"/>
+        <geom type="sphere" size="0.05"/>
+        <body name="a1" pos="0 0.1 -0.3"><joint type="hinge" axis="1 0 0"/>
+          <geom name="a1_box" type="box" size="0.02 0.03 0.04" pos="0.01 0 -0.05"
+                quat="0.8 0 0.6 0"/>
+        </body>
+      </body>
+      <body name="c" pos="0 -0.2 0"><joint type="hinge" axis="0 0 1"/>
+        <geom type="sphere" size="0.05"/>
+      </body>
+      <body name="fixed" pos="0 0.2 0"><geom type="sphere" size="0.05"/>
+        <body name="f1" pos="0 0 -0.2"><joint type="hinge" axis="0 0 1"/>
+          <geom type="sphere" size="0.05"/>
+        </body>
+      </body>
+      <body name="b" pos="-0.2 0 0"><joint type="hinge" axis="0.6 0.8 0"/>
+        <geom type="sphere" size="0.05"/>
+        <body name="b1" pos="0 -0.1 -0.3" quat="0.7 0 0 0.7"><joint type="hinge" axis="0 1 0"/>
+          <geom name="b1_box" type="box" size="0.03 0.02 0.05"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_batch_kinematics_of_another_tree_equals_mujoco() -> None:
+    """A tree whose levels need each way of finding the parents: a broadcast root, a
+    fixed body among hinged ones, and hinged children of non-adjacent parents (a1, b1)."""
+    from bmi.robot.kinematics import _CORNERS, BatchKinematics
+
+    tree = mujoco.MjModel.from_xml_string(TREE_XML)
+    kin = BatchKinematics(tree)
+    assert any(isinstance(k.get("parent_index"), torch.Tensor)
+               for k in kin._level_constants(torch.zeros(1, dtype=torch.float64)))
+    rng = np.random.default_rng(2)
+    qpos = np.tile(tree.qpos0, (30, 1))
+    qpos[:, :3] = rng.normal(size=(30, 3))
+    quat = rng.normal(size=(30, 4))
+    qpos[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    qpos[:, 7:] = rng.uniform(-3, 3, size=(30, tree.nq - 7))
+    q = torch.from_numpy(qpos)
+    pos, rot = kin.bodies(q)
+    bodies = [tree.body(n).id for n in ("root", "a1", "c", "fixed", "f1", "b1")]
+    geoms = [tree.geom(n).id for n in ("a1_box", "b1_box")]
+    points = torch.from_numpy(_CORNERS[None] * tree.geom_size[geoms][:, None])
+    heights, corners = kin.heights(q, bodies, geoms, points)
+    data = mujoco.MjData(tree)
+    for k in range(30):
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(tree, data)
+        np.testing.assert_allclose(pos[k].numpy(), data.xpos, atol=1e-12)
+        np.testing.assert_allclose(rot[k].numpy(), data.xmat.reshape(-1, 3, 3), atol=1e-12)
+        np.testing.assert_allclose(heights[k].numpy(), data.xpos[bodies, 2], atol=1e-12)
+        for g, want in zip(geoms, corners[k].numpy(), strict=True):
+            world = data.geom_xpos[g] + points[geoms.index(g)].numpy() @ data.geom_xmat[g].reshape(
+                3, 3).T
+            np.testing.assert_allclose(want, world[:, 2], atol=1e-12)
