@@ -80,17 +80,38 @@ class DataBlock:
         with atomic_path(path) as tmp:
             tmp.write_text(self.replace(text, path, self.make(markdown, data)))
 
-    def add_arguments(self, parser: argparse.ArgumentParser) -> None:
-        """A tool's ``--readme FILE`` (the file holding the block) and ``--check``."""
+    def add_arguments(self, parser: argparse.ArgumentParser, keep: bool = False) -> None:
+        """A tool's ``--readme FILE`` (the file holding the block) and ``--check``; with
+        ``keep``, ``--keep LABEL`` (``kept_runs``)."""
         parser.add_argument("--readme", type=Path,
                             help="a Markdown file with the block to rewrite")
         parser.add_argument("--check", action="store_true",
                             help="exit 1 unless the --readme block renders its own data")
+        if keep:
+            parser.add_argument("--keep", action="append", default=[], metavar="LABEL",
+                                help="keep this run's figures from the --readme block (its "
+                                     "folder need not exist any more); repeatable")
+
+    def kept_runs(self, readme: Path | None, labels: list[str]) -> dict[str, Any]:
+        """``--keep``: the block data of ``readme`` (its ``runs`` narrowed to ``labels``),
+        so that a tool can rewrite the block from new runs and runs that no longer exist.
+        Empty without labels; exits naming a label the block does not hold."""
+        if not labels:
+            return {"runs": {}}
+        if readme is None:
+            raise SystemExit("--keep takes its runs from the --readme block: give --readme")
+        data = self.data(readme.read_text(), readme)
+        missing = [label for label in labels if label not in data.get("runs", {})]
+        if missing:
+            raise SystemExit(f"{readme}: the {self.label} block has no run "
+                             f"{', '.join(missing)} to keep (it has "
+                             f"{', '.join(data.get('runs', {})) or 'none'})")
+        return data | {"runs": {label: data["runs"][label] for label in labels}}
 
     def check_command(self, parser: argparse.ArgumentParser, args: argparse.Namespace,
                       render: Callable[[Any], str], tool: str) -> int:
         """``--check``: takes ``--readme`` and no runs (``args.runs``); ``check``'s status."""
-        if args.readme is None or args.runs:
+        if args.readme is None or args.runs or getattr(args, "keep", None):
             parser.error("--check takes --readme and no runs")
         return self.check(args.readme, render, tool)
 

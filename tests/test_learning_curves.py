@@ -80,6 +80,30 @@ def test_block_rewrite_check_and_hand_edit(tmp_path: Path) -> None:
     assert not list(tmp_path.glob("*.tmp*"))
 
 
+def test_keep_adds_a_block_run_on_the_same_time_axis(tmp_path: Path) -> None:
+    a = _run_folder(tmp_path, "a", 4, [1.0] * 6, [10, 20, 30, 40, 50, 60])
+    b = _run_folder(tmp_path, "b", 8, [2.0] * 4, [100, 200, 300, 400])
+    readme = tmp_path / "results.md"
+    readme.write_text(f"{lc.BLOCK.begin}\nold\n{lc.BLOCK.end}\n")
+    common = ["--points", "2", "--window", "2", "--span", "longest", "--readme", str(readme)]
+    assert lc.main([f"a={a}", f"b={b}", *common]) == 0
+    before = lc.BLOCK.data(readme.read_text(), readme)
+    # a new run of 7 s beside the kept b (8 s, the longest): times stay 4 and 8 s
+    c = _run_folder(tmp_path, "c", 4, [1.0] * 7, [1, 2, 3, 4, 5, 6, 7])
+    assert lc.main([f"c={c}", "--keep", "b", *common]) == 0
+    after = lc.BLOCK.data(readme.read_text(), readme)
+    assert after["times_s"] == [4.0, 8.0] and list(after["runs"]) == ["c", "b"]
+    assert after["runs"]["b"] == before["runs"]["b"]
+    assert "| c | episode length | 3.5 | - | 6.5 |" in readme.read_text()
+    assert lc.main(["--check", "--readme", str(readme)]) == 0
+    # a new run longer than the kept one would move the time axis: refused
+    d = _run_folder(tmp_path, "d", 4, [1.0] * 10, list(range(10)))
+    with pytest.raises(SystemExit, match=r"kept runs \(b\) were summarised at other times"):
+        lc.main([f"d={d}", "--keep", "b", *common])
+    with pytest.raises(SystemExit, match="other times or another window"):
+        lc.main([f"c={c}", "--keep", "b", *common[:2], "--window", "3", *common[4:]])
+
+
 def test_bad_runs_are_named(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="give a run as LABEL=FOLDER"):
         lc.main(["nolabel"])

@@ -63,6 +63,31 @@ def test_block_rewrite_check_and_hand_edit(tmp_path: Path) -> None:
     assert not list(tmp_path.glob("*.tmp*"))
 
 
+def test_keep_takes_a_run_from_the_block(tmp_path: Path) -> None:
+    a, b = _two_runs(tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{pt.BLOCK.begin}\nold\n{pt.BLOCK.end}\n")
+    assert pt.main([f"cpu={a}", f"long={b}", "--readme", str(readme)]) == 0
+    before = pt.BLOCK.data(readme.read_text(), readme)
+    table1 = a / "report/table1.csv"
+    table1.write_text(table1.read_text().replace("bmi,0.51,", "bmi,3.75,"))
+    import shutil
+    shutil.rmtree(b)  # the long run is gone; its figures stay
+    assert pt.main([f"cpu={a}", "--keep", "long", "--readme", str(readme)]) == 0
+    after = pt.BLOCK.data(readme.read_text(), readme)
+    assert list(after["runs"]) == ["cpu", "long"]
+    assert after["runs"]["long"] == before["runs"]["long"]
+    assert after["runs"]["cpu"]["rows"]["bmi"]["kick_time_pct"] == 3.75
+    assert "| bmi | 3.8 | 12.2 |" in readme.read_text()
+    assert pt.main(["--check", "--readme", str(readme)]) == 0
+    with pytest.raises(SystemExit, match="block has no run paper to keep .it has cpu, long."):
+        pt.main([f"cpu={a}", "--keep", "paper", "--readme", str(readme)])
+    with pytest.raises(SystemExit, match="cpu: both kept and given"):
+        pt.main([f"cpu={a}", "--keep", "cpu", "--readme", str(readme)])
+    with pytest.raises(SystemExit, match="--keep takes its runs from the --readme block"):
+        pt.main([f"cpu={a}", "--keep", "long"])
+
+
 def test_bad_runs_are_named(tmp_path: Path) -> None:
     a, _ = _two_runs(tmp_path)
     with pytest.raises(SystemExit, match="nolabel: give a run as LABEL=ARTIFACTS"):

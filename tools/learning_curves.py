@@ -13,6 +13,8 @@ last column is each run's own end.
         after=artifacts/pretrain/scae                      # print the table
     python tools/learning_curves.py before=... after=... --readme docs/results.md \\
         --png docs/learning_curves.png                     # rewrite the block, draw them
+    python tools/learning_curves.py "cpu scae"=artifacts/pretrain/scae --keep "long scae" \
+        --span longest --readme README.md    # a new run beside a kept one, same time axis
     python tools/learning_curves.py --check --readme docs/results.md
 
 The block in the Markdown file keeps the figures it shows as JSON (``--check`` fails on a
@@ -72,13 +74,24 @@ def _window_mean(values: list[float], end: int, window: int) -> float:
 
 
 def summarise(runs: dict[str, dict[str, Any]], points: int, window: int,
-              span: str = "shortest") -> dict[str, Any]:
+              span: str = "shortest", kept: dict[str, Any] | None = None) -> dict[str, Any]:
     """The figures of the table: at ``points`` equal times (s) up to the ``span``
     (shortest or longest) run's end, and at each run's end, per run: iterations, env
-    steps and each metric's mean over the ``window`` iterations up to then."""
+    steps and each metric's mean over the ``window`` iterations up to then.
+
+    ``kept``: an earlier summary whose runs join these after them (their figures as they
+    are: its times and window must be the ones these runs give, else this exits)."""
+    kept = kept or {"runs": {}}
     ends = [run["wall"][-1] for run in runs.values()]
+    ends += [cells[-1]["time_s"] for cells in kept["runs"].values()]
     horizon = {"shortest": min, "longest": max}[span](ends)
     times = [horizon * (k + 1) / points for k in range(points)]
+    if kept["runs"] and (kept["window"] != window or len(kept["times_s"]) != points or any(
+            not math.isclose(a, b, rel_tol=1e-9) for a, b in zip(times, kept["times_s"],
+                                                                  strict=True))):
+        raise SystemExit(f"the kept runs ({', '.join(kept['runs'])}) were summarised at "
+                         "other times or another window than these runs give: keep them "
+                         "only where the time axis stays the block's")
     out: dict[str, Any] = {"times_s": times, "window": window, "runs": {}}
     for label, run in runs.items():
         cells = []
@@ -88,6 +101,10 @@ def summarise(runs: dict[str, dict[str, Any]], points: int, window: int,
                           "steps": run["steps"][done - 1] if done else 0,
                           **{m: _window_mean(run["curves"][m], done, window)
                              for m in METRICS}})
+        out["runs"][label] = cells
+    for label, cells in kept["runs"].items():
+        if label in out["runs"]:
+            raise SystemExit(f"{label}: both kept and given")
         out["runs"][label] = cells
     return out
 
@@ -157,14 +174,15 @@ def main(argv: list[str] | None = None) -> int:
                         "the longest's (runs of different budgets; later cells of a run "
                         "that ended are dashes)")
     p.add_argument("--png", type=Path, help="draw the curves against wall time here")
-    BLOCK.add_arguments(p)
+    BLOCK.add_arguments(p, keep=True)
     args = p.parse_args(argv)
     if args.check:
         return BLOCK.check_command(p, args, render, "tools/learning_curves.py")
     if not args.runs or args.points < 1 or args.window < 1:
         p.error("give runs as LABEL=FOLDER, and --points and --window of at least 1")
     runs = {label: load_run(path) for label, path in parse_runs(args.runs).items()}
-    summary = summarise(runs, args.points, args.window, args.span)
+    kept = BLOCK.kept_runs(args.readme, args.keep)
+    summary = summarise(runs, args.points, args.window, args.span, kept)
     markdown = render(summary)
     if args.png is not None:
         draw(runs, args.png)

@@ -9,6 +9,8 @@ the first run's report).
 
     python tools/profile_tables.py cpu=artifacts long=/tmp/long/artifacts \\
         --readme README.md                              # rewrite the block
+    python tools/profile_tables.py cpu=artifacts --keep long --readme README.md
+                                    # a new cpu run beside the block's long one
     python tools/profile_tables.py --check --readme README.md
 
 The block keeps the figures it shows as JSON (``--check`` fails on a figure edited by
@@ -106,14 +108,17 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="*", metavar="LABEL=ARTIFACTS",
                    help="the artifacts/ folder of each profile's run")
-    BLOCK.add_arguments(p)
+    BLOCK.add_arguments(p, keep=True)
     args = p.parse_args(argv)
     if args.check:
         return BLOCK.check_command(p, args, render, "tools/profile_tables.py")
     if not args.runs:
         p.error("give runs as LABEL=ARTIFACTS")
     paths = parse_runs(args.runs, "LABEL=ARTIFACTS")
-    data = {"runs": {label: load_run(path) for label, path in paths.items()}}
+    kept = BLOCK.kept_runs(args.readme, args.keep)["runs"]
+    if set(kept) & set(paths):
+        raise SystemExit(f"{', '.join(set(kept) & set(paths))}: both kept and given")
+    data = {"runs": {label: load_run(path) for label, path in paths.items()} | kept}
     markdown = render(data)
     return BLOCK.output(args.readme, markdown, data, ', '.join(data['runs']))
 
