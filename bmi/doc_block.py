@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -92,12 +92,17 @@ class DataBlock:
                                 help="keep this run's figures from the --readme block (its "
                                      "folder need not exist any more); repeatable")
 
-    def kept_runs(self, readme: Path | None, labels: list[str]) -> dict[str, Any]:
+    def kept_runs(self, readme: Path | None, labels: list[str],
+                  given: Iterable[str] = ()) -> dict[str, Any]:
         """``--keep``: the block data of ``readme`` (its ``runs`` narrowed to ``labels``),
         so that a tool can rewrite the block from new runs and runs that no longer exist.
-        Empty without labels; exits naming a label the block does not hold."""
+        Empty without labels; exits naming a label the block does not hold or one that
+        is also among the ``given`` runs' labels."""
         if not labels:
             return {"runs": {}}
+        both = [label for label in labels if label in set(given)]
+        if both:
+            raise SystemExit(f"{', '.join(both)}: both kept and given")
         if readme is None:
             raise SystemExit("--keep takes its runs from the --readme block: give --readme")
         data = self.data(readme.read_text(), readme)

@@ -100,6 +100,8 @@ def test_keep_adds_a_block_run_on_the_same_time_axis(tmp_path: Path) -> None:
     d = _run_folder(tmp_path, "d", 4, [1.0] * 10, list(range(10)))
     with pytest.raises(SystemExit, match=r"kept runs \(b\) were summarised at other times"):
         lc.main([f"d={d}", "--keep", "b", *common])
+    with pytest.raises(SystemExit, match="b: both kept and given"):
+        lc.main([f"b={b}", "--keep", "b", *common])
     with pytest.raises(SystemExit, match="other times or another window"):
         lc.main([f"c={c}", "--keep", "b", *common[:2], "--window", "3", *common[4:]])
 

@@ -13,7 +13,7 @@ last column is each run's own end.
         after=artifacts/pretrain/scae                      # print the table
     python tools/learning_curves.py before=... after=... --readme docs/results.md \\
         --png docs/learning_curves.png                     # rewrite the block, draw them
-    python tools/learning_curves.py "cpu scae"=artifacts/pretrain/scae --keep "long scae" \
+    python tools/learning_curves.py "cpu scae"=artifacts/pretrain/scae --keep "long scae" \\
         --span longest --readme README.md    # a new run beside a kept one, same time axis
     python tools/learning_curves.py --check --readme docs/results.md
 
@@ -79,8 +79,9 @@ def summarise(runs: dict[str, dict[str, Any]], points: int, window: int,
     (shortest or longest) run's end, and at each run's end, per run: iterations, env
     steps and each metric's mean over the ``window`` iterations up to then.
 
-    ``kept``: an earlier summary whose runs join these after them (their figures as they
-    are: its times and window must be the ones these runs give, else this exits)."""
+    ``kept``: an earlier summary whose runs (other labels than these) join these after
+    them, their figures as they are: its times and window must be the ones these runs
+    give, else this exits."""
     kept = kept or {"runs": {}}
     ends = [run["wall"][-1] for run in runs.values()]
     ends += [cells[-1]["time_s"] for cells in kept["runs"].values()]
@@ -102,10 +103,7 @@ def summarise(runs: dict[str, dict[str, Any]], points: int, window: int,
                           **{m: _window_mean(run["curves"][m], done, window)
                              for m in METRICS}})
         out["runs"][label] = cells
-    for label, cells in kept["runs"].items():
-        if label in out["runs"]:
-            raise SystemExit(f"{label}: both kept and given")
-        out["runs"][label] = cells
+    out["runs"] |= kept["runs"]
     return out
 
 
@@ -181,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.runs or args.points < 1 or args.window < 1:
         p.error("give runs as LABEL=FOLDER, and --points and --window of at least 1")
     runs = {label: load_run(path) for label, path in parse_runs(args.runs).items()}
-    kept = BLOCK.kept_runs(args.readme, args.keep)
+    kept = BLOCK.kept_runs(args.readme, args.keep, runs)
     summary = summarise(runs, args.points, args.window, args.span, kept)
     markdown = render(summary)
     if args.png is not None:

@@ -115,9 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.runs:
         p.error("give runs as LABEL=ARTIFACTS")
     paths = parse_runs(args.runs, "LABEL=ARTIFACTS")
-    kept = BLOCK.kept_runs(args.readme, args.keep)["runs"]
-    if set(kept) & set(paths):
-        raise SystemExit(f"{', '.join(set(kept) & set(paths))}: both kept and given")
+    kept = BLOCK.kept_runs(args.readme, args.keep, paths)["runs"]
     data = {"runs": {label: load_run(path) for label, path in paths.items()} | kept}
     markdown = render(data)
     return BLOCK.output(args.readme, markdown, data, ', '.join(data['runs']))
