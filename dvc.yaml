@@ -259,6 +259,7 @@ stages:
       - bmi/rl/loop.py
       - bmi/rl/distributed.py
       - bmi/rl/ppo.py
+      - bmi/rl/monitored_ppo.py
       - bmi/rl/summary.py
       - bmi/robot
       - bmi/sim
@@ -271,6 +272,7 @@ stages:
       - env.warp
       - env.decimation
       - env.episode_length_s
+      - env.action_offset
       - env.action_scale
       - env.action_clip
       - env.only_positive_rewards
@@ -345,6 +347,7 @@ stages:
       - env.warp
       - env.decimation
       - env.episode_length_s
+      - env.action_offset
       - env.action_scale
       - env.action_clip
       - env.only_positive_rewards
@@ -434,6 +437,7 @@ stages:
         - bmi/rl/checkpoint.py
         - bmi/rl/distributed.py
         - bmi/rl/ppo.py
+        - bmi/rl/monitored_ppo.py
         - bmi/robot
         - bmi/sim
         - bmi/view/__init__.py
@@ -451,6 +455,7 @@ stages:
         - env.warp
         - env.decimation
         - env.episode_length_s
+        - env.action_offset
         - env.action_scale
         - env.action_clip
         - env.only_positive_rewards

@@ -448,6 +448,13 @@ class ObservationConfig(Checked):
     joint_pos_noise: float = param("joint position noise (rad)", ge=0)
     joint_vel_noise: float = param("joint velocity noise (scaled units)", ge=0)
     clip: float = param("observations clipped to +-this", gt=0)
+    reference_frames: list[int] = param(
+        "frames of the decoded reference in the actor's observation, as frames after the "
+        "target frame (0 = the target itself); empty = none (the paper's)", ge=0)
+
+    def _check(self) -> None:
+        _require(len(set(self.reference_frames)) == len(self.reference_frames),
+                 "reference_frames", "has duplicate frames")
 
 
 @dataclass(frozen=True)
@@ -513,6 +520,8 @@ class SamplingConfig(Checked):
     failure_ema: float = param("weight of each finished episode in its cell's failure rate",
                                gt=0, le=1)
     uniform_floor: float = param("share of draws spread evenly over the cells", ge=0, le=1)
+    motion_weights: dict[str, float] = param(
+        "motion -> multiplier of its share of the draws (motions not named: 1)", ge=0)
 
 
 @dataclass(frozen=True)
@@ -546,7 +555,10 @@ class EnvConfig(Checked):
     warp: WarpConfig = param("the warp backend's device and buffer sizes")
     decimation: int = param("physics steps (dt 0.005 s) per policy step", ge=1)
     episode_length_s: float = param("episode time limit (s)", gt=0)
-    action_scale: float = param("PD target = default pose + action_scale * action", gt=0)
+    action_offset: Literal["default", "reference"] = param(
+        "PD target = this + action_scale * action: the default pose (the paper's) or the "
+        "current target's joints (residual)")
+    action_scale: float = param("PD target = offset + action_scale * action", gt=0)
     action_clip: float = param("actions clipped to +-this", gt=0)
     only_positive_rewards: bool = param("total reward clipped at 0 per step")
     observation: ObservationConfig = param("observation scales and noise")
@@ -574,8 +586,11 @@ class PpoConfig(Checked):
     """PPO (paper appendix, policy training table; rsl-rl's names)."""
 
     learning_rate: float = param("Adam's initial learning rate", gt=0)
-    schedule: Literal["adaptive", "fixed"] = param("learning rate follows the KL, or fixed")
-    desired_kl: float = param("target KL of the adaptive schedule", gt=0)
+    schedule: Literal["adaptive", "kl_per_update", "fixed"] = param(
+        "rate follows the KL at every minibatch (rsl-rl's), once per update, or fixed")
+    desired_kl: float = param("target KL of the adaptive schedules", gt=0)
+    min_learning_rate: float = param("lowest rate of the adaptive schedules", gt=0)
+    max_learning_rate: float = param("highest rate of the adaptive schedules", gt=0)
     num_learning_epochs: int = param("passes over each rollout", ge=1)
     num_mini_batches: int = param("minibatches per pass", ge=1)
     gamma: float = param("discount", gt=0, le=1)
@@ -585,6 +600,10 @@ class PpoConfig(Checked):
     value_loss_coef: float = param("value loss weight", ge=0)
     max_grad_norm: float = param("gradient norm clip", gt=0)
     use_clipped_value_loss: bool = param("clip the value loss like the ratio")
+
+    def _check(self) -> None:
+        _require(self.min_learning_rate <= self.max_learning_rate, "min_learning_rate",
+                 "must be <= 'max_learning_rate'")
 
 
 @dataclass(frozen=True)
@@ -695,15 +714,16 @@ def validate_params(data: dict[str, Any], source: str) -> dict[str, Any]:
         raise BmiError(f"{source}: missing params section '{missing[0]}'")
     try:
         configs = {name: from_dict(cls, data[name], name) for name, cls in SECTIONS.items()}
-        _check_motion_names(configs)
+        _check_across_sections(configs)
     except BmiError as exc:
         raise BmiError(f"{source}: {exc}") from None
     return configs
 
 
-def _check_motion_names(configs: dict[str, Any]) -> None:
-    """Keys of one section that name another's motions: ``build_buffer``'s figure motions
-    are trained ones."""
+def _check_across_sections(configs: dict[str, Any]) -> None:
+    """Keys of one section that another's values bound: ``build_buffer``'s figure motions
+    and the sampler's motion weights name trained motions; the observed reference frames
+    lie in the latent model's window."""
     prepare, retarget = configs["prepare"], configs["retarget"]
     trained = [*prepare.motions, *(s.name for s in prepare.extra_sources)]
     if prepare.retargeted == "train" and configs["fetch_mocap"].mocap != "none":
@@ -712,3 +732,12 @@ def _check_motion_names(configs: dict[str, Any]) -> None:
         if name not in trained:
             raise BmiError(f"params key 'build_buffer.phase_figure_motions' entry {name!r} is "
                            f"no trained motion; the trained motions: {', '.join(trained)}")
+    for name in configs["env"].sampling.motion_weights:
+        if name not in trained:
+            raise BmiError(f"params key 'env.sampling.motion_weights' entry {name!r} is no "
+                           f"trained motion; the trained motions: {', '.join(trained)}")
+    model, frames = configs["train_latent"].model, configs["env"].observation.reference_frames
+    if frames and model.target_frame + max(frames) >= model.window:
+        raise BmiError(f"params key 'env.observation.reference_frames' entry {max(frames)} "
+                       f"lies past the window: the target frame is {model.target_frame} of "
+                       f"{model.window} (train_latent.model)")

@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None) -> None:
 
     distance = decoding_distance(original, latent, samples)
     first, last = result.decoder[0], result.decoder[-1]
-    summary = summarize(result.history, args.run, 0) | {
+    summary = summarize(result.history, args.run, 0, pre.ppo.min_learning_rate) | {
         "run": args.run, "update_decoder": learn_decoder,
         "decoder_changed": not parameters_equal(decoder_parameters(latent.model),
                                                 decoder_parameters(original.model)),

@@ -126,7 +126,7 @@ def main(argv: list[str] | None = None) -> None:
                         meta | {"rng": torch.get_rng_state()}, env.learning_state())
     ckpt_io.prune(args.checkpoints, keep=final)
 
-    summary = summarize(history, args.variant, resumed_from)
+    summary = summarize(history, args.variant, resumed_from, cfg.ppo.min_learning_rate)
     write_yaml(args.out / "config.yaml", resolved)
     write_json(args.out / "summary.json", summary)
     ckpt_io.save_policy(args.out / "policy.pt", alg, cfg.iterations,

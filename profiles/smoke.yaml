@@ -102,7 +102,9 @@ env:
     cuda_graph: true            # replay the decimation loop as one captured CUDA graph
   decimation: 4                 # physics steps (dt 0.005 s) per policy step: 50 Hz
   episode_length_s: 0.4            # 20 policy steps: episodes end within a smoke run
-  action_scale: 0.5             # PD target = default pose + action_scale * action (legged_gym)
+  action_offset: default        # PD target offset: the default pose (the paper's) or
+                                # reference: the current target's joints (residual)
+  action_scale: 0.5             # PD target = offset + action_scale * action (legged_gym)
   action_clip: 100.0            # actions are clipped to +-this (legged_gym's clip_actions)
   only_positive_rewards: true   # total reward clipped at 0 per step (legged_gym, FLD)
   observation:                  # paper appendix, observation table; noise in scaled units
@@ -117,6 +119,8 @@ env:
                                   # legged_gym's 1.5 x 0.05 = 0.075, and the table's other four
                                   # levels equal that code's; 0.75 (+-15 rad/s) drowns the signal
     clip: 100.0
+    reference_frames: []        # decoded reference frames in the actor's observation,
+                                # after the target frame (0 = the target); []: the paper's
   domain_rand:                  # FLD's MIT Humanoid settings
     observation_noise: true
     added_base_mass: [-1.0, 1.0]  # kg, uniform, drawn once per robot
@@ -139,6 +143,7 @@ env:
     phase_bins: 4
     failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
     uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
+    motion_weights: {}          # motion -> multiplier of its share of the draws
   adaptive_tolerance:           # PBHC's adaptive tracking tolerances (off: the rewards' fixed ones)
     enabled: false
     ema: 0.001                  # per step
@@ -173,6 +178,8 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
     learning_rate: 1.0e-3
     schedule: adaptive
     desired_kl: 0.01
+    min_learning_rate: 1.0e-5      # the adaptive schedules' bounds (rsl-rl's fixed ones)
+    max_learning_rate: 1.0e-2
     num_learning_epochs: 5
     num_mini_batches: 4
     gamma: 0.99

@@ -31,13 +31,17 @@ ARM_R_INDEX: tuple[int, ...] = tuple(i for i in ARM_INDEX if JOINT_NAMES[i].star
 
 
 # ------------------------------------------------------------------ observation (103)
-def observation_layout(latent_channels: int) -> dict[str, slice]:
-    """Name -> columns of the policy observation (paper appendix, observation table)."""
+def observation_layout(latent_channels: int,
+                       reference_frames: tuple[int, ...] = ()) -> dict[str, slice]:
+    """Name -> columns of the policy observation (paper appendix, observation table), then
+    one 27-d ``reference_<k>`` block per observed reference frame ``k`` (frames after the
+    target frame; ``env.observation.reference_frames``)."""
     sizes = [("lin_vel", 3), ("ang_vel", 3), ("gravity", 3), ("joint_pos", NUM_JOINTS),
              ("joint_vel", NUM_JOINTS), ("last_action", NUM_JOINTS),
              ("phase_sin", latent_channels), ("phase_cos", latent_channels),
              ("frequency", latent_channels), ("amplitude", latent_channels),
-             ("offset", latent_channels)]
+             ("offset", latent_channels),
+             *((f"reference_{k}", STATE_DIM) for k in reference_frames)]
     layout, start = {}, 0
     for name, size in sizes:
         layout[name] = slice(start, start + size)

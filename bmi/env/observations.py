@@ -2,11 +2,13 @@
 
 ``policy`` (103-d, the paper's table): ``v * 2``, ``w * 0.25``, ``g``, ``q - q_default``,
 ``qdot * 0.05`` (scales from params, legged_gym's), last action, ``sin 2 pi phase``,
-``cos 2 pi phase``, (f, a, b) standardised with the buffer's statistics; uniform noise of
-the table's levels on the first five entries (``noise_vector``), clipped to
-``+-observation.clip``. ``critic`` (privileged): the same without noise, plus base
-height, the base mass offset, both feet's contact flags and, with ``env.critic_target``,
-the decoded target state (27-d, the latent model's units).
+``cos 2 pi phase``, (f, a, b) standardised with the buffer's statistics, then (with
+``observation.reference_frames``, not the paper's) each observed frame of the decoded
+reference in the robot's own units (``reference_units``); uniform noise of the table's
+levels on the first five entries (``noise_vector``), clipped to ``+-observation.clip``.
+``critic`` (privileged): the same without noise, plus base height, the base mass offset,
+both feet's contact flags and, with ``env.critic_target``, the decoded target state (27-d,
+the latent model's units).
 """
 
 from __future__ import annotations
@@ -46,6 +48,20 @@ class ObservationData:
     added_mass: torch.Tensor  # (N,)
     foot_contacts: torch.Tensor  # (N, 2) bool
     target: torch.Tensor  # (N, 27) the decoded target
+    reference: torch.Tensor | None = None  # (N, F, 27) observed reference frames
+
+
+def reference_units(cfg: EnvConfig, frames: torch.Tensor,
+                    default_joint_pos: torch.Tensor) -> torch.Tensor:
+    """Latent states ``(N, F, 27)`` as the observation shows the robot's own state:
+    ``v * lin_vel_scale``, ``w * ang_vel_scale``, ``g``, ``q - q_default``, each frame in
+    turn. Shape ``(N, 27 F)``."""
+    o = cfg.observation
+    scaled = torch.cat([frames[..., layout.LIN_VEL] * o.lin_vel_scale,
+                        frames[..., layout.ANG_VEL] * o.ang_vel_scale,
+                        frames[..., layout.GRAVITY],
+                        frames[..., layout.JOINT_POS] - default_joint_pos], dim=-1)
+    return scaled.flatten(1)
 
 
 def observations(cfg: EnvConfig, d: ObservationData, default_joint_pos: torch.Tensor,
@@ -62,6 +78,8 @@ def observations(cfg: EnvConfig, d: ObservationData, default_joint_pos: torch.Te
         torch.sin(2 * math.pi * d.phase),
         torch.cos(2 * math.pi * d.phase),
         d.theta,
+        *(() if d.reference is None else (reference_units(cfg, d.reference,
+                                                          default_joint_pos),)),
     ], dim=1)
     uniform = torch.rand(clean.shape, generator=generator, device=clean.device)
     policy = clean + (2 * uniform - 1) * noise

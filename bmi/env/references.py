@@ -15,7 +15,7 @@ from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams
-from bmi.latent.sequence import advance_phase, decode_targets, wrap_phase
+from bmi.latent.sequence import advance_phase, decode_frames, decode_targets, wrap_phase
 
 
 class LatentReferences:
@@ -78,6 +78,14 @@ class LatentReferences:
         """The target states at the current phases, de-normalised. Shape ``(N, 27)``."""
         return decode_targets(self.checkpoint, LatentParams(self.phase, self.frequency,
                                                             self.amplitude, self.offset))
+
+    def decode_frames(self, after_target: tuple[int, ...]) -> torch.Tensor:
+        """The target and the frames ``after_target`` of the decoded windows, de-normalised
+        (``bmi.latent.sequence.decode_frames``). Shape ``(N, 1 + len(after_target), 27)``."""
+        return decode_frames(self.checkpoint, self._params(), after_target)
+
+    def _params(self) -> LatentParams:
+        return LatentParams(self.phase, self.frequency, self.amplitude, self.offset)
 
     def normalized_theta(self) -> torch.Tensor:
         """(f, a, b) standardised with the normalisation buffer's statistics. Shape ``(N, 3c)``."""

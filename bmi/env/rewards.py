@@ -32,7 +32,9 @@ class StepData:
     """What the reward terms see after one policy step. Shapes ``(N, ...)``.
 
     ``state`` and ``target`` are 27-d latent states (base-frame velocities, projected
-    gravity, joint positions); velocities and torques are per joint, model order.
+    gravity, joint positions); velocities and torques are per joint, model order; body
+    heights are those of ``bmi.robot.kinematics.TRACKED_BODIES`` (base, feet, hands), the
+    robot's and its target's (``bmi.env.reference_bodies``).
     """
 
     state: torch.Tensor  # (N, 27)
@@ -42,6 +44,8 @@ class StepData:
     joint_vel: torch.Tensor  # (N, 18)
     last_joint_vel: torch.Tensor  # (N, 18)
     torque: torch.Tensor  # (N, 18), applied during the last physics step
+    body_heights: torch.Tensor  # (N, 5) m
+    target_body_heights: torch.Tensor  # (N, 5) m
     dt: float  # policy step, s
 
 
@@ -101,6 +105,20 @@ def joint_pos_arm_r_error(d: StepData) -> torch.Tensor:
     return _joints(d, layout.ARM_R_INDEX)
 
 
+FEET = slice(1, 3)
+"""The feet's columns of ``StepData.body_heights`` (``TRACKED_BODIES``)."""
+
+
+def body_height_error(d: StepData) -> torch.Tensor:
+    """``mean_b (z_b - z_b ref)^2`` over the base, the feet and the hands, m^2."""
+    return (d.body_heights - d.target_body_heights).square().mean(-1)
+
+
+def foot_height_error(d: StepData) -> torch.Tensor:
+    """``mean_b (z_b - z_b ref)^2`` over the two feet, m^2."""
+    return (d.body_heights[:, FEET] - d.target_body_heights[:, FEET]).square().mean(-1)
+
+
 TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
     "track_lin_vel": lin_vel_error, "track_ang_vel": ang_vel_error,
     "track_gravity": gravity_error,
@@ -109,6 +127,7 @@ TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
     "track_joint_pos_leg_r": joint_pos_leg_r_error,
     "track_joint_pos_arm_l": joint_pos_arm_l_error,
     "track_joint_pos_arm_r": joint_pos_arm_r_error,
+    "track_body_height": body_height_error, "track_foot_height": foot_height_error,
 }
 """Tracking term name -> its squared error ``(N,)``; the term is ``exp(-error / tolerance)``."""
 
@@ -142,6 +161,8 @@ track_joint_pos_leg_l = _tracking_term("track_joint_pos_leg_l", joint_pos_leg_l_
 track_joint_pos_leg_r = _tracking_term("track_joint_pos_leg_r", joint_pos_leg_r_error)
 track_joint_pos_arm_l = _tracking_term("track_joint_pos_arm_l", joint_pos_arm_l_error)
 track_joint_pos_arm_r = _tracking_term("track_joint_pos_arm_r", joint_pos_arm_r_error)
+track_body_height = _tracking_term("track_body_height", body_height_error)
+track_foot_height = _tracking_term("track_foot_height", foot_height_error)
 
 
 # ---------------------------------------------------------------- regularisation (r^R)
@@ -163,9 +184,12 @@ def torque(d: StepData) -> torch.Tensor:
 TERMS: dict[str, TermFn] = {f.__name__: f for f in (
     track_lin_vel, track_ang_vel, track_gravity, track_joint_pos_leg, track_joint_pos_arm,
     track_joint_pos_leg_l, track_joint_pos_leg_r, track_joint_pos_arm_l, track_joint_pos_arm_r,
-    action_rate, joint_acc, torque)}
+    track_body_height, track_foot_height, action_rate, joint_acc, torque)}
 """Every reward term by its params name. The paper's layout tracks the joints in two
-terms (legs, arms); FLD's and BMI's code in four (left/right leg, left/right arm)."""
+terms (legs, arms); FLD's and BMI's code in four (left/right leg, left/right arm). The
+body- and foot-height terms are not the paper's: they reward the heights the tracking
+terminations test (BeyondMimic's body-position width, 0.3 m, is a tolerance of 0.09 m^2;
+PHC's exp(-100 x) one of 0.01 m^2)."""
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,12 @@ rate of the episodes started in it (weight ``failure_ema`` per finished episode,
 then a row of that motion uniformly, phases uniform per channel with the strongest
 channel's phase uniform within the cell's bin. Failure rates are kept in both modes, so
 that a uniform run logs them too.
+
+``motion_weights`` (motion -> w, 1 for motions not named, not the paper's) multiply the
+draw probability of each motion's cells (adaptive) or rows (uniform), renormalised: a
+weight of 2 doubles a motion's share against the others. Names of motions the buffer
+does not hold (an evaluation's other motions) are ignored; with no weight other than 1
+the draws are exactly those without weights.
 """
 
 from __future__ import annotations
@@ -44,6 +50,12 @@ class ReferenceSampler:
         self._rows_of = [(self.motion_id == m).nonzero().flatten()
                          for m in range(len(self.motion_names))]
         self.row_pool = torch.arange(len(self.motion_id), device=self.device)
+        weights = [float(cfg.motion_weights.get(name, 1.0)) for name in self.motion_names]
+        if not any(w > 0 for w in weights):
+            raise BmiError("env.sampling.motion_weights gives every motion of the buffer "
+                           "weight 0: nothing left to draw")
+        self.motion_weight = (None if all(w == 1.0 for w in weights)
+                              else torch.tensor(weights))
 
     def restrict(self, rows: torch.Tensor | None) -> None:
         """Draw rows from these buffer rows only (None: all rows); uniform mode."""
@@ -64,7 +76,11 @@ class ReferenceSampler:
         u, rate = self.cfg.uniform_floor, self.failure_rate
         total = float(rate.sum())
         shaped = rate / total if total > 0 else torch.full_like(rate, 1.0 / self.num_cells)
-        return (1.0 - u) * shaped + u / self.num_cells
+        p = (1.0 - u) * shaped + u / self.num_cells
+        if self.motion_weight is None:
+            return p
+        p = p * self.motion_weight.repeat_interleave(self.bins)
+        return p / p.sum()
 
     def draw(self, n: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
         """``n`` new references: buffer rows ``(n,)`` and initial phases ``(n, c)``.
@@ -72,7 +88,11 @@ class ReferenceSampler:
         ``generator`` is on the sampler's device; so are the draws."""
         dev = self.device
         if self.cfg.mode == "uniform":
-            pick = torch.randint(len(self.row_pool), (n,), generator=generator, device=dev)
+            if self.motion_weight is None:
+                pick = torch.randint(len(self.row_pool), (n,), generator=generator, device=dev)
+            else:
+                w = self.motion_weight.to(dev)[self.motion_id[self.row_pool]]
+                pick = torch.multinomial(w, n, replacement=True, generator=generator)
             rows = self.row_pool[pick]
             return rows, torch.rand(n, self.channels, generator=generator, device=dev) - 0.5
         cells = torch.multinomial(self.probabilities().to(dev), n, replacement=True,
@@ -102,6 +122,8 @@ class ReferenceSampler:
         else:
             counts = torch.bincount(self.motion_id[self.row_pool],
                                     minlength=len(self.motion_names)).float().cpu()
+            if self.motion_weight is not None:
+                counts = counts * self.motion_weight
             weights = counts / counts.sum()
         rates = self.failure_rate.view(len(self.motion_names), self.bins).mean(1)
         out = {}

@@ -3,7 +3,8 @@
 One policy step (``step``), in this order:
 
 1. actions: non-finite entries become 0, then clip to ``+-action_clip``;
-   PD targets = default pose + ``action_scale`` * action;
+   PD targets = offset + ``action_scale`` * action, the offset the default pose (the
+   paper's) or, with ``action_offset: reference``, the current target's joints;
 2. pushes: every ``push_interval_s`` every robot's base gets a random horizontal
    velocity in ``+-max_push_vel`` (legged_gym's push);
 3. physics: ``decimation`` steps of the simulator; robots that diverge are flagged;
@@ -23,7 +24,8 @@ One policy step (``step``), in this order:
    sampler) in ``extras["log"]``;
 8. phases advance by ``f dt``; finished environments draw new references
    (``bmi.env.sampling``);
-9. one batched decode gives every environment its next target; the reference bodies
+9. one batched decode gives every environment its next target (and the observed
+   reference frames after it, ``observation.reference_frames``); the reference bodies
    follow it;
 10. finished environments restart from their new reference state (``bmi.env.reset``),
     their episode reward sums from zero;
@@ -161,7 +163,16 @@ class TrackingEnv(VecEnv):
         self._torque = slice(self.sim.sensor(f"{model.actuator(0).name}_torque").start,
                              self.sim.sensor(f"{model.actuator(j - 1).name}_torque").stop)
         self._limb_z = [self.sim.sensor(f"{name}_pos").start + 2 for name in TRACKED_BODIES[1:]]
-        self.obs_layout = layout.observation_layout(self.references.channels)
+        self.reference_frames = tuple(cfg.observation.reference_frames)
+        model_cfg = checkpoint.model
+        if self.reference_frames and (model_cfg.target_frame + max(self.reference_frames)
+                                      >= model_cfg.window):
+            raise BmiError(f"env.observation.reference_frames {list(self.reference_frames)} "
+                           f"lie past the latent model's window (target frame "
+                           f"{model_cfg.target_frame} of {model_cfg.window})")
+        self.observed_reference: torch.Tensor | None = None
+        self.obs_layout = layout.observation_layout(self.references.channels,
+                                                    self.reference_frames)
         self.num_obs = max(s.stop for s in self.obs_layout.values())
         self._noise = noise_vector(cfg, self.obs_layout, self.num_obs).to(dev)
 
@@ -190,7 +201,7 @@ class TrackingEnv(VecEnv):
 
         everyone = torch.arange(n, device=dev)
         self._draw(everyone)
-        self.target = self.references.decode().float()
+        self._decode()
         self.reference_bodies.restart(everyone, self.target)
         self._reset_robots(everyone)
         self._read_state()
@@ -215,7 +226,9 @@ class TrackingEnv(VecEnv):
         action = torch.nan_to_num(actions.detach().to(self.device, torch.float32), nan=0.0,
                                   posinf=clip, neginf=-clip).clamp(-clip, clip)
         self.last_action, self.action = self.action, action
-        targets = self.default_joint_pos + cfg.action_scale * action.double()
+        offset = (self.default_joint_pos if cfg.action_offset == "default"
+                  else self.target[:, layout.JOINT_POS].double())
+        targets = offset + cfg.action_scale * action.double()
         # 2. pushes
         self.common_step_counter += 1
         if self.push_interval and self.common_step_counter % self.push_interval == 0:
@@ -229,7 +242,8 @@ class TrackingEnv(VecEnv):
         # 5. rewards
         reward = self._rewards(StepData(self.state, self.target, self.action,
                                         self.last_action, self.joint_vel, last_joint_vel,
-                                        self.torque, self.dt), diverged)
+                                        self.torque, self.body_heights,
+                                        self.reference_bodies.heights, self.dt), diverged)
         # 6. terminations
         fell, self.tracking_failed = self._terminations()
         terminated = fell | diverged
@@ -252,7 +266,7 @@ class TrackingEnv(VecEnv):
         self.references.advance()
         self._draw(done_ids)
         # 9. next targets
-        self.target = self.references.decode().float()
+        self._decode()
         self.reference_bodies.advance(self.target)
         # 10. restarts
         if len(done_ids):
@@ -273,7 +287,7 @@ class TrackingEnv(VecEnv):
         env_ids, rows, phase = (x.to(self.device) for x in (env_ids, rows, phase))
         self.references.assign(env_ids, rows, phase)
         self.cell[env_ids] = self.sampler.cell(rows, self.references.phase[env_ids])
-        self.target = self.references.decode().float()
+        self._decode()
         self.reference_bodies.restart(env_ids, self.target[env_ids])
         self._reset_robots(env_ids)
         self._read_state(env_ids)
@@ -323,6 +337,15 @@ class TrackingEnv(VecEnv):
         rows, phase = self.sampler.draw(len(env_ids), self.generator)
         self.references.assign(env_ids, rows, phase)
         self.cell[env_ids] = self.sampler.cell(rows, self.references.phase[env_ids])
+
+    def _decode(self) -> None:
+        """Every environment's target at its current phase, ``(N, 27)``, and the observed
+        reference frames after it, ``(N, F, 27)``, from one decode."""
+        if not self.reference_frames:
+            self.target = self.references.decode().float()
+            return
+        frames = self.references.decode_frames(self.reference_frames).float()
+        self.target, self.observed_reference = frames[:, 0].contiguous(), frames[:, 1:]
 
     def _read_state(self, env_ids: torch.Tensor | None = None) -> None:
         """Robot state from the simulator (all robots, or refresh only ``env_ids``)."""
@@ -413,7 +436,8 @@ class TrackingEnv(VecEnv):
         refs = self.references
         return observations(self.cfg, ObservationData(
             self.state, self.joint_vel, self.action, refs.phase, refs.normalized_theta(),
-            self.base_height, self.added_base_mass.float(), self.contacts[:, 1:], self.target),
+            self.base_height, self.added_base_mass.float(), self.contacts[:, 1:], self.target,
+            self.observed_reference),
             self.default_joint_pos.float(), self._noise, self.generator)
 
     def _finish_episodes(self, done_ids: torch.Tensor, terminated: torch.Tensor,

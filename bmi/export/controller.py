@@ -5,9 +5,10 @@ plays one episode of one reference the way the evaluation environment does
 (``bmi.env.tracking_env.TrackingEnv.step``, evaluation settings: no noise, no pushes,
 nominal mass), step by step:
 
-1. action -> PD targets (``default + scale * clip(action)``), held for ``decimation``
-   physics steps of MuJoCo's rollout (the solver's warm start zero at the first, as the
-   training simulator does);
+1. action -> PD targets (``offset + scale * clip(action)``, the offset the default pose
+   or the target's joints, as the metadata's ``action.offset`` says), held for
+   ``decimation`` physics steps of MuJoCo's rollout (the solver's warm start zero at the
+   first, as the training simulator does);
 2. the robot's state, falls (base too low, tilted, torso contact);
 3. the reference's phase advances (``motion.onnx``'s ``next_phase``) and the target is
    decoded at it;
@@ -33,8 +34,17 @@ from mujoco import rollout
 from bmi.errors import BmiError
 from bmi.robot.constants import FOOT_GEOMS
 
-FORMAT = "bmi.export/1"
-"""The export folder's format (``metadata.json``), written by ``bmi.export.exporter``."""
+FORMAT = "bmi.export/2"
+"""The export folder's format (``metadata.json``), written by ``bmi.export.exporter``; 2
+added the action offset and the observed reference frames. ``bmi.export/1`` folders
+(default offset, no reference frames) are read too."""
+FORMATS = ("bmi.export/1", FORMAT)
+ACTION_OFFSETS = ("default", "reference")
+"""The PD-target offsets this controller knows (``env.action_offset``)."""
+OBSERVATION_ENTRIES = ("lin_vel", "ang_vel", "gravity", "joint_pos", "joint_vel",
+                       "last_action", "phase_sin", "phase_cos", "frequency", "amplitude",
+                       "offset")
+"""The observation entries this controller builds, in order; then ``reference_<k>``."""
 _CORNERS = np.array([[x, y, z] for x in (-1.0, 1.0) for y in (-1.0, 1.0) for z in (-1.0, 1.0)])
 
 
@@ -117,9 +127,20 @@ class ExportedController:
             raise BmiError(f"{meta_path}: missing (not an export folder?)") from None
         except json.JSONDecodeError as exc:
             raise BmiError(f"{meta_path}: not JSON ({exc})") from None
-        if self.meta.get("format") != FORMAT:
+        if self.meta.get("format") not in FORMATS:
             raise BmiError(f"{meta_path}: format {self.meta.get('format')!r}, expected "
                            f"{FORMAT!r}")
+        self.action_offset = self.meta["action"].get("offset", "default")
+        if self.action_offset not in ACTION_OFFSETS:
+            raise BmiError(f"{meta_path}: action offset {self.action_offset!r} is unknown to "
+                           f"this controller; it knows: {', '.join(ACTION_OFFSETS)}")
+        self.reference_frames = tuple(self.meta["observation"].get("reference_frames", ()))
+        known = [*OBSERVATION_ENTRIES, *(f"reference_{k}" for k in self.reference_frames)]
+        names = [name for name, _, _ in self.meta["observation"]["layout"]]
+        if names != known:
+            odd = next((n for n in names if n not in known), None) or "the order"
+            raise BmiError(f"{meta_path}: observation entry {odd!r} is unknown to this "
+                           f"controller; it builds: {', '.join(known)}")
         self.policy = _session(folder / self.meta["policy"]["file"])
         self.motion = _session(folder / self.meta["motion"]["file"])
         refs = folder / self.meta["motion"]["references"]
@@ -163,12 +184,19 @@ class ExportedController:
         return [int(rows[i]) for i in picks]
 
     def decode(self, phase: np.ndarray, theta: tuple[np.ndarray, ...]
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """``(target (27,) float32, next_phase (c,))`` of one reference at ``phase``."""
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(target (27,) float32, next_phase (c,), reference (F, 27))`` of one reference
+        at ``phase``; ``reference``: the observed frames after the target (F may be 0)."""
         feeds = dict(zip(self.meta["motion"]["inputs"], (phase, *theta), strict=True))
-        target, nxt = self.motion.run(None, {k: v[None].astype(np.float32)
-                                             for k, v in feeds.items()})
-        return target[0], nxt[0]
+        out = self.motion.run(None, {k: v[None].astype(np.float32) for k, v in feeds.items()})
+        reference = out[2][0] if self.reference_frames else np.zeros((0, 27), np.float32)
+        return out[0][0], out[1][0], reference
+
+    def pd_target(self, action: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """PD targets ``(18,)`` float64 of a clipped action and the step's target."""
+        offset = (self.default_joint_pos if self.action_offset == "default"
+                  else target[9:].astype(np.float64))
+        return offset + self.meta["action"]["scale"] * action.astype(np.float64)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The policy's action ``(18,)`` float32 for an observation ``(obs_dim,)``."""
@@ -191,19 +219,24 @@ class ExportedController:
         return qpos, qvel
 
     def observation(self, state: np.ndarray, joint_vel: np.ndarray, action: np.ndarray,
-                    phase: np.ndarray, theta: tuple[np.ndarray, ...]) -> np.ndarray:
+                    phase: np.ndarray, theta: tuple[np.ndarray, ...],
+                    reference: np.ndarray) -> np.ndarray:
         """The policy observation (``bmi.env.observations``, no noise), float32, from
         the robot's 27-d state, its joint velocities, the last action, the reference's
-        phase and (f, a, b)."""
+        phase and (f, a, b), and its observed frames ``(F, 27)``."""
         o = self.meta["observation"]
         s = state.astype(np.float32)
         f32 = np.float32
         normalized = (np.concatenate(theta) - self.theta_mean) / self.theta_std
+        default = self.default_joint_pos.astype(np.float32)
+        frames = [np.concatenate([r[0:3] * f32(o["lin_vel_scale"]),
+                                  r[3:6] * f32(o["ang_vel_scale"]), r[6:9], r[9:] - default])
+                  for r in reference.astype(np.float32)]
         obs = np.concatenate([
             s[0:3] * f32(o["lin_vel_scale"]), s[3:6] * f32(o["ang_vel_scale"]), s[6:9],
-            s[9:] - self.default_joint_pos.astype(np.float32),
-            joint_vel.astype(np.float32) * f32(o["joint_vel_scale"]), action,
-            np.sin(f32(2 * math.pi) * phase), np.cos(f32(2 * math.pi) * phase), normalized])
+            s[9:] - default, joint_vel.astype(np.float32) * f32(o["joint_vel_scale"]), action,
+            np.sin(f32(2 * math.pi) * phase), np.cos(f32(2 * math.pi) * phase), normalized,
+            *frames])
         return np.clip(obs, -o["clip"], o["clip"]).astype(np.float32)
 
     def _fell(self, qpos: np.ndarray, state: np.ndarray, touch: float) -> bool:
@@ -221,13 +254,14 @@ class ExportedController:
         theta = (r["frequency"][row], r["amplitude"][row], r["offset"][row])
         y = r["phase"][row] + np.float32(0.5)
         phase = (y - np.floor(y) - np.float32(0.5)).astype(np.float32)  # wrapped
-        target, next_phase = self.decode(phase, theta)
+        target, next_phase, reference = self.decode(phase, theta)
         qpos, qvel = self.reset_state(target)
         state = np.zeros(1 + self.model.nq + self.model.nv)
         state[1:1 + self.model.nq], state[1 + self.model.nq:] = qpos, qvel
         nq, nu = self.model.nq, self.model.nu
         action = np.zeros(nu, dtype=np.float32)
-        obs = self.observation(robot_state(qpos, qvel), qvel[6:], action, phase, theta)
+        obs = self.observation(robot_state(qpos, qvel), qvel[6:], action, phase, theta,
+                               reference)
         a = self.meta["action"]
         steps = math.ceil((seconds or self.meta["evaluate"]["episode_length_s"]) / self.dt)
         ctrl = np.zeros((1, self.decimation, nu))
@@ -244,7 +278,7 @@ class ExportedController:
             raw = self.act(obs)
             action = np.clip(np.nan_to_num(raw, nan=0.0, posinf=a["clip"], neginf=-a["clip"]),
                              -a["clip"], a["clip"]).astype(np.float32)
-            ctrl[0, :] = self.default_joint_pos + a["scale"] * action.astype(np.float64)
+            ctrl[0, :] = self.pd_target(action, target)
             warm[:] = 0.0
             self._pool.rollout([self.model], [self._data], state[None], ctrl,
                                control_spec=mujoco.mjtState.mjSTATE_CTRL.value,
@@ -265,7 +299,7 @@ class ExportedController:
                 fell = True
                 break
             phase = next_phase
-            target, next_phase = self.decode(phase, theta)
-            obs = self.observation(robot, qvel[6:], action, phase, theta)
+            target, next_phase, reference = self.decode(phase, theta)
+            obs = self.observation(robot, qvel[6:], action, phase, theta, reference)
         motion = self.motion_names[int(r["motion_id"][row])]
         return EpisodeResult(motion, row, fell, **{k: np.array(v) for k, v in log.items()})

@@ -80,7 +80,7 @@ def export(policy: Path, model: Path, buffer: Path, params: Path, out: Path) -> 
                                                  "buffer": buffer, "params": params})
         meta["params"] = {"env": to_dict(env_cfg), "pretrain": to_dict(pre),
                           "evaluate": to_dict(eval_cfg)}
-        generator = MotionGenerator(latent, env.dt)
+        generator = MotionGenerator(latent, env.dt, env.reference_frames)
         with atomic_dir(out) as tmp:
             with contextlib.redirect_stdout(io.StringIO()), torch.no_grad(), \
                     warnings.catch_warnings():  # the tracers' notes on constant shapes
@@ -132,20 +132,27 @@ def metadata(env: Any, cfg: EnvConfig, eval_cfg: EvaluateConfig,
         "policy": {"file": "policy.onnx", "input": "obs", "output": "actions",
                    "obs_dim": env.num_obs, "actions": env.num_actions},
         "motion": {"file": "motion.onnx", "inputs": list(MotionGenerator.input_names),
-                   "outputs": list(MotionGenerator.output_names),
+                   "outputs": ["target", "next_phase", *(["reference"] if env.reference_frames
+                                                        else [])],
                    "latent_channels": refs.channels, "state_dim": 27,
                    "references": "motions.npz"},
         "observation": {
             "layout": layout,
             "formula": "[v * lin_vel_scale, w * ang_vel_scale, g, q - default_joint_pos, "
                        "qdot * joint_vel_scale, last_action, sin(2 pi phase), "
-                       "cos(2 pi phase), (theta - theta_mean) / theta_std], clipped to "
-                       "+-clip; v, w, g in the base frame; theta = (f, a, b)",
+                       "cos(2 pi phase), (theta - theta_mean) / theta_std, then for each "
+                       "reference frame: v_ref * lin_vel_scale, w_ref * ang_vel_scale, "
+                       "g_ref, q_ref - default_joint_pos], clipped to +-clip; v, w, g in "
+                       "the base frame; theta = (f, a, b); reference frames: motion.onnx's "
+                       "'reference' output",
+            "reference_frames": list(env.reference_frames),
             "lin_vel_scale": o.lin_vel_scale, "ang_vel_scale": o.ang_vel_scale,
             "joint_vel_scale": o.joint_vel_scale, "clip": o.clip,
             "theta_mean": refs.theta_mean.tolist(), "theta_std": refs.theta_std.tolist()},
         "action": {"scale": cfg.action_scale, "clip": cfg.action_clip,
-                   "pd_target": "default_joint_pos + scale * clip(action)"},
+                   "offset": cfg.action_offset,
+                   "pd_target": "offset + scale * clip(action); offset: default_joint_pos "
+                                "(default) or the target's joints (reference)"},
         "robot": {"mjcf": "robot.xml", "joint_names": joints,
                   "default_joint_pos": env.default_joint_pos.tolist(),
                   "kp": model.actuator_gainprm[:, 0].tolist(),

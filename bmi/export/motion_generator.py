@@ -25,14 +25,19 @@ class MotionGenerator(nn.Module):
     ``offset``. Outputs: ``target (B, 27)``, the de-normalised target state at ``phase``
     (the environment's ``LatentReferences.decode``), and ``next_phase (B, c)``, the phase
     after one policy step of ``dt`` s (``LatentReferences.advance``; ``y - floor(y)``
-    with ``y = phase + f dt + 0.5`` is ``torch.remainder(y, 1)`` to the bit).
+    with ``y = phase + f dt + 0.5`` is ``torch.remainder(y, 1)`` to the bit); with frames
+    ``after_target`` (the policy's observed reference frames), ``reference (B, F, 27)``,
+    those frames of the same window (``bmi.latent.sequence.decode_frames``).
     """
 
     input_names = ("phase", "frequency", "amplitude", "offset")
-    output_names = ("target", "next_phase")
 
-    def __init__(self, checkpoint: LatentCheckpoint, dt: float) -> None:
+    def __init__(self, checkpoint: LatentCheckpoint, dt: float,
+                 after_target: tuple[int, ...] = ()) -> None:
         super().__init__()
+        self.after_target = tuple(after_target)
+        self.output_names = ("target", "next_phase") + (("reference",) if after_target
+                                                        else ())
         model = copy.deepcopy(checkpoint.model).cpu().eval()
         self.register_buffer("time", model.time.detach().clone())  # (H,) the window's, s
         self.register_buffer("mean", checkpoint.mean.detach().cpu().clone())
@@ -53,8 +58,8 @@ class MotionGenerator(nn.Module):
         self.eval()
 
     def forward(self, phase: torch.Tensor, frequency: torch.Tensor, amplitude: torch.Tensor,
-                offset: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """``PeriodicAutoencoder.decode_target`` in eval mode, de-normalised, and the
+                offset: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        """``PeriodicAutoencoder.decode_frames`` in eval mode, de-normalised, and the
         phase advance."""
         time = self.time.view(-1, 1, 1)  # the latent curves over the window, (H, B, c)
         h = amplitude * torch.sin(2.0 * math.pi * (frequency * time + phase)) + offset
@@ -63,10 +68,15 @@ class MotionGenerator(nn.Module):
             h = F.elu(dft_conv1d(h, getattr(self, f"weight{k}"), getattr(self, f"bias{k}"),
                                  spectrum))
         k = self._hidden
-        target = conv1d_at(h, getattr(self, f"weight{k}"), getattr(self, f"bias{k}"),
-                           self.target_frame)
+        weight, bias = getattr(self, f"weight{k}"), getattr(self, f"bias{k}")
+        target = conv1d_at(h, weight, bias, self.target_frame)
         y = phase + frequency * self.dt + 0.5
-        return target * self.std + self.mean, y - torch.floor(y) - 0.5
+        out = (target * self.std + self.mean, y - torch.floor(y) - 0.5)
+        if not self.after_target:
+            return out
+        frames = torch.stack([conv1d_at(h, weight, bias, self.target_frame + j)
+                              for j in self.after_target], dim=1)
+        return (*out, frames * self.std + self.mean)
 
     def dummy_inputs(self) -> tuple[torch.Tensor, ...]:
         """One robot's inputs (export is for one robot: batch 1)."""

@@ -71,10 +71,10 @@ def _compare(controller: ExportedController, torch_eps: list[Episode],
         compared.append(k)
         for t in range(1, k):
             theta = tuple(a.latent[t, i] for i in (1, 2, 3))
-            target, _ = controller.decode(a.latent[t, 0], theta)
+            target, _, reference = controller.decode(a.latent[t, 0], theta)
             obs = controller.observation(robot_state(a.qpos[t - 1], a.qvel[t - 1]),
                                          a.qvel[t - 1, 6:], a.action[t - 1], a.latent[t, 0],
-                                         theta)
+                                         theta, reference)
             same_state.append(float(np.abs(controller.act(obs) - a.action[t]).max()))
             targets.append(float(np.abs(target - a.target[t]).max()))
         k = min(k, len(o_ep.action))

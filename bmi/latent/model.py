@@ -169,22 +169,35 @@ class PeriodicAutoencoder(nn.Module):
                       amplitude: torch.Tensor, offset: torch.Tensor) -> torch.Tensor:
         """Target frame of each decoded window, normalised. Shape: ``4 x (B, c) -> (B, d)``.
 
+        ``decode_frames`` at the target frame alone.
+        """
+        return self.decode_frames(phase, frequency, amplitude, offset,
+                                  (self.target_frame,))[:, 0]
+
+    def decode_frames(self, phase: torch.Tensor, frequency: torch.Tensor,
+                      amplitude: torch.Tensor, offset: torch.Tensor,
+                      frames: tuple[int, ...]) -> torch.Tensor:
+        """Frames ``frames`` (window indexes) of each decoded window, normalised.
+        Shape: ``4 x (B, c) -> (B, len(frames), d)``.
+
         In eval mode the decoder's batch norms are folded into the convolutions and the
-        last layer computes the target frame only; without autograd the folded kernel
-        spectra and taps are cached until a parameter changes, and the convolutions are
-        ``dft_conv1d_inference``. In training mode this is
-        ``decode(...)[..., target_frame]``.
+        last layer computes the asked frames only; without autograd the folded kernel
+        spectra and the target frame's taps are cached until a parameter changes, and the
+        convolutions are ``dft_conv1d_inference``. In training mode this is
+        ``decode(...)[..., frames]``.
         """
         z = self._signal(phase, frequency, amplitude, offset)  # (H, B, c)
         if self.training:
-            return self._decode(z)[self.target_frame]
+            return self._decode(z)[list(frames)].transpose(0, 1)
         layers = self._folded_decoder()
         conv = dft_conv1d if torch.is_grad_enabled() else dft_conv1d_inference
         h = z
         for weight, bias, spectrum in layers[:-1]:
             h = F.elu(conv(h, weight, bias, spectrum), inplace=True)
         weight, bias, taps = layers[-1]
-        return conv1d_at(h, weight, bias, self.target_frame, taps)
+        return torch.stack([conv1d_at(h, weight, bias, frame,
+                                      taps if frame == self.target_frame else None)
+                            for frame in frames], dim=1)
 
     def _folded_decoder(self) -> list:
         cacheable = not torch.is_grad_enabled()

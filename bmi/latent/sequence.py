@@ -33,6 +33,31 @@ def decode_targets(checkpoint: LatentCheckpoint, params: LatentParams) -> torch.
     return checkpoint.denormalize(out)
 
 
+@torch.inference_mode()
+def decode_frames(checkpoint: LatentCheckpoint, params: LatentParams,
+                  after_target: tuple[int, ...]) -> torch.Tensor:
+    """The target frame and the frames ``after_target`` (offsets from it) of each decoded
+    window, de-normalised. Shape ``4 x (B, c) -> (B, 1 + len(after_target), d)``; frame 0
+    is ``decode_targets``' target, to the bit.
+
+    Frame ``k`` after the target approximates the reference ``k`` policy steps ahead
+    (``phase + k f dt`` shifts the window's sinusoids by ``k`` frames and the decoder is a
+    convolution, but its padding's edges differ): on the cpu profile's trained SCAE model,
+    over 512 buffer windows, frames 1, 2, 3 after the target lay a mean 0.016, 0.025,
+    0.031 rad per joint from the targets decoded 1, 2, 3 steps ahead, which lay 0.057,
+    0.113, 0.167 rad from the target. It costs one more output position of the last
+    layer, where decoding ahead costs a whole decode.
+    """
+    model = checkpoint.model
+    frames = (model.target_frame, *(model.target_frame + k for k in after_target))
+    if max(frames) >= model.window or min(frames) < 0:
+        raise ValueError(f"frames {after_target} after the target frame {model.target_frame} "
+                         f"leave a window of {model.window}")
+    out = model.decode_frames(params.phase, params.frequency, params.amplitude,
+                              params.offset, frames)
+    return checkpoint.denormalize(out)
+
+
 def phase_sequence(phase: torch.Tensor, frequency: torch.Tensor, steps: int,
                    dt: float) -> torch.Tensor:
     """The phases of ``steps`` consecutive steps from ``phase``. ``(E, c) -> (E, T, c)``.

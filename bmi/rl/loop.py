@@ -11,22 +11,23 @@ import time
 from collections.abc import Callable
 
 import torch
-from rsl_rl.algorithms import PPO
 from tensordict import TensorDict
 
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
 from bmi.rl.episodes import EpisodeTracker
+from bmi.rl.monitored_ppo import MonitoredPPO
 
 StepHook = Callable[[TrackingEnv], None]
 
 
-def ppo_iteration(env: TrackingEnv, alg: PPO, obs: TensorDict, num_steps: int,
+def ppo_iteration(env: TrackingEnv, alg: MonitoredPPO, obs: TensorDict, num_steps: int,
                   tracker: EpisodeTracker, iteration: int,
                   on_step: StepHook | None = None) -> tuple[TensorDict, dict[str, float]]:
     """Collect ``num_steps`` steps of every env, then one PPO update.
 
-    Returns the last observations and the iteration's metrics. Raises ``BmiError`` naming
+    Returns the last observations and the iteration's metrics (``ppo/...``: the update's
+    ``MonitoredPPO.diagnostics``; ``learning_rate``: the rate after it). Raises ``BmiError`` naming
     the iteration when the update produced non-finite losses or parameters.
     """
     device = alg.device
@@ -60,12 +61,13 @@ def ppo_iteration(env: TrackingEnv, alg: PPO, obs: TensorDict, num_steps: int,
         "collect_s": collected - start,
         "update_s": done - collected,
         **{f"loss/{k}": float(v) for k, v in losses.items()},
+        **{f"ppo/{k}": v for k, v in alg.diagnostics.items()},
         **logs,
     }
     return obs, metrics
 
 
-def check_finite(alg: PPO, losses: dict[str, float], iteration: int) -> None:
+def check_finite(alg: MonitoredPPO, losses: dict[str, float], iteration: int) -> None:
     """Stop with the iteration's number when training produced NaN or infinity."""
     bad = [k for k, v in losses.items() if not math.isfinite(v)]
     bad += [f"parameter {name}" for module, prefix in ((alg.actor, "actor"),

@@ -10,11 +10,11 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from rsl_rl.algorithms import PPO
 from rsl_rl.env import VecEnv
 
 from bmi.config import PretrainConfig
 from bmi.rl.distributed import Distributed
+from bmi.rl.monitored_ppo import MonitoredPPO
 
 
 def train_config(cfg: PretrainConfig) -> dict[str, Any]:
@@ -29,8 +29,10 @@ def train_config(cfg: PretrainConfig) -> dict[str, Any]:
                                        "init_std": pol.init_noise_std}},
         "critic": {"class_name": "MLPModel", "hidden_dims": list(pol.critic_hidden_dims),
                    "activation": pol.activation, "obs_normalization": pol.obs_normalization},
-        "algorithm": {"class_name": "PPO", "learning_rate": ppo.learning_rate,
+        "algorithm": {"class_name": MonitoredPPO, "learning_rate": ppo.learning_rate,
                       "schedule": ppo.schedule, "desired_kl": ppo.desired_kl,
+                      "min_learning_rate": ppo.min_learning_rate,
+                      "max_learning_rate": ppo.max_learning_rate,
                       "num_learning_epochs": ppo.num_learning_epochs,
                       "num_mini_batches": ppo.num_mini_batches, "gamma": ppo.gamma,
                       "lam": ppo.lam, "clip_param": ppo.clip_param,
@@ -43,7 +45,7 @@ def train_config(cfg: PretrainConfig) -> dict[str, Any]:
 
 
 def make_ppo(env: VecEnv, cfg: PretrainConfig, device: str,
-             ddp: Distributed | None = None) -> PPO:
+             ddp: Distributed | None = None) -> MonitoredPPO:
     """Actor, critic, storage and optimiser for ``env`` (rsl-rl mutates its dict: a copy).
 
     With ``ddp`` on G > 1 processes, rsl-rl's ``multi_gpu`` config is filled and rank 0's
@@ -51,7 +53,7 @@ def make_ppo(env: VecEnv, cfg: PretrainConfig, device: str,
     train = copy.deepcopy(train_config(cfg))
     if ddp is not None:
         train["multi_gpu"] = ddp.multi_gpu_cfg()
-    alg = PPO.construct_algorithm(env.get_observations().to(device), env, train, device)
+    alg = MonitoredPPO.construct_algorithm(env.get_observations().to(device), env, train, device)
     if ddp is not None and ddp.enabled:
         alg.broadcast_parameters()
     return alg

@@ -8,16 +8,27 @@ from typing import Any
 
 SUMMARY_FRACTION = 0.05
 """first / last = mean over the first / last 5 % of iterations (at least one)."""
+MILESTONES = (100, 300, 700, 1000, 2200)
+"""Iterations at which ``episode_length_at`` records the mean episode length (of those
+the run reached), each the mean over the ``MILESTONE_WINDOW`` iterations up to it."""
+MILESTONE_WINDOW = 20
 
 
-def summarize(history: list[dict[str, float]], variant: str, resumed_from: int) -> dict[str, Any]:
-    """summary.json from the per-iteration metrics."""
+def summarize(history: list[dict[str, float]], variant: str, resumed_from: int,
+              min_learning_rate: float) -> dict[str, Any]:
+    """summary.json from the per-iteration metrics. ``min_learning_rate``: the adaptive
+    schedules' floor; ``learning_rate_floor_share`` is the share of iterations that ended
+    at it."""
     k = max(1, math.ceil(SUMMARY_FRACTION * len(history)))
 
     def mean(key: str, rows: list[dict[str, float]]) -> float | None:
         """None when no iteration in ``rows`` had a finished episode yet."""
         values = [r[key] for r in rows if math.isfinite(r.get(key, math.nan))]
         return sum(values) / len(values) if values else None
+
+    def median(key: str) -> float | None:
+        values = [r[key] for r in history if math.isfinite(r.get(key, math.nan))]
+        return statistics.median(values) if values else None
 
     first, last = history[:k], history[-k:]
     return {
@@ -30,5 +41,14 @@ def summarize(history: list[dict[str, float]], variant: str, resumed_from: int) 
         "mean_step_reward_last": mean("mean_step_reward", last),
         "env_steps_per_s": statistics.median(r["env_steps_per_s"] for r in history),
         "learning_rate_last": history[-1]["learning_rate"],
+        "learning_rate_median": statistics.median(r["learning_rate"] for r in history),
+        "learning_rate_step_median": median("ppo/learning_rate_mean"),
+        "learning_rate_floor_share": sum(r["learning_rate"] <= min_learning_rate * (1 + 1e-6)
+                                         for r in history) / len(history),
+        "kl_update_median": median("ppo/kl_update"),
+        "explained_variance_last": mean("ppo/explained_variance", last),
+        "episode_length_at": {
+            str(m): mean("mean_episode_length", history[max(0, m - MILESTONE_WINDOW):m])
+            for m in MILESTONES if m <= len(history)},
         "action_std_last": history[-1]["action_std"],
     }

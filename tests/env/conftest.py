@@ -41,11 +41,14 @@ def tiny_buffer(ckpt: LatentCheckpoint, rows: int = 64, seed: int = 0) -> Latent
                         ckpt.model.encoder_digest())
 
 
-def write_latent_files(folder: Path) -> dict[str, Path]:
-    """``model.pt`` and ``buffer.pt`` of the tiny model, as the pipeline writes them."""
+def write_latent_files(folder: Path, target_frame: int | None = None) -> dict[str, Path]:
+    """``model.pt`` and ``buffer.pt`` of the tiny model, as the pipeline writes them (its
+    target frame the window's last, or ``target_frame``)."""
     from bmi.latent.checkpoint import save_latent_model
 
     ckpt = tiny_checkpoint()
+    if target_frame is not None:
+        ckpt.model.target_frame = target_frame
     save_latent_model(folder / "model.pt", ckpt.model, ckpt.mean, ckpt.std, "scae", 1.0, {})
     tiny_buffer(ckpt).save(folder / "buffer.pt")
     return {"model": folder / "model.pt", "buffer": folder / "buffer.pt"}

@@ -7,6 +7,7 @@ import torch
 
 from bmi.config import SamplingConfig
 from bmi.env.sampling import ReferenceSampler
+from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.model import LatentParams
 
@@ -20,9 +21,28 @@ def _buffer() -> LatentBuffer:
                         torch.arange(6), ["run", "jog"], "0" * 64, "x")
 
 
-def _sampler(mode: str, bins: int = 2, alpha: float = 0.5, floor: float = 0.1
-             ) -> ReferenceSampler:
-    return ReferenceSampler(SamplingConfig(mode, bins, alpha, floor), _buffer())
+def _sampler(mode: str, bins: int = 2, alpha: float = 0.5, floor: float = 0.1,
+             weights: dict[str, float] | None = None) -> ReferenceSampler:
+    return ReferenceSampler(SamplingConfig(mode, bins, alpha, floor, weights or {}), _buffer())
+
+
+def test_motion_weights_scale_a_motions_share_by_hand() -> None:
+    s = _sampler("adaptive", bins=2, alpha=0.5, floor=0.1, weights={"jog": 3.0, "walk": 5.0})
+    # equal failure rates: 0.25 per cell; jog's cells x 3, renormalised: 1/8 and 3/8
+    torch.testing.assert_close(s.probabilities(), torch.tensor([1, 1, 3, 3]) / 8.0)
+    assert s.motion_log()["Sampling/weight_jog"] == pytest.approx(0.75)
+    rows, _ = s.draw(4000, torch.Generator().manual_seed(0))
+    assert (rows >= 3).float().mean().item() == pytest.approx(0.75, abs=0.03)
+    u = _sampler("uniform", weights={"run": 0.0})
+    rows, _ = u.draw(200, torch.Generator().manual_seed(1))
+    assert set(rows.tolist()) == {3, 4, 5}  # run's rows weigh 0
+    assert u.motion_log()["Sampling/weight_run"] == 0.0
+    # weights of 1 draw exactly what no weights draw
+    a, b = _sampler("uniform"), _sampler("uniform", weights={"run": 1.0})
+    ga, gb = torch.Generator().manual_seed(2), torch.Generator().manual_seed(2)
+    assert all(torch.equal(x, y) for x, y in zip(a.draw(50, ga), b.draw(50, gb), strict=True))
+    with pytest.raises(BmiError, match="every motion of the buffer weight 0"):
+        _sampler("uniform", weights={"run": 0.0, "jog": 0.0})
 
 
 def test_cells_come_from_the_motion_and_the_strongest_channels_phase_bin() -> None:

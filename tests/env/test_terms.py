@@ -37,6 +37,7 @@ def _step(**kw: torch.Tensor) -> rewards.StepData:
     base = {k: torch.zeros(2, 27) for k in ("state", "target")}
     base |= {k: torch.zeros(2, 18) for k in ("action", "last_action", "joint_vel",
                                             "last_joint_vel", "torque")}
+    base |= {k: torch.zeros(2, 5) for k in ("body_heights", "target_body_heights")}
     base |= kw
     return rewards.StepData(**base, dt=0.02)
 
@@ -70,6 +71,19 @@ def test_tracking_terms_hand_computed() -> None:
         assert fn(d, tolerance=1.0)[1].item() == 1.0  # perfect tracking
     # a larger tolerance forgives more: the term rises towards 1
     assert rewards.track_lin_vel(d, tolerance=50.0)[0] > rewards.track_lin_vel(d, tolerance=5.0)[0]
+
+
+def test_height_terms_hand_computed() -> None:
+    # bodies: base, left foot, right foot, left hand, right hand
+    heights = torch.tensor([[0.6, 0.3, 0.0, 1.0, 1.0], [0.6, 0.0, 0.0, 1.0, 1.0]])
+    target = torch.tensor([[0.7, 0.0, 0.0, 1.0, 0.8], [0.6, 0.0, 0.0, 1.0, 1.0]])
+    d = _step(body_heights=heights, target_body_heights=target)
+    # body: (0.01 + 0.09 + 0 + 0 + 0.04) / 5 = 0.028; feet: (0.09 + 0) / 2 = 0.045
+    assert rewards.track_body_height(d, tolerance=0.09).tolist() == pytest.approx(
+        [math.exp(-0.028 / 0.09), 1.0])
+    assert rewards.track_foot_height(d, tolerance=0.01).tolist() == pytest.approx(
+        [math.exp(-4.5), 1.0])
+    assert rewards.TERMS["track_foot_height"] is rewards.track_foot_height
 
 
 def test_regularisation_terms_hand_computed() -> None:
@@ -140,7 +154,11 @@ def test_tracking_terms_read_their_own_slice_of_both_sides() -> None:
     joint_delta = {name: 0.01 * (k + 1) for k, name in enumerate(JOINT_NAMES)}
     delta[:, 9:] = torch.tensor([joint_delta[n] for n in JOINT_NAMES])
     delta[1] *= 2.0  # the second robot is twice as far off: errors x 4
-    d = _step(state=state, target=state + delta)
+    heights = torch.rand(2, 5, generator=g)
+    height_delta = torch.tensor([[0.1, 0.2, 0.0, 0.3, 0.0]]).repeat(2, 1)
+    height_delta[1] *= 2.0
+    d = _step(state=state, target=state + delta, body_heights=heights,
+              target_body_heights=heights + height_delta)
 
     def joints(prefix: str, group: tuple[str, ...]) -> float:
         return sum(joint_delta[n] ** 2 for n in group if n.startswith(prefix))
@@ -151,7 +169,9 @@ def test_tracking_terms_read_their_own_slice_of_both_sides() -> None:
                 "track_joint_pos_leg_l": joints("left_", LEG_JOINTS),
                 "track_joint_pos_leg_r": joints("right_", LEG_JOINTS),
                 "track_joint_pos_arm_l": joints("left_", ARM_JOINTS),
-                "track_joint_pos_arm_r": joints("right_", ARM_JOINTS)}
+                "track_joint_pos_arm_r": joints("right_", ARM_JOINTS),
+                "track_body_height": (0.01 + 0.04 + 0.09) / 5,
+                "track_foot_height": 0.04 / 2}
     assert set(expected) == set(rewards.TRACKING_ERRORS)
     for name, err in expected.items():
         got = rewards.TRACKING_ERRORS[name](d)

@@ -28,7 +28,7 @@ from bmi.export.sim_to_sim import ACTION_TOLERANCE, sim_to_sim
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import load_latent_model
 from bmi.latent.model import LatentParams
-from bmi.latent.sequence import decode_targets
+from bmi.latent.sequence import decode_frames, decode_targets
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
 from tests.conftest import ROOT, profile
@@ -37,13 +37,15 @@ from tests.env.conftest import write_latent_files
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "DVC_NO_ANALYTICS": "1"}
 
 
-@pytest.fixture(scope="module")
-def trained(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+def _train_and_export(tmp: Path, target_frame: int | None = None,
+                      **env: object) -> dict[str, Path]:
     """A tiny latent model, its buffer and a policy pretrained on them for 2 iterations,
-    as the pipeline writes them, and their export."""
-    tmp = tmp_path_factory.mktemp("export")
-    files = write_latent_files(tmp)
+    as the pipeline writes them, and their export; ``env``: params of the env section."""
+    files = write_latent_files(tmp, target_frame)
     data = profile("smoke")
+    data["env"].update(env)
+    if target_frame is not None:
+        data["train_latent"]["model"]["target_frame"] = target_frame
     data["pretrain"]["iterations"] = 2
     data["evaluate"]["episodes_per_motion"] = 2
     data["evaluate"]["episode_length_s"] = 1.0
@@ -58,11 +60,27 @@ def trained(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return paths
 
 
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The paper's modes: PD targets around the default pose, no reference frames."""
+    return _train_and_export(tmp_path_factory.mktemp("export"))
+
+
+@pytest.fixture(scope="module")
+def levers(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """PD targets around the reference, the target and the frame 2 on observed."""
+    env = profile("smoke")["env"]
+    env["observation"]["reference_frames"] = [0, 2]
+    return _train_and_export(tmp_path_factory.mktemp("levers"), target_frame=25,
+                             action_offset="reference", observation=env["observation"])
+
+
 def test_the_export_folder_holds_its_files_and_metadata(trained: dict[str, Path]) -> None:
     out = trained["out"]
     assert sorted(p.name for p in out.iterdir()) == sorted(FILES)
     meta = json.loads((out / "metadata.json").read_text())
-    assert set(meta) >= set(METADATA_KEYS) and meta["format"] == "bmi.export/1"
+    assert set(meta) >= set(METADATA_KEYS) and meta["format"] == "bmi.export/2"
+    assert meta["action"]["offset"] == "default" and meta["observation"]["reference_frames"] == []
     env = TrackingEnv(load_section(EnvConfig, trained["params"], "env"),
                       load_latent_model(trained["model"]), LatentBuffer.load(trained["buffer"]),
                       seed=0)
@@ -109,13 +127,50 @@ def test_onnx_policy_and_motion_generator_equal_torch(trained: dict[str, Path]) 
     env.close()
 
 
-def test_the_torch_free_loop_matches_the_evaluation_env(trained: dict[str, Path]) -> None:
+@pytest.mark.parametrize("which", ["trained", "levers"])
+def test_the_torch_free_loop_matches_the_evaluation_env(which: str,
+                                                        request: pytest.FixtureRequest) -> None:
+    trained = request.getfixturevalue(which)
     result = sim_to_sim(trained["out"], trained["policy"], trained["model"], trained["buffer"],
                         trained["params"], "run", steps=50)
     assert result["episodes"] == 2 and result["steps_compared"] >= 2
     assert result["max_action_diff_same_state"] <= ACTION_TOLERANCE
     assert result["max_target_diff_same_phase"] <= 1e-5
     assert result["same_falls"] and result["passed"]
+
+
+def test_the_reference_modes_are_exported(levers: dict[str, Path]) -> None:
+    meta = json.loads((levers["out"] / "metadata.json").read_text())
+    assert meta["action"]["offset"] == "reference"
+    assert meta["observation"]["reference_frames"] == [0, 2]
+    assert meta["policy"]["obs_dim"] == 103 + 2 * 27
+    assert meta["motion"]["outputs"] == ["target", "next_phase", "reference"]
+    latent, motion = load_latent_model(levers["model"]), ort.InferenceSession(
+        str(levers["out"] / "motion.onnx"))
+    g = torch.Generator().manual_seed(2)
+    p = LatentParams(torch.rand(1, 8, generator=g) - 0.5, torch.rand(1, 8, generator=g) * 3,
+                     torch.rand(1, 8, generator=g), torch.randn(1, 8, generator=g))
+    target, _, frames = motion.run(None, {k: v.numpy() for k, v in p._asdict().items()})
+    expected = decode_frames(latent, p, (0, 2))
+    np.testing.assert_allclose(target, expected[:, 0].numpy(), atol=1e-5)
+    np.testing.assert_allclose(frames, expected[:, 1:].numpy(), atol=1e-5)
+
+
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("action", {"offset": "mirror"}, "action offset 'mirror' is unknown to this controller; "
+                                     "it knows: default, reference"),
+    ("observation", {"layout": [["lin_vel", 0, 3], ["height_map", 3, 90]]},
+     "observation entry 'height_map' is unknown to this controller")])
+def test_an_unknown_mode_is_refused_in_one_line(trained: dict[str, Path], tmp_path: Path,
+                                                key: str, value: dict, message: str) -> None:
+    folder = tmp_path / "copy"
+    shutil.copytree(trained["out"], folder)
+    meta = json.loads((folder / "metadata.json").read_text())
+    meta[key] |= value
+    (folder / "metadata.json").write_text(json.dumps(meta))
+    with pytest.raises(BmiError, match=message) as err:
+        ExportedController(folder)
+    assert "\n" not in str(err.value) and "metadata.json" in str(err.value)
 
 
 _NO_TORCH = """

@@ -182,13 +182,25 @@ def test_same_seed_same_summary(inputs: dict[str, Path], tmp_path: Path) -> None
 
 def test_summary_first_and_last_are_five_percent_means() -> None:
     rows = [{"mean_reward": float(i), "mean_episode_length": 10.0 * i,
-             "mean_step_reward": 0.1, "env_steps_per_s": 100.0 + i, "learning_rate": 1e-3,
+             "mean_step_reward": 0.1, "env_steps_per_s": 100.0 + i,
+             "learning_rate": 1e-5 if i < 10 else 1e-3 * i, "ppo/learning_rate_mean": 2e-4,
              "action_std": 1.0} for i in range(40)]
     rows[0]["mean_reward"] = float("nan")  # no finished episode yet
-    s = summarize(rows, "fld", 0)
+    s = summarize(rows, "fld", 0, min_learning_rate=1e-5)
     assert s["mean_reward_first"] == 1.0  # iterations 0, 1: only 1 is defined
     assert s["mean_reward_last"] == 38.5 and s["mean_episode_length_last"] == 385.0
     assert s["env_steps_per_s"] == 119.5
+    # 10 of 40 iterations ended at the floor; sorted, 10 x 1e-5 then 10e-3 .. 39e-3: the
+    # 20th and 21st values are 19e-3 and 20e-3
+    assert s["learning_rate_floor_share"] == 0.25
+    assert s["learning_rate_median"] == pytest.approx((19e-3 + 20e-3) / 2)
+    assert s["learning_rate_step_median"] == pytest.approx(2e-4)
+    assert s["kl_update_median"] is None  # no iteration measured it
+    # the mean over iterations 80 .. 99 of episode lengths 10 i: 895; 300 not reached
+    assert s["episode_length_at"] == {}
+    long = summarize([rows[0] | {"mean_episode_length": 10.0 * i} for i in range(120)],
+                     "fld", 0, min_learning_rate=1e-5)
+    assert long["episode_length_at"] == {"100": pytest.approx(895.0)}
 
 
 def test_run_settings_and_timings_leave_the_outputs_byte_identical(
