@@ -1,0 +1,163 @@
+"""Sweeps as DVC experiments: arms of params overrides, queued over seeds, and the table
+of their results read back from ``dvc exp show --json``.
+
+A sweep file (YAML) names the stage to reproduce, overrides shared by every arm, the seed
+key, and the arms, each a list of overrides in ``dvc exp run -S`` syntax (``key=value``;
+``+key=value`` adds a key that params.yaml lacks)::
+
+    target: evaluate@scae
+    seed_key: pretrain.seed
+    set: [pretrain.iterations=300]
+    arms:
+      base: []
+      residual: [env.action_offset=reference]
+
+Each (arm, seed) is one experiment named ``<arm>-s<seed>``
+(``queue_commands``); ``collect`` reads every experiment of that form from
+``dvc exp show --json`` and ``aggregate`` gives each arm's mean, min and max over its
+seeds of the ``COLUMNS`` figures.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import statistics
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from bmi.errors import BmiError
+
+NAME = re.compile(r"(?P<arm>[A-Za-z0-9_.]+)-s(?P<seed>\d+)")
+"""An experiment of a sweep: ``<arm>-s<seed>``."""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep file (see the module docstring)."""
+
+    target: str
+    seed_key: str
+    common: tuple[str, ...]
+    arms: dict[str, tuple[str, ...]]
+
+
+def load_sweep(path: Path) -> Sweep:
+    """Read and check a sweep file; a malformed one is one ``BmiError`` naming it."""
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise BmiError(f"{path}: cannot read the sweep file ({exc})") from None
+    if not isinstance(data, dict) or set(data) != {"target", "seed_key", "set", "arms"}:
+        raise BmiError(f"{path}: a sweep file holds exactly target, seed_key, set and arms")
+    arms = data["arms"]
+    if not isinstance(arms, dict) or not arms:
+        raise BmiError(f"{path}: 'arms' must map arm names to lists of overrides")
+    for name, overrides in arms.items():
+        if not re.fullmatch(r"[A-Za-z0-9_.]+", str(name)):
+            raise BmiError(f"{path}: arm name {name!r} may hold letters, digits, '_' and "
+                           "'.' only")
+        if not isinstance(overrides, list) or not all(
+                isinstance(o, str) and "=" in o for o in overrides):
+            raise BmiError(f"{path}: arm {name!r} must be a list of key=value overrides")
+    return Sweep(str(data["target"]), str(data["seed_key"]), tuple(data["set"] or ()),
+                 {str(k): tuple(v) for k, v in arms.items()})
+
+
+def queue_commands(sweep: Sweep, seeds: list[int],
+                   arms: list[str] | None = None) -> list[list[str]]:
+    """``dvc exp run --queue`` argument lists, every arm's seed 0 first, then seed 1, ..."""
+    chosen = arms or list(sweep.arms)
+    unknown = [a for a in chosen if a not in sweep.arms]
+    if unknown:
+        raise BmiError(f"no arm {unknown[0]!r} in the sweep; its arms: {', '.join(sweep.arms)}")
+    commands = []
+    for seed in seeds:
+        for arm in chosen:
+            sets = [*sweep.common, *sweep.arms[arm], f"{sweep.seed_key}={seed}"]
+            commands.append(["dvc", "exp", "run", "--queue", sweep.target, "-n",
+                             f"{arm}-s{seed}", *(x for s in sets for x in ("-S", s))])
+    return commands
+
+
+# ------------------------------------------------------------------ reading the results
+PRETRAIN = "artifacts/pretrain/scae/summary.json"
+EVALUATE = "artifacts/evaluate/scae/metrics.json"
+COLUMNS: dict[str, tuple[str, str, str]] = {
+    "episode length, it 100": (PRETRAIN, "episode_length_at.100", "1"),
+    "episode length, it 300": (PRETRAIN, "episode_length_at.300", "1"),
+    "episode length, it 700": (PRETRAIN, "episode_length_at.700", "1"),
+    "rate, median": (PRETRAIN, "learning_rate_median", "e"),
+    "survival, 13 motions": (EVALUATE, "mean.survival_rate", "2"),
+    "kick % (episode)": (EVALUATE, "table1.kick_time_episode_pct", "2"),
+    "decoded kick %": (EVALUATE, "table1_decoded.kick_time_pct", "1"),
+    "jump % (episode)": (EVALUATE, "table1.jump_time_episode_pct", "2"),
+    "decoded jump %": (EVALUATE, "table1_decoded.jump_time_pct", "1"),
+    "kick survival": (EVALUATE, "table1.kick_survival", "2"),
+    "joint RMSE vs reference (rad)": (EVALUATE, "mean.ref_joint_rmse", "3"),
+}
+"""Column -> (metrics file, dotted key, format: decimals or ``e``)."""
+
+
+def _get(data: dict[str, Any], dotted: str) -> float | None:
+    for part in dotted.split("."):
+        if not isinstance(data, dict) or part not in data:
+            return None
+        data = data[part]
+    return float(data) if isinstance(data, int | float) and not isinstance(data, bool) \
+        else None
+
+
+def collect(show: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float | None]]]:
+    """Arm -> seed -> column -> value of every ``<arm>-s<seed>`` experiment in a
+    ``dvc exp show --json`` listing (any baseline commit; a name seen twice keeps the
+    newest, which ``dvc exp show`` lists first)."""
+    out: dict[str, dict[int, dict[str, float | None]]] = {}
+    for commit in show:
+        for exp in commit.get("experiments") or []:
+            for rev in exp.get("revs") or []:
+                match = NAME.fullmatch(str(rev.get("name") or ""))
+                data = rev.get("data") or {}
+                if match is None or data.get("status", "Success") != "Success":
+                    continue
+                metrics = data.get("metrics") or {}
+                values = {col: _get((metrics.get(path) or {}).get("data") or {}, key)
+                          for col, (path, key, _) in COLUMNS.items()}
+                seeds = out.setdefault(match["arm"], {})
+                seeds.setdefault(int(match["seed"]), values)
+    return out
+
+
+def aggregate(values: list[float | None]) -> tuple[float, float, float] | None:
+    """(mean, min, max) of the defined values; None when none is."""
+    defined = [v for v in values if v is not None and math.isfinite(v)]
+    if not defined:
+        return None
+    return statistics.fmean(defined), min(defined), max(defined)
+
+
+def cell(stats: tuple[float, float, float] | None, fmt: str) -> str:
+    """``mean [min, max]`` in the column's format; a dash for no value."""
+    if stats is None:
+        return "-"
+    f = (lambda v: f"{v:.1e}") if fmt == "e" else (lambda v: f"{v:.{int(fmt)}f}")
+    mean, low, high = stats
+    return f(mean) if low == high else f"{f(mean)} [{f(low)}, {f(high)}]"
+
+
+def table_rows(results: dict[str, dict[int, dict[str, float | None]]],
+               arms: list[str]) -> list[list[str]]:
+    """One Markdown row per arm with results, in ``arms`` order: arm, seeds, the columns."""
+    rows = []
+    for arm in arms:
+        seeds = results.get(arm)
+        if not seeds:
+            continue
+        row = [f"`{arm}`", ", ".join(str(s) for s in sorted(seeds))]
+        for col, (_, _, fmt) in COLUMNS.items():
+            row.append(cell(aggregate([seeds[s][col] for s in seeds]), fmt))
+        rows.append(row)
+    return rows
