@@ -449,8 +449,7 @@ class ObservationConfig(Checked):
     joint_vel_noise: float = param("joint velocity noise (scaled units)", ge=0)
     clip: float = param("observations clipped to +-this", gt=0)
     reference_frames: list[int] = param(
-        "frames of the decoded reference in the actor's observation, as frames after the "
-        "target frame (0 = the target itself); empty = none (the paper's)", ge=0)
+        "reference frames after the target (0: the target) in the actor's observation", ge=0)
 
     def _check(self) -> None:
         _require(len(set(self.reference_frames)) == len(self.reference_frames),
@@ -521,7 +520,7 @@ class SamplingConfig(Checked):
                                gt=0, le=1)
     uniform_floor: float = param("share of draws spread evenly over the cells", ge=0, le=1)
     motion_weights: dict[str, float] = param(
-        "motion -> multiplier of its share of the draws (motions not named: 1)", ge=0)
+        "motion -> multiplier of its share of the draws (not named: 1)", ge=0)
 
 
 @dataclass(frozen=True)
@@ -556,8 +555,7 @@ class EnvConfig(Checked):
     decimation: int = param("physics steps (dt 0.005 s) per policy step", ge=1)
     episode_length_s: float = param("episode time limit (s)", gt=0)
     action_offset: Literal["default", "reference"] = param(
-        "PD target = this + action_scale * action: the default pose (the paper's) or the "
-        "current target's joints (residual)")
+        "PD target offset: the default pose (the paper's) or the target's joints")
     action_scale: float = param("PD target = offset + action_scale * action", gt=0)
     action_clip: float = param("actions clipped to +-this", gt=0)
     only_positive_rewards: bool = param("total reward clipped at 0 per step")

@@ -112,12 +112,14 @@ def _get(data: dict[str, Any], dotted: str) -> float | None:
 
 
 def collect(show: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float | None]]]:
-    """Arm -> seed -> column -> value of every ``<arm>-s<seed>`` experiment in a
-    ``dvc exp show --json`` listing (any baseline commit; a name seen twice keeps the
-    newest, which ``dvc exp show`` lists first)."""
+    """Arm -> seed -> column -> value of every finished ``<arm>-s<seed>`` experiment in a
+    ``dvc exp show --json`` listing (any baseline commit; queued, running and failed ones
+    are left out; a name seen twice keeps the newest, which ``dvc exp show`` lists first)."""
     out: dict[str, dict[int, dict[str, float | None]]] = {}
     for commit in show:
         for exp in commit.get("experiments") or []:
+            if ((exp.get("executor") or {}).get("state") or "success") != "success":
+                continue
             for rev in exp.get("revs") or []:
                 match = NAME.fullmatch(str(rev.get("name") or ""))
                 data = rev.get("data") or {}

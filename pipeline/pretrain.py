@@ -51,9 +51,16 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", required=True, type=Path, help="output folder")
     p.add_argument("--checkpoints", required=True, type=Path,
                    help="folder of resumable intermediate checkpoints (not a DVC output)")
+    p.add_argument("--keep-every", type=int, default=0, metavar="K",
+                   help="keep the checkpoints of every K-th iteration there too (a learning "
+                        "curve's policies, tools/steps_to_skill.py); default: the newest only")
     args = p.parse_args(argv)
     env_cfg = load_section(EnvConfig, args.params, "env")
     cfg = load_section(PretrainConfig, args.params, "pretrain")
+    if args.keep_every < 0 or args.keep_every % cfg.checkpoint_interval:
+        raise BmiError(f"--keep-every {args.keep_every}: checkpoints are written every "
+                       f"pretrain.checkpoint_interval = {cfg.checkpoint_interval} iterations; "
+                       "keep a multiple of it")
     latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
     relaunch(cfg.nproc_per_node, __file__, argv)  # G > 1: this script again on G processes
     ddp = init_distributed(cfg.device)
@@ -113,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
                 path = args.checkpoints / f"iter_{done}.pt"
                 ckpt_io.save_policy(path, alg, done, history, run_id,
                                     meta | {"rng": torch.get_rng_state()}, env.learning_state())
-                ckpt_io.prune(args.checkpoints, keep=path)
+                ckpt_io.prune(args.checkpoints, keep=path, every=args.keep_every)
             if stopping:
                 raise BmiError(f"stopped by SIGTERM after iteration {done}; a checkpoint is in "
                                f"{args.checkpoints}: rerun to resume")
@@ -124,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
     final = args.checkpoints / f"iter_{cfg.iterations}.pt"  # a longer run continues from here
     ckpt_io.save_policy(final, alg, cfg.iterations, history, run_id,
                         meta | {"rng": torch.get_rng_state()}, env.learning_state())
-    ckpt_io.prune(args.checkpoints, keep=final)
+    ckpt_io.prune(args.checkpoints, keep=final, every=args.keep_every)
 
     summary = summarize(history, args.variant, resumed_from, cfg.ppo.min_learning_rate)
     write_yaml(args.out / "config.yaml", resolved)

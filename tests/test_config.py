@@ -110,6 +110,36 @@ def test_a_motion_or_clip_name_that_does_not_exist_is_one_line(
     assert line.startswith("params.yaml: ") and expected in line
 
 
+@pytest.mark.parametrize(("path", "value", "expected"), [
+    (("env", "action_offset"), "mirror",
+     "'env.action_offset' must be one of ['default', 'reference'], got 'mirror'"),
+    (("pretrain", "ppo", "schedule"), "cosine",
+     "'pretrain.ppo.schedule' must be one of ['adaptive', 'kl_per_update', 'fixed'], got "
+     "'cosine'"),
+    (("env", "observation", "reference_frames"), [0, -1],
+     "'env.observation.reference_frames' must be >= 0, got -1"),
+    (("env", "observation", "reference_frames"), [0, 26],
+     "'env.observation.reference_frames' entry 26 lies past the window: the target frame "
+     "is 25 of 51 (train_latent.model)"),
+    (("env", "sampling", "motion_weights"), {"kick": 2.0, "moonwalk": 1.0},
+     "'env.sampling.motion_weights' entry 'moonwalk' is no trained motion; the trained "
+     "motions: run, jog, "),
+    (("pretrain", "ppo", "min_learning_rate"), 0.1,
+     "'pretrain.ppo.min_learning_rate' must be <= 'max_learning_rate'"),
+])
+def test_a_lever_with_an_unknown_value_is_one_line(path: tuple[str, ...], value: object,
+                                                   expected: str) -> None:
+    params = profile("cpu")
+    node = params
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    with pytest.raises(BmiError) as err:
+        validate_params(params, "params.yaml")
+    (line,) = str(err.value).splitlines()
+    assert expected in line
+
+
 def test_figure_motions_may_be_trained_retargeted_clips() -> None:
     params = profile("cpu")
     params["build_buffer"]["phase_figure_motions"] = ["run", "mocap_kick"]
@@ -248,8 +278,8 @@ def test_every_key_has_a_one_line_description(smoke_params: dict) -> None:
         assert doc and "\n" not in doc and len(doc) <= 90, key
     assert ("train_latent.decay", "in (0, 1]",
             "alpha, loss weight decay per prediction step") in rows
-    assert ("pretrain.ppo.schedule", "one of adaptive, fixed",
-            "learning rate follows the KL, or fixed") in rows
+    assert ("pretrain.ppo.schedule", "one of adaptive, kl_per_update, fixed",
+            "rate follows the KL at every minibatch (rsl-rl's), once per update, or fixed") in rows
 
 
 def test_a_field_without_a_declaration_is_a_bug() -> None:

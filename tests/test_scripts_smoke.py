@@ -38,6 +38,8 @@ SMOKE_RUNS = {
     "benchmarks/gpu_wheels.sh": "tests/test_scripts_smoke.py::test_gpu_wheels_dry_run",
     "benchmarks/latent.py": "tests/test_scripts_smoke.py::test_latent_benchmark",
     "benchmarks/step_profile.py": "tests/test_scripts_smoke.py::test_step_profile",
+    "tools/experiments.py":
+        "tests/test_experiments.py::test_two_queued_smoke_seeds_are_two_experiments_with_their_own_metrics",
     "tools/learning_curves.py":
         "tests/test_learning_curves.py::test_block_rewrite_check_and_hand_edit",
     "tools/planted_bugs.py": "tests/test_scripts_smoke.py::test_planted_bugs_one_bug",
@@ -47,6 +49,8 @@ SMOKE_RUNS = {
     "tools/retarget_check.py":
         "tests/retarget/test_retarget_check.py::test_a_shared_clip_checks_plausible",
     "tools/speed_tables.py": "tests/test_scripts_smoke.py::test_speed_tables",
+    "tools/steps_to_skill.py":
+        "tests/test_steps_to_skill.py::test_kept_checkpoints_give_a_table_a_curve_and_a_block",
     "tools/standing_check.py": "tests/test_scripts_smoke.py::test_standing_check",
     "tools/write_mjcf.py": "tests/test_scripts_smoke.py::test_write_mjcf_reproduces_the_model",
 }

@@ -96,8 +96,11 @@ def latest(folder: Path, run_fingerprint: str, max_iteration: int
     return None
 
 
-def prune(folder: Path, keep: Path) -> None:
-    """Remove every intermediate checkpoint in ``folder`` but ``keep``."""
+def prune(folder: Path, keep: Path, every: int = 0) -> None:
+    """Remove every intermediate checkpoint in ``folder`` but ``keep`` (and, with
+    ``every`` > 0, those of the iterations that are multiples of ``every``)."""
     for path in folder.glob("iter_*.pt"):
-        if path != keep:
+        match = re.fullmatch(r"iter_(\d+)\.pt", path.name)
+        kept = every > 0 and match is not None and int(match.group(1)) % every == 0
+        if path != keep and not kept:
             path.unlink(missing_ok=True)

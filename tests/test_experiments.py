@@ -1,0 +1,140 @@
+"""Sweeps as DVC experiments: sweep files, queue commands and the table from a
+``dvc exp show --json`` listing (by hand, and from two real queued smoke experiments)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from bmi.errors import BmiError
+from bmi.experiments import (
+    COLUMNS,
+    aggregate,
+    cell,
+    collect,
+    load_sweep,
+    queue_commands,
+    table_rows,
+)
+from tests.conftest import ROOT, profile
+
+SWEEP = {"target": "evaluate@scae", "seed_key": "pretrain.seed",
+         "set": ["pretrain.iterations=300"],
+         "arms": {"base": [], "residual": ["env.action_offset=reference"]}}
+
+
+def _write(tmp: Path, data: object) -> Path:
+    path = tmp / "sweep.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_queue_commands_run_each_seed_over_every_arm(tmp_path: Path) -> None:
+    sweep = load_sweep(_write(tmp_path, SWEEP))
+    commands = queue_commands(sweep, [0, 1])
+    assert [c[6] for c in commands] == ["base-s0", "residual-s0", "base-s1", "residual-s1"]
+    assert commands[1] == ["dvc", "exp", "run", "--queue", "evaluate@scae", "-n", "residual-s0",
+                           "-S", "pretrain.iterations=300", "-S", "env.action_offset=reference",
+                           "-S", "pretrain.seed=0"]
+    assert [c[6] for c in queue_commands(sweep, [2], ["residual"])] == ["residual-s2"]
+    with pytest.raises(BmiError, match="no arm 'noise' in the sweep; its arms: base, residual"):
+        queue_commands(sweep, [0], ["noise"])
+
+
+@pytest.mark.parametrize(("data", "message"), [
+    ({"target": "x", "arms": {}}, "exactly target, seed_key, set and arms"),
+    (SWEEP | {"arms": {"a b": []}}, "arm name 'a b'"),
+    (SWEEP | {"arms": {"a": ["no-equals"]}}, "arm 'a' must be a list of key=value"),
+    (SWEEP | {"arms": {}}, "'arms' must map")])
+def test_malformed_sweep_files_are_one_error(tmp_path: Path, data: object, message: str) -> None:
+    with pytest.raises(BmiError, match=message):
+        load_sweep(_write(tmp_path, data))
+
+
+def _rev(name: str, survival: float, kick: float, status: str = "Success") -> dict:
+    return {"name": name, "data": {"status": status, "metrics": {
+        "artifacts/evaluate/scae/metrics.json": {"data": {
+            "mean": {"survival_rate": survival},
+            "table1": {"kick_time_episode_pct": kick}}},
+        "artifacts/pretrain/scae/summary.json": {"data": {
+            "episode_length_at": {"100": 40.0}}}}}}
+
+
+def test_collect_and_aggregate_by_hand() -> None:
+    show = [{"rev": "workspace", "experiments": None},
+            {"rev": "abc", "experiments": [
+                {"revs": [_rev("base-s0", 0.5, 1.0)]}, {"revs": [_rev("base-s1", 0.7, 3.0)]},
+                {"revs": [_rev("residual-s0", 0.2, 9.0)]},
+                {"revs": [_rev("residual-s1", 0.9, 9.0, status="Failed")]},
+                {"executor": {"state": "running"}, "revs": [_rev("residual-s2", 0.9, 9.0)]},
+                {"executor": {"state": "success"}, "revs": [_rev("residual-s3", 0.4, 7.0)]},
+                {"revs": [_rev("unrelated", 1.0, 1.0)]}]}]
+    results = collect(show)
+    assert sorted(results) == ["base", "residual"] and sorted(results["base"]) == [0, 1]
+    assert results["base"][1]["survival, 13 motions"] == 0.7
+    assert results["base"][0]["episode length, it 100"] == 40.0
+    assert results["base"][0]["kick survival"] is None  # not in the metrics
+    assert aggregate([0.5, 0.7, None]) == pytest.approx((0.6, 0.5, 0.7))
+    assert aggregate([None]) is None
+    assert cell((0.6, 0.5, 0.7), "2") == "0.60 [0.50, 0.70]"
+    assert cell((9.0, 9.0, 9.0), "1") == "9.0" and cell(None, "1") == "-"
+    assert cell((2.5e-5, 1e-5, 4e-5), "e") == "2.5e-05 [1.0e-05, 4.0e-05]"
+    assert sorted(results["residual"]) == [0, 3]  # not the failed 1 nor the running 2
+    rows = table_rows(results, ["residual", "base", "noise"])
+    assert [r[:2] for r in rows] == [["`residual`", "0, 3"], ["`base`", "0, 1"]]
+    survival = list(COLUMNS).index("survival, 13 motions") + 2
+    assert rows[1][survival] == "0.60 [0.50, 0.70]"
+
+
+@pytest.mark.slow
+def test_two_queued_smoke_seeds_are_two_experiments_with_their_own_metrics(
+        tmp_path: Path) -> None:
+    """A copy of this repository on the smoke profile: the tool queues two seeds of one arm,
+    DVC's queue runs them, and ``dvc exp show --json`` holds both with different metrics."""
+    repo = tmp_path / "repo"
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+                           check=True).stdout.split()
+    for name in files:
+        if (ROOT / name).is_file():
+            (repo / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, repo / name)
+    (repo / "params.yaml").write_text(yaml.safe_dump(profile("smoke")))
+    (repo / "dvc.lock").unlink(missing_ok=True)
+    env = os.environ | {"DVC_NO_ANALYTICS": "1", "PYTHONPATH": str(repo),
+                        "PATH": f"{Path(sys.executable).parent}:{os.environ['PATH']}"}
+
+    def run(*args: str) -> str:
+        out = subprocess.run(args, cwd=repo, env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+        return out.stdout
+
+    run("git", "init", "-q")
+    run("git", "add", "-A")
+    run("git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "smoke")
+    run("dvc", "repro", "-q", "build_buffer@scae")
+    run("git", "add", "-A")
+    run("git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "upstream")
+    sweep = _write(tmp_path, SWEEP | {"set": ["pretrain.iterations=2"]})
+    run(sys.executable, "tools/experiments.py", "queue", str(sweep), "--seeds", "0,1",
+        "--arms", "base")
+    run("dvc", "queue", "start", "-j", "1")
+    for _ in range(600):
+        status = run("dvc", "queue", "status")
+        if "Queued" not in status and "Running" not in status:
+            break
+        subprocess.run(["sleep", "1"], check=True)
+    show = json.loads(run("dvc", "exp", "show", "--json"))
+    results = collect(show)
+    assert sorted(results["base"]) == [0, 1], run("dvc", "queue", "status")
+    a, b = (results["base"][s] for s in (0, 1))
+    assert a["survival, 13 motions"] is not None
+    assert a != b  # two seeds, two runs
+    table = run(sys.executable, "tools/experiments.py", "table", str(sweep))
+    assert "| `base` | 0, 1 |" in table
