@@ -3,8 +3,11 @@ the table of their results from ``dvc exp show --json``.
 
     python tools/experiments.py queue sweeps/levers.yaml --seeds 0,1 [--arms a,b] [--dry-run]
     dvc queue start -j 1
-    python tools/experiments.py table sweeps/levers.yaml [--show-json FILE]
+    python tools/experiments.py table sweeps/levers.yaml [--commits N] [--show-json FILE]
         [--markdown docs/results.md --block levers]   # write the table into a block
+
+``table`` reads the experiments of the last ``--commits`` commits (``dvc exp show -n``):
+a sweep queued on one commit is still found after later commits.
 """
 
 from __future__ import annotations
@@ -22,12 +25,12 @@ from bmi.experiments import COLUMNS, collect, load_sweep, queue_commands, table_
 from bmi.markdown import table
 
 
-def _show(path: Path | None) -> list:
+def _show(path: Path | None, commits: int) -> list:
     if path is not None:
         return json.loads(path.read_text())
     env = os.environ | {"DVC_NO_ANALYTICS": "1"}
-    run = subprocess.run(["dvc", "exp", "show", "--json"], capture_output=True, text=True,
-                         env=env)
+    run = subprocess.run(["dvc", "exp", "show", "--json", "-n", str(commits)],
+                         capture_output=True, text=True, env=env)
     if run.returncode:
         raise BmiError(f"dvc exp show failed: {run.stderr.strip().splitlines()[-1:]}")
     return json.loads(run.stdout)
@@ -55,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     t = sub.add_parser("table", help="the sweep's results as a Markdown table")
     t.add_argument("sweep", type=Path)
     t.add_argument("--show-json", type=Path, help="a saved `dvc exp show --json` output")
+    t.add_argument("--commits", type=int, default=20, help="experiments of this many commits")
     t.add_argument("--markdown", type=Path, help="write into this file's block ...")
     t.add_argument("--block", default="levers", help="... of this name")
     args = p.parse_args(argv)
@@ -69,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
                     subprocess.run(command, check=True,
                                    env=os.environ | {"DVC_NO_ANALYTICS": "1"})
             return 0
-        rows = table_rows(collect(_show(args.show_json)), list(sweep.arms))
+        rows = table_rows(collect(_show(args.show_json, args.commits)), list(sweep.arms))
         if not rows:
             raise BmiError("no experiment named <arm>-s<seed> of this sweep has results")
         text = table(["arm", "seeds", *COLUMNS], rows)
