@@ -63,13 +63,18 @@ def test_smoke_run_writes_policy_summary_and_curves(inputs: dict[str, Path],
                 "mean_episode_length_last", "env_steps_per_s"):
         assert key in summary
     assert summary["iterations"] == 3 and summary["resumed_from"] == 0
+    for key in ("learning_rate_median", "learning_rate_step_median",
+                "learning_rate_floor_share", "kl_update_median"):
+        assert summary[key] is not None, key
     assert summary["env_steps_per_s"] > 0
     policy = ckpt_io.load_policy(out / "policy.pt")
     assert policy["iteration"] == 3 and len(policy["history"]) == 3
     assert "actor_state_dict" in policy and "obs_normalizer._mean" in " ".join(
         policy["actor_state_dict"])
     for name in ("mean_reward", "mean_episode_length", "learning_rate", "action_std",
-                 "env_steps_per_s", "Episode_Reward/track_lin_vel", "Episode_Reward/torque"):
+                 "env_steps_per_s", "Episode_Reward/track_lin_vel", "Episode_Reward/torque",
+                 "ppo/kl_mean", "ppo/kl_max", "ppo/kl_update", "ppo/clip_fraction",
+                 "ppo/explained_variance", "ppo/value_loss", "ppo/learning_rate_mean"):
         tsv = out / "live/plots/metrics" / f"{name}.tsv"
         assert tsv.is_file(), name
     assert list((out / "tensorboard").glob("events.out.tfevents.*"))
