@@ -20,5 +20,6 @@ arms:
             "+env.rewards.track_foot_height={weight: 1.0, params: {tolerance: 0.01}}"]
   share: [+env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0]
   kl02: [pretrain.ppo.desired_kl=0.02]
+  kl04: [pretrain.ppo.desired_kl=0.04]
   falls_only: [env.termination.tracking.enabled=false]
   uniform: [env.sampling.mode=uniform]
