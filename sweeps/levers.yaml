@@ -21,5 +21,10 @@ arms:
   share: [+env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0]
   kl02: [pretrain.ppo.desired_kl=0.02]
   kl04: [pretrain.ppo.desired_kl=0.04]
+  kl02_uniform: [pretrain.ppo.desired_kl=0.02, env.sampling.mode=uniform]
+  kl02_uniform_residual: [pretrain.ppo.desired_kl=0.02, env.sampling.mode=uniform,
+                          env.action_offset=reference]
+  kl02_uniform_refobs: [pretrain.ppo.desired_kl=0.02, env.sampling.mode=uniform,
+                        "env.observation.reference_frames=[0,1,2,3]"]
   falls_only: [env.termination.tracking.enabled=false]
   uniform: [env.sampling.mode=uniform]
