@@ -67,6 +67,16 @@ def load_sweep(path: Path) -> Sweep:
                  {str(k): tuple(v) for k, v in arms.items()})
 
 
+def _override_key(override: str) -> str:
+    return override.split("=", 1)[0].lstrip("+~")
+
+
+def merge_overrides(common: tuple[str, ...], arm: tuple[str, ...]) -> list[str]:
+    """``common`` then ``arm``, an arm's override replacing a common one of the same key."""
+    mine = {_override_key(o) for o in arm}
+    return [o for o in common if _override_key(o) not in mine] + list(arm)
+
+
 def queue_commands(sweep: Sweep, seeds: list[int],
                    arms: list[str] | None = None) -> list[list[str]]:
     """``dvc exp run --queue`` argument lists, every arm's seed 0 first, then seed 1, ..."""
@@ -77,7 +87,7 @@ def queue_commands(sweep: Sweep, seeds: list[int],
     commands = []
     for seed in seeds:
         for arm in chosen:
-            sets = [*sweep.common, *sweep.arms[arm], f"{sweep.seed_key}={seed}"]
+            sets = [*merge_overrides(sweep.common, sweep.arms[arm]), f"{sweep.seed_key}={seed}"]
             commands.append(["dvc", "exp", "run", "--queue", sweep.target, "-n",
                              f"{arm}-s{seed}", *(x for s in sets for x in ("-S", s))])
     return commands

@@ -188,7 +188,7 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
   ppo:
     learning_rate: 1.0e-3
     schedule: adaptive
-    desired_kl: 0.01
+    desired_kl: 0.02               # paper 0.01; 0.02 measured better at 256 robots (docs/results.md)
     min_learning_rate: 1.0e-5      # the adaptive schedules' bounds (rsl-rl's fixed ones)
     max_learning_rate: 1.0e-2
     num_learning_epochs: 5

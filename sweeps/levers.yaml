@@ -1,12 +1,13 @@
 # The imitation-lever screen (docs/results.md, "Imitation levers"): one SCAE pretraining of
 # 300 PPO iterations (1.8M environment steps) per arm and seed, from the DAG's SCAE model and
-# buffer, then its evaluation. Each arm changes one thing against params.yaml:
+# buffer, then its evaluation. Each arm changes one thing against params.yaml with the paper's
+# target KL 0.01 (the screen's base; an arm's override replaces a common one of its key):
 #   python tools/experiments.py queue sweeps/levers.yaml --seeds 0,1
 #   dvc queue start -j 1              # one experiment at a time (2 cores)
 #   python tools/experiments.py table sweeps/levers.yaml
 target: evaluate@scae
 seed_key: pretrain.seed
-set: [pretrain.iterations=300]
+set: [pretrain.iterations=300, pretrain.ppo.desired_kl=0.01]
 arms:
   base: []
   residual: [env.action_offset=reference]

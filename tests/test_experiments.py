@@ -20,6 +20,7 @@ from bmi.experiments import (
     cell,
     collect,
     load_sweep,
+    merge_overrides,
     queue_commands,
     table_rows,
 )
@@ -46,6 +47,14 @@ def test_queue_commands_run_each_seed_over_every_arm(tmp_path: Path) -> None:
     assert [c[6] for c in queue_commands(sweep, [2], ["residual"])] == ["residual-s2"]
     with pytest.raises(BmiError, match="no arm 'noise' in the sweep; its arms: base, residual"):
         queue_commands(sweep, [0], ["noise"])
+
+
+def test_an_arm_override_replaces_the_common_one_of_its_key() -> None:
+    common = ("pretrain.iterations=300", "pretrain.ppo.desired_kl=0.01")
+    assert merge_overrides(common, ("pretrain.ppo.desired_kl=0.02", "+env.a=1")) == [
+        "pretrain.iterations=300", "pretrain.ppo.desired_kl=0.02", "+env.a=1"]
+    assert merge_overrides(common, ()) == list(common)
+    assert merge_overrides(("+env.a=2",), ("env.a=3",)) == ["env.a=3"]
 
 
 @pytest.mark.parametrize(("data", "message"), [
