@@ -17,7 +17,7 @@ Prints one JSON object (the ``env.py`` benchmark's measures, with Warp and the d
 Rounds alternate and each figure is a median, as in ``env.py``. The decoder has the
 params' architecture and random weights (the cost does not depend on the weights).
 
-    python benchmarks/gpu.py --params profiles/paper.yaml --num-envs 4096 --json
+    python benchmarks/gpu.py --profile paper --num-envs 4096 --json
     python benchmarks/gpu.py --smoke --json
         # Warp's CPU device, 4 robots, one round of 2 steps, one PPO iteration: a smoke
         # run (kernel compilation first, cached on disk for the next run)
@@ -29,6 +29,7 @@ import argparse
 import dataclasses
 import json
 import sys
+import tempfile
 from pathlib import Path
 
 import torch
@@ -38,6 +39,9 @@ from env import _random_latent, measure, measure_pretrain
 
 from bmi.config import EnvConfig, load_section
 from bmi.perf import tune_allocator
+from bmi.profiles import DEFAULT_PARAMS, apply_text
+
+ROOT = Path(__file__).resolve().parents[1]
 
 GOAL_RATIO = 0.5
 
@@ -45,7 +49,9 @@ GOAL_RATIO = 0.5
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--num-envs", type=int, default=4096)
-    parser.add_argument("--params", type=Path, default=Path("profiles/paper.yaml"))
+    parser.add_argument("--profile", default="paper",
+                        help="profiles/NAME.yaml applied over the default (unless --params)")
+    parser.add_argument("--params", type=Path, default=None, help="a whole params file")
     parser.add_argument("--device", default="cuda", help="torch and Warp device")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
@@ -62,6 +68,10 @@ def main(argv: list[str] | None = None) -> None:
         import warp
         warp.config.log_level = warp.LOG_WARNING  # warp-lang >= 1.12 (config.quiet before)
     tune_allocator()
+    if args.params is None:
+        args.params = Path(tempfile.mkdtemp()) / f"{args.profile}.yaml"
+        args.params.write_text(apply_text(DEFAULT_PARAMS.read_text(),
+                                          ROOT / "profiles" / f"{args.profile}.yaml"))
     cfg = load_section(EnvConfig, args.params, "env")
     warp = dataclasses.replace(cfg.warp, device=args.device)
     cfg = dataclasses.replace(cfg, num_envs=args.num_envs, backend="warp", warp=warp)

@@ -66,12 +66,12 @@ fi
 echo "parity: exit $parity ($(tail -1 "$OUT/parity.log"))"
 
 for n in "${sizes[@]}"; do
-  timeout 80 "$PY" benchmarks/gpu.py --params profiles/paper.yaml --num-envs "$n" \
+  timeout 80 "$PY" benchmarks/gpu.py --profile paper --num-envs "$n" \
     "${size_args[@]}" --json > "$OUT/gpu_$n.json" 2> "$OUT/gpu_$n.log"
   echo "gpu.py $n: exit $? $(cat "$OUT/gpu_$n.json")"
 done
 
-timeout 90 "$PY" benchmarks/gpu.py --params profiles/paper.yaml "${pretrain_args[@]}" \
+timeout 90 "$PY" benchmarks/gpu.py --profile paper "${pretrain_args[@]}" \
   --json > "$OUT/pretrain.json" 2> "$OUT/pretrain.log"
 echo "pretrain: exit $? $(cat "$OUT/pretrain.json")"
 

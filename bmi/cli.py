@@ -1,7 +1,7 @@
 """The ``bmi`` command: profiles, data checks, kinematic replay.
 
     bmi profile list
-    bmi profile apply NAME        # profiles/NAME.yaml -> params.yaml (validated first)
+    bmi profile apply NAME        # the default with profiles/NAME.yaml's overrides -> params.yaml
     bmi profile describe          # every params key: its bounds and one-line description
     bmi data check PATH...        # the checks prepare runs, on any motion files
     bmi retarget CLIP.txt --out FILE.pt  # a DeepMimic clip onto the robot, dataset format
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 from pathlib import Path
 
@@ -26,8 +25,6 @@ from bmi.errors import BmiError
 
 
 def _profile(args: argparse.Namespace) -> int:
-    from bmi.config import read_params, validate_params
-
     folder = Path(args.profiles)
     if args.action == "describe":
         from bmi.config import describe
@@ -46,17 +43,22 @@ def _profile(args: argparse.Namespace) -> int:
     if not source.is_file():
         names = ", ".join(sorted(p.stem for p in folder.glob("*.yaml")))
         raise BmiError(f"{source}: no such profile (available: {names})")
-    validate_params(read_params(source), str(source))
-    shutil.copyfile(source, args.params)
-    print(f"{args.params} <- {source}")
+    from bmi.profiles import apply_text
+
+    text = apply_text(DEFAULT_PARAMS.read_text(), source)  # merged and validated
+    target = Path(args.params)
+    partial = target.with_name(target.name + ".partial")
+    partial.write_text(text)
+    partial.replace(target)
+    print(f"{target} <- {DEFAULT_PARAMS.name} with {source}'s overrides")
     return 0
 
 
 DEFAULT_DATASET = "data/raw/fld_mit_humanoid"
 RETARGETED_MOTIONS = "artifacts/retarget/motions"
 DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
-"""The default (cpu) profile as shipped with the package, for commands run outside a
-checkout (kept equal to ``profiles/cpu.yaml`` by a test)."""
+"""The complete default (the cpu profile) as shipped with the package: what every profile
+overrides, and the params of commands run outside a checkout."""
 
 
 def params_file(given: str | None, what: str) -> Path:

@@ -1,228 +1,36 @@
 # Profile "paper": the paper's appendix tables verbatim (SCAE training table). Needs a GPU.
-fetch:
-  dataset: fld_mit_humanoid     # or "synthetic": 13 small generated motions, no download
-  upstream_ref: main            # git ref of mit-biomimetics/fld; files are SHA-256 pinned
-  timeout_s: 60
-  synthetic:
-    trajectories: 2
-    steps: 120
-    seed: 0
-
-fetch_mocap:                    # the DeepMimic humanoid3d clips (bmi/retarget/fetch.py)
-  mocap: deepmimic              # or "none": no clips, no retargeted motions
-  upstream_ref: master          # git ref of xbpeng/DeepMimic; files are SHA-256 pinned
-  timeout_s: 60
-
-retarget:                       # human MoCap onto the robot (bmi/retarget/, README "Retargeting")
-  clips: [run, jog, jump, kick, spinkick, backflip, cartwheel]
-  motion_prefix: mocap_         # mocap_run, ... in every later stage (beside the dataset's run)
-  trajectories: 10              # the dataset's shape: 10 x 240 frames at 50 Hz
-  steps: 240
-  dt: 0.02
-  close_s: 0.3                  # kick (Loop "none") returns to its first pose over 0.3 s
-  warmup_s: 1.0                 # solved and dropped: the solver starts from the default pose
-  torso_blend: 0.0              # base orientation: the pelvis (0) .. the chest (1); 0.5 and 1
-                                # put kick and jump further from FLD (README, Retargeting)
-  stance:                       # contact clean-up (bmi/retarget/contacts.py)
-    height: 0.03                # human sole below 3 cm ...
-    speed: 1.0                  # ... moving slower than 1 m/s = standing
-    release: 1.0                # > 1: standing goes on while below release x both (hysteresis;
-                                # 1.5 measured no better on 14 clips: README, Retargeting)
-    min_frames: 3
-    blend_frames: 2
-  ik:                           # mink, costs per m and per rad (bmi/retarget/solver.py)
-    iterations: 10
-    damping: 1.0e-3
-    posture_cost: 0.005         # weak: only the redundancy (the legs' twist) follows it
-    shoulder_posture_cost: 0.05 # keeps the arms in their branch (bmi/retarget/solver.py)
-    base_position_cost: 1.0
-    base_orientation_cost: 0.3
-    foot_position_cost: 10.0    # feet first: held feet must not slide
-    foot_orientation_cost: 0.3  # the robot's ankle only pitches: a stiff cost twists the legs
-    knee_cost: 1.0
-    elbow_cost: 0.5
-    hand_cost: 0.5
-    joint_ranges:               # human-like: elbows only flex, hips turn and spread as
-      elbow: [-3.0, 0.0]        # far as FLD's motions do and a bit more (the robot's +-3 rad
-      hip_yaw: [-1.5, 1.5]      # let the IK twist a leg through itself: README, Retargeting)
-      hip_abad: [-0.6, 1.6]
-  validate:                     # clip -> FLD's motion made from it by hand
-    run: run
-    jog: jog
-    jump: jump
-    kick: kick
-    spinkick: spinkick
-
-prepare:
-  motions: [run, jog, step_fast, jump, spinkick, back, side_left, jog_slow, side_right,
-            crossover, kick, stride, step]
-  extra_sources: []             # your own motions: - {name: my_walk, path: data/raw/extra/x.pt}
-  retargeted: unseen            # the retarget stage's motions: unseen (evaluated only, never
-                                # trained on), train (trained on beside these) or none
-  dt: 0.02                      # frame time of the motion files (s)
-  min_base_height: 0.2          # plausibility checks (m)
-  max_base_height: 1.5
-  quat_norm_tol: 0.001          # | |q| - 1 | allowed for quaternions and gravity vectors
-  std_eps: 1.0e-6               # added to the normalisation std (FLD)
-
+#
+# Only what differs from the default (bmi/default_params.yaml); `bmi profile apply paper`
+# writes the whole params.yaml.
 train_latent:
-  seed: 0
   device: cuda
   model:
-    window: 51                  # H
-    latent_channels: 8          # c
-    encoder_channels: [64, 64]
-    decoder_channels: [64, 64]
     target_frame: 50            # the window frame that is the reference state: the last (the
                                 # paper's); the cpu profile takes the middle (bmi/latent/model.py)
-  horizon: 50                   # N, multi-step prediction length
   horizon_samples: 0            # windows per group in each loss (0 = all N + 1)
-  decay: 1.0                    # alpha
-  learning_rate: 1.0e-4
-  weight_decay: 5.0e-4
+  learning_rate: 1.0e-4         # the paper's, over ~100k updates
   iterations: 5000
   epochs: 5
-  minibatches: 4
-  samples_per_iteration: 0     # all groups, every iteration
-  eval_stride: 1
-  fidelity:                     # decoded references measured after training (bmi/eval/fidelity.py);
-    episodes_per_motion: 32        # evaluate's episodes and length: the same references
-    episode_length_s: 20.0
-  variants:
-    fld: {beta: 0.0}
-    scae: {beta: 1.0}
-
-build_buffer:
-  stride: 1
-  batch_size: 1024
-  phase_figure_motions: [run, jog, step_fast, jump]
+  samples_per_iteration: 0      # all groups, every iteration
+  eval_stride: 1                # errors measured on every group
+  fidelity:
+    episodes_per_motion: 32     # evaluate's episodes and length: the same references
 
 env:
   num_envs: 4096
   backend: warp                 # MuJoCo Warp on the GPU (bmi.sim.mujoco_warp); cpu: MuJoCo's rollout
-  nthread: 0                    # physics threads of the cpu backend; 0 = one per core
-  warp:                         # the warp backend (pip install '.[gpu]'); unused by cpu
-    device: cuda                # Warp device: cuda, cuda:N; cpu only for tests (slow)
-    nconmax: 32                 # contacts per robot (feet, torso, limbs on the floor)
-    njmax: 256                  # constraint rows per robot: a fall peaked at 66 on the cpu
-    cuda_graph: true            # replay the decimation loop as one captured CUDA graph
-  decimation: 4                 # physics steps (dt 0.005 s) per policy step: 50 Hz
-  episode_length_s: 20.0
-  action_offset: default        # PD target offset: the default pose (the paper's) or
-                                # reference: the current target's joints (residual)
-  action_scale: 0.5             # PD target = offset + action_scale * action (legged_gym)
-  action_clip: 100.0            # actions are clipped to +-this (legged_gym's clip_actions)
-  only_positive_rewards: true   # total reward clipped at 0 per step (legged_gym, FLD)
-  observation:                  # paper appendix, observation table; noise in scaled units
-    lin_vel_scale: 2.0
-    ang_vel_scale: 0.25
-    joint_vel_scale: 0.05
-    lin_vel_noise: 0.2
-    ang_vel_noise: 0.05
-    gravity_noise: 0.05
-    joint_pos_noise: 0.01
-    joint_vel_noise: 0.075        # the paper's table prints 0.75, but FLD's and BMI's code apply
-                                  # legged_gym's 1.5 x 0.05 = 0.075, and the table's other four
-                                  # levels equal that code's; 0.75 (+-15 rad/s) drowns the signal
-    clip: 100.0
-    reference_frames: []        # decoded reference frames in the actor's observation,
-                                # after the target frame (0 = the target); []: the paper's
-  domain_rand:                  # FLD's MIT Humanoid settings
-    observation_noise: true
-    added_base_mass: [-1.0, 1.0]  # kg, uniform, drawn once per robot
-    push_interval_s: 15.0       # every robot's base gets a random xy velocity this often
-    max_push_vel: 0.5           # m/s
   termination:
-    base_contact: true          # the torso touches anything
-    min_base_height: 0.3        # m
-    max_tilt: 1.0               # rad between the base z axis and the vertical
-    tracking:                   # the robot stopped following its reference (mjlab, ASAP)
+    tracking:
       enabled: false            # the paper ends episodes on falls only
-      gravity_z_error: 0.8      # |g_z - g_z ref| above this ends an episode (mjlab's)
-      height_error_start: 0.5   # m: |z - z ref| of base, feet or hands, loosest ...
-      height_error_end: 0.25    # ... and tightest (0.25 from the start stalls training)
-      curriculum_from: 0.3      # tighten while the mean episode length goes from 30 % ...
-      curriculum_to: 0.8        # ... to 80 % of its maximum
-      length_ema: 0.01          # weight of each finished episode in that mean
-  sampling:                     # which references new episodes get (bmi/env/sampling.py)
+  sampling:
     mode: uniform               # the paper's; adaptive: failure-driven (motion, phase bin)
-    phase_bins: 4
-    failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
-    uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
-    motion_weights: {}          # motion -> multiplier of its share of the draws
-  adaptive_tolerance:           # PBHC's adaptive tracking tolerances (off: the rewards' fixed ones)
-    enabled: false
-    ema: 0.001                  # per step
-  critic_target: false          # the decoded target state in the critic's observation
-  rewards:                      # paper appendix: weights per second; tracking terms are
-                                # exp(-|error|^2 / tolerance), the paper's sigma = 1 / tolerance
-                                # (it multiplies the squared error: sigma 0.2 = tolerance 5.0)
-    track_lin_vel: {weight: 1.0, params: {tolerance: 5.0}}
-    track_ang_vel: {weight: 1.0, params: {tolerance: 5.0}}
-    track_gravity: {weight: 1.0, params: {tolerance: 1.0}}
-    track_joint_pos_leg: {weight: 1.0, params: {tolerance: 1.0}}
-    track_joint_pos_arm: {weight: 1.0, params: {tolerance: 1.0}}
-    action_rate: {weight: -0.01, params: {}}
-    joint_acc: {weight: -2.5e-7, params: {}}
-    torque: {weight: -1.0e-5, params: {}}
 
-pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
-  seed: 0
+pretrain:
   device: cuda
-  nproc_per_node: 1             # processes (GPUs) training together with torchrun; G > 1:
-                                # each simulates num_envs / G robots (bmi.rl.distributed)
-  iterations: 3000
-  num_steps_per_env: 24
+  iterations: 3000              # 4096 x 24 x 3000 = 295M environment steps per policy
   checkpoint_interval: 50       # iterations between resumable checkpoints
-  policy:
-    actor_hidden_dims: [128, 128, 128]
-    critic_hidden_dims: [128, 128, 128]
-    activation: elu
-    init_noise_std: 1.0
-    obs_normalization: true
   ppo:
-    learning_rate: 1.0e-3
-    schedule: adaptive
-    desired_kl: 0.01
-    min_learning_rate: 1.0e-5      # the adaptive schedules' bounds (rsl-rl's fixed ones)
-    max_learning_rate: 1.0e-2
-    num_learning_epochs: 5
-    num_mini_batches: 4
-    gamma: 0.99
-    lam: 0.95
-    clip_param: 0.2
-    entropy_coef: 0.01
-    value_loss_coef: 1.0
-    max_grad_norm: 1.0
-    use_clipped_value_loss: true
+    desired_kl: 0.01            # the paper's
 
-finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
-  seed: 0
-  iterations: 50                # K outer iterations (official: 50, the paper's BMI table)
-  ppo_iterations: 1             # M1 PPO iterations per outer iteration, filling D
-  decoder_epochs: 1             # M2 = decoder_epochs x decoder_minibatches decoder updates
-  decoder_minibatches: 2
-  decoder_learning_rate: 1.0e-5
-  decoder_weight_decay: 5.0e-4  # official: Adam weight_decay 5e-4 (boi_humanoid_config.py)
-  decoder_batch_norm: train     # official: decoder.train() during its update, eval() after
-  reset_learning_rate: true     # official: PPO restarts at its config's 1e-3
-  beta: 200.0
-  decoder_stop_loss: 5.0        # the decoder freezes for good once its robot-state loss (the
-                                # first term of eq. 5, de-normalised units) falls below this:
-                                # BMI's official runner, on the same scale; 0 = never
-  drift_interval: 10            # outer iterations between decoded kick/jump measurements
-  drift_episodes: 8             # references per motion in them (each env.episode_length_s)
-  runs:                         # finetune@<run>
-    bmi: {update_decoder: true}  # Algorithm 1
-    continued: {update_decoder: false}  # control: same PPO budget, references fixed
-
-evaluate:                       # every motion, deterministic policy (bmi/eval/metrics.py)
-  seed: 0
+evaluate:
   episodes_per_motion: 32
-  episode_length_s: 20.0
-  added_base_mass: 5.0          # kg on the base: the robustness variant
-  observation_noise: false
-  kick_height: 0.10             # m: kicking foot's sole above this = kicking (steps stay below)
-  jump_height: 0.05             # m: both soles above this = airborne (step: 0 %, jump: 32 %)
-  saturation: 0.99              # |torque| >= this fraction of the limit = saturated
-  video: false                  # a GIF per motion per policy (needs EGL or OSMesa)

@@ -8,14 +8,21 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
+
+from bmi.profiles import DEFAULT_PARAMS, apply_text, profile_params
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATASET = ROOT.parent / "shared" / "datasets" / "fld_mit_humanoid"
 
 
 def profile(name: str) -> dict[str, Any]:
-    return yaml.safe_load((ROOT / "profiles" / f"{name}.yaml").read_text())
+    """The params a profile gives: bmi/default_params.yaml with profiles/NAME.yaml's overrides."""
+    return profile_params(ROOT / "profiles" / f"{name}.yaml")
+
+
+def profile_text(name: str) -> str:
+    """The params.yaml that ``bmi profile apply NAME`` writes."""
+    return apply_text(DEFAULT_PARAMS.read_text(), ROOT / "profiles" / f"{name}.yaml")
 
 
 @pytest.fixture

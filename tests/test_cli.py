@@ -7,9 +7,11 @@ import sys
 from pathlib import Path
 
 import torch
+import yaml
 
 from bmi.data.synthetic import write_synthetic_dataset
-from tests.conftest import ROOT
+from bmi.profiles import DEFAULT_PARAMS
+from tests.conftest import ROOT, profile_text
 
 
 def _bmi(cwd: Path, *args: str) -> subprocess.CompletedProcess:
@@ -17,11 +19,20 @@ def _bmi(cwd: Path, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True)
 
 
-def test_profile_apply_copies_a_validated_profile(tmp_path: Path) -> None:
+def test_profile_apply_writes_the_default_with_the_overrides(tmp_path: Path) -> None:
     shutil.copytree(ROOT / "profiles", tmp_path / "profiles")
     proc = _bmi(tmp_path, "profile", "apply", "smoke")
     assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "params.yaml").read_text() == (ROOT / "profiles/smoke.yaml").read_text()
+    assert proc.stdout == ("params.yaml <- default_params.yaml with profiles/smoke.yaml's "
+                           "overrides\n")
+    text = (tmp_path / "params.yaml").read_text()
+    assert text == profile_text("smoke")
+    params = yaml.safe_load(text)
+    assert params["env"]["num_envs"] == 8 and params["retarget"]["validate"] == {}
+    assert params["env"]["rewards"] == yaml.safe_load(DEFAULT_PARAMS.read_text())["env"]["rewards"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["params.yaml", "profiles"]
+    assert _bmi(tmp_path, "profile", "apply", "cpu").returncode == 0
+    assert (tmp_path / "params.yaml").read_bytes() == DEFAULT_PARAMS.read_bytes()
     listing = _bmi(tmp_path, "profile", "list").stdout
     assert {line.split()[0] for line in listing.splitlines()} == {"cpu", "long", "paper", "smoke"}
 
@@ -45,7 +56,13 @@ def test_profile_apply_rejects_unknown_and_invalid_profiles(tmp_path: Path) -> N
     proc = _bmi(tmp_path, "profile", "apply", "broken")
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "params key 'train_latent.horizon' must be >= 0" in proc.stderr
+    (tmp_path / "profiles/typo.yaml").write_text("env:\n  termination:\n    max_tilts: 1.2\n")
+    proc = _bmi(tmp_path, "profile", "apply", "typo")
+    assert proc.returncode == 2
+    assert proc.stderr == ("error: profiles/typo.yaml: unknown params key "
+                           "'env.termination.max_tilts' (not in default_params.yaml)\n")
     assert not (tmp_path / "params.yaml").exists()
+    assert not list(tmp_path.glob("*.partial"))
 
 
 def test_prepare_stage_on_a_bad_file_leaves_nothing(tmp_path: Path) -> None:
@@ -54,7 +71,7 @@ def test_prepare_stage_on_a_bad_file_leaves_nothing(tmp_path: Path) -> None:
     motion = torch.load(raw / "motion_data_back.pt", weights_only=True)
     motion[0, 4, 3:7] = 0.0
     torch.save(motion, raw / "motion_data_back.pt")
-    shutil.copyfile(ROOT / "profiles/smoke.yaml", tmp_path / "params.yaml")
+    (tmp_path / "params.yaml").write_text(profile_text("smoke"))
     proc = subprocess.run(
         [sys.executable, str(ROOT / "pipeline/prepare.py"), "--dataset", "raw", "--out", "out",
          "--unseen-out", "unseen"],
@@ -66,9 +83,7 @@ def test_prepare_stage_on_a_bad_file_leaves_nothing(tmp_path: Path) -> None:
 
 
 def test_data_check_outside_a_checkout_uses_the_packaged_default(tmp_path: Path) -> None:
-    from bmi.cli import DEFAULT_PARAMS
-
-    assert DEFAULT_PARAMS.read_bytes() == (ROOT / "profiles/cpu.yaml").read_bytes()
+    assert DEFAULT_PARAMS.read_bytes() == (ROOT / "params.yaml").read_bytes()
     raw = tmp_path / "mine"
     write_synthetic_dataset(raw, trajectories=1, steps=60, seed=0)
     bad = torch.load(raw / "motion_data_back.pt", weights_only=True)
@@ -82,6 +97,6 @@ def test_data_check_outside_a_checkout_uses_the_packaged_default(tmp_path: Path)
         "trajectory 0, step 4: norm 0",
         "1 of 2 motion files passed"]
     # a params.yaml in the folder (or --params) is used instead, without the note
-    shutil.copyfile(ROOT / "profiles/smoke.yaml", tmp_path / "params.yaml")
+    (tmp_path / "params.yaml").write_text(profile_text("smoke"))
     proc = _bmi(tmp_path, "data", "check", "mine/motion_data_run.pt")
     assert proc.returncode == 0 and proc.stdout == "1 of 1 motion files passed\n"

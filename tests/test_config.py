@@ -27,10 +27,6 @@ def test_params_yaml_is_the_cpu_profile() -> None:
     assert read_params(ROOT / "params.yaml") == profile("cpu")
 
 
-@pytest.mark.parametrize("name", ["cpu", "smoke", "paper", "long"])
-def test_profiles_are_complete_and_valid(name: str) -> None:
-    configs = validate_params(profile(name), name)
-    assert set(configs) == set(SECTIONS)
 
 
 def test_long_profile_is_the_cpu_profile_with_larger_budgets() -> None:

@@ -21,7 +21,7 @@ import torch
 import yaml
 from mcap.reader import make_reader
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, profile_text
 
 pytestmark = pytest.mark.slow
 
@@ -79,7 +79,7 @@ def repo(tmp_path_factory) -> Path:
         if src.is_file():
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / name)
-    shutil.copyfile(dest / "profiles" / "smoke.yaml", dest / "params.yaml")
+    (dest / "params.yaml").write_text(profile_text("smoke"))
     _sh(dest, "git", "init", "-q")
     _sh(dest, "git", "add", "-A")
     _sh(dest, "git", "commit", "-qm", "smoke")

@@ -14,7 +14,7 @@ from tests.conftest import ROOT
 
 def _tool(tmp_path: Path, *args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(ROOT / "tools/retarget_check.py"), *args,
-                           "--params", str(ROOT / "profiles/cpu.yaml")], capture_output=True,
+                           "--params", str(ROOT / "bmi/default_params.yaml")], capture_output=True,
                           text=True, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(ROOT)})
 
 
