@@ -1,4 +1,5 @@
-"""Generated parts of Markdown files that carry the JSON they were rendered from.
+"""Generated parts of Markdown files, each with the JSON it was rendered from in a file
+beside it.
 
 Used by ``tools/speed_tables.py``, ``tools/learning_curves.py`` and
 ``tools/profile_tables.py`` (no pipeline stage imports it).
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -17,20 +19,29 @@ from bmi.io import atomic_path
 
 
 class DataBlock:
-    """A generated part of a Markdown file that carries the JSON it was rendered from.
+    """A generated part of a Markdown file and the JSON it was rendered from.
 
-    The block runs from ``begin`` to ``end`` (HTML comments) and ends with
-    ``<!-- {label} data: {json} -->``, so that a tool can render it anew from its own data
-    and a test can check that no figure in it was edited by hand.
+    The block runs from ``begin`` to ``end`` (HTML comments); its data lives in
+    ``docs/data/<file>-<label>.json`` (``data_path``), which the block names in a short
+    ``<!-- {label} data: ... -->`` line, so that a tool can render it anew from its own
+    data and a test can check that no figure in it was edited by hand.
     """
 
     def __init__(self, label: str, begin: str, end: str) -> None:
         self.label, self.begin, self.end = label, begin, end
         self.marker = f"<!-- {label} data: "
 
-    def make(self, markdown: str, data: Any) -> str:
-        """The whole block: markers, ``markdown`` and ``data`` as JSON."""
-        return f"{self.begin}\n{markdown}\n{self.marker}{json.dumps(data)} -->\n{self.end}"
+    def data_path(self, path: Path) -> Path:
+        """The data file of the block in the Markdown file ``path``: ``docs/data/`` of
+        its folder (or the folder itself when it is ``docs/``)."""
+        docs = path.parent if path.parent.name == "docs" else path.parent / "docs"
+        slug = "-".join(self.label.replace("/", " ").split())
+        return docs / "data" / f"{path.stem.lower()}-{slug}.json"
+
+    def make(self, markdown: str, path: Path) -> str:
+        """The whole block for the file ``path``: markers, ``markdown``, its data's name."""
+        where = Path(os.path.relpath(self.data_path(path), path.parent)).as_posix()
+        return f"{self.begin}\n{markdown}\n{self.marker}{where} -->\n{self.end}"
 
     def span(self, text: str, path: Path) -> tuple[int, int]:
         """Start and end offsets of the block in ``text`` (read from ``path``)."""
@@ -40,25 +51,29 @@ class DataBlock:
         return start, end + len(self.end)
 
     def data(self, text: str, path: Path) -> Any:
-        """The JSON the block in ``text`` was rendered from."""
-        start, end = self.span(text, path)
-        inner = text[start:end]
-        at = inner.rfind(self.marker)
-        if at < 0:
-            raise SystemExit(f"{path}: the {self.label} block has no "
-                             f"'{self.marker.strip()}' comment")
-        raw = inner[at + len(self.marker):inner.index(" -->", at)]
+        """The JSON the block in ``text`` (read from ``path``) was rendered from."""
+        self.span(text, path)
+        source = self.data_path(path)
         try:
-            return json.loads(raw)
+            return json.loads(source.read_text())
+        except FileNotFoundError:
+            raise SystemExit(f"{source}: the {self.label} block's data is missing (the "
+                             f"block is in {path})") from None
         except json.JSONDecodeError as exc:
-            raise SystemExit(f"{path}: the {self.label} block's data is not JSON "
+            raise SystemExit(f"{source}: the {self.label} block's data is not JSON "
                              f"({exc})") from None
+
+    def save(self, path: Path, data: Any) -> None:
+        """Write the data of the block in ``path`` (atomically)."""
+        target = self.data_path(path)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(target) as tmp:
+            tmp.write_text(json.dumps(data, indent=1) + "\n")
 
     def current(self, text: str, path: Path, render: Callable[[Any], str]) -> bool:
         """Whether the block in ``text`` is ``render`` of its own data (no hand edits)."""
         start, end = self.span(text, path)
-        data = self.data(text, path)
-        return text[start:end] == self.make(render(data), data)
+        return text[start:end] == self.make(render(self.data(text, path)), path)
 
     def replace(self, text: str, path: Path, block: str) -> str:
         """``text`` with the block replaced by ``block``."""
@@ -75,10 +90,12 @@ class DataBlock:
         return 1
 
     def write(self, path: Path, markdown: str, data: Any) -> None:
-        """Replace the block in ``path`` by ``markdown`` and ``data`` (atomically)."""
+        """Replace the block in ``path`` by ``markdown`` and its data file by ``data``."""
         text = path.read_text()
+        block = self.replace(text, path, self.make(markdown, path))
+        self.save(path, data)
         with atomic_path(path) as tmp:
-            tmp.write_text(self.replace(text, path, self.make(markdown, data)))
+            tmp.write_text(block)
 
     def add_arguments(self, parser: argparse.ArgumentParser, keep: bool = False) -> None:
         """A tool's ``--readme FILE`` (the file holding the block) and ``--check``; with

@@ -118,6 +118,6 @@ def test_bad_runs_are_named(tmp_path: Path) -> None:
     assert math.isnan(lc._window_mean([float("nan")], 1, 5))
 
 
-@pytest.mark.parametrize("page", ["README.md", "docs/results.md", "docs/long.md"])
+@pytest.mark.parametrize("page", ["docs/results.md", "docs/long.md"])
 def test_the_committed_blocks_render_their_data(page: str) -> None:
     assert lc.main(["--check", "--readme", str(ROOT / page)]) == 0

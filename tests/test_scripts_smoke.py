@@ -220,7 +220,9 @@ def test_speed_tables(tmp_path: Path) -> None:
     text = readme.read_text()
     assert text.startswith(f"# t\n\nbefore\n\n{st.BEGIN}\n") and text.endswith(
         f"{st.END}\n\nafter\n") and "old" not in text
-    data = st.embedded(text, readme)
+    data = st.embedded(text, readme)  # kept beside it, named in the block
+    assert "<!-- speed data: docs/data/readme-speed.json -->" in text
+    assert json.loads((tmp_path / "docs/data/readme-speed.json").read_text()) == data
     assert set(data) >= {"latent", "env", "profile", "commit", "date"} and data["smoke"]
     _finite(data["env"], ("physics_steps_per_s", "env_steps_per_s", "pretrain_steps_per_s"))
     assert f"| 4 robots | {data['env']['physics_steps_per_s']:,.0f} |" in text
@@ -262,8 +264,9 @@ def test_speed_tables_median_and_bad_baseline(tmp_path: Path) -> None:
 
 
 def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None:
-    assert st.main(["--check"]) == 0  # the committed docs/speed.md: tables = their data
-    assert st.main(["--readme", str(ROOT / "README.md"), "--check"]) == 0  # its before/after
+    assert st.main(["--check"]) == 0  # the committed docs/speed.md: both blocks = their data
+    assert st._kinds_in((ROOT / "docs/speed.md").read_text(), ROOT / "docs/speed.md") == [
+        "speed", "before/after"]
     readme = tmp_path / "README.md"
     readme.write_text("# no block\n")
     with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin.* or '<!-- speed "
@@ -272,8 +275,14 @@ def test_speed_tables_check_of_the_readme_and_bad_blocks(tmp_path: Path) -> None
     readme.write_text(f"{st.CMP_BEGIN}\nold\n{st.CMP_END}\n")  # only a before/after block
     with pytest.raises(SystemExit, match="README.md: no '<!-- speed: begin"):
         st.main(["--readme", str(readme), "--run", "--smoke"])
-    readme.write_text(f"{st.BEGIN}\n| a |\n{st.SPEED.marker}{{not json -->\n{st.END}\n")
+    readme.write_text(f"{st.BEGIN}\n| a |\n{st.END}\n")
+    st.SPEED.data_path(readme).parent.mkdir(parents=True)
+    st.SPEED.data_path(readme).write_text("{not json")
     with pytest.raises(SystemExit, match="speed block's data is not JSON"):
+        st.main(["--readme", str(readme), "--check"])
+    st.SPEED.data_path(readme).unlink()
+    with pytest.raises(SystemExit, match="readme-speed.json: the speed block's data is missing "
+                                         "\\(the block is in .*README.md\\)"):
         st.main(["--readme", str(readme), "--check"])
 
 

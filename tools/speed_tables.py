@@ -20,9 +20,8 @@ comment at the block's end), so that no figure is typed by hand:
 A second block, between ``CMP_BEGIN`` and ``CMP_END``, compares two trees: ``--compare
 TREE`` runs ``benchmarks/env.py`` of another checkout (a worktree of an earlier commit)
 and of this one in turns, ``--repeats`` times each, with the same arguments, and renders
-their medians side by side. It may live in another file than the speed block (the
-README holds it, and ``--compare`` writes there by default); ``--check`` and ``--render``
-handle whichever blocks a file holds:
+their medians side by side, after the speed block of the same file (docs/speed.md holds
+both); ``--check`` and ``--render`` handle whichever blocks a file holds:
 
     git worktree add /tmp/before <commit>
     python tools/speed_tables.py --compare /tmp/before --model ... --buffer ...
@@ -176,9 +175,10 @@ BEFORE_AFTER = DataBlock("speed before/after", CMP_BEGIN, CMP_END)
 _KINDS = {"speed": (SPEED, render), "before/after": (BEFORE_AFTER, render_compare)}
 
 
-def block(data: dict[str, Any], kind: str = "speed") -> str:
+def block(data: dict[str, Any], path: Path, kind: str = "speed") -> str:
+    """The block of ``kind`` rendered from ``data``, for the Markdown file ``path``."""
     where, draw = _KINDS[kind]
-    return where.make(draw(data), data)
+    return where.make(draw(data), path)
 
 
 def embedded(text: str, path: Path, kind: str = "speed") -> dict[str, Any]:
@@ -198,8 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--readme", type=Path,
-                   help="the Markdown file holding the block (default: README.md for "
-                        "--compare, docs/speed.md otherwise)")
+                   help="the Markdown file holding the blocks (default: docs/speed.md)")
     p.add_argument("--run", action="store_true", help="run the benchmarks, rewrite the block")
     p.add_argument("--check", action="store_true",
                    help="exit 1 unless the block's tables render its own data")
@@ -222,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     if (args.model is None) != (args.buffer is None):
         p.error("--model and --buffer go together")
     if args.readme is None:
-        args.readme = ROOT / ("README.md" if args.compare is not None else "docs/speed.md")
+        args.readme = ROOT / "docs/speed.md"
     try:
         text = args.readme.read_text()
     except OSError as exc:
@@ -240,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
         for kind in kinds:
             where = _KINDS[kind][0]
             text = where.replace(text, args.readme, block(embedded(text, args.readme, kind),
-                                                          kind))
+                                                          args.readme, kind))
         done = "speed tables rendered anew"
     elif args.compare is not None:
         if "before/after" not in kinds:  # a new block right after the speed block
@@ -248,12 +247,14 @@ def main(argv: list[str] | None = None) -> int:
             text = text[:end] + f"\n\n{CMP_BEGIN}\n{CMP_END}" + text[end:]
         data = compare(args.compare.resolve(), args.num_envs, args.model, args.buffer,
                        args.repeats, args.smoke)
-        text = BEFORE_AFTER.replace(text, args.readme, block(data, "before/after"))
+        text = BEFORE_AFTER.replace(text, args.readme, block(data, args.readme, "before/after"))
+        BEFORE_AFTER.save(args.readme, data)
         done = f"before/after table rewritten ({data['before']} -> {data['after']})"
     else:
         SPEED.span(text, args.readme)  # --run rewrites the speed block: it must be there
         data = measure(args.num_envs, args.sizes, args.model, args.buffer, args.smoke)
-        text = SPEED.replace(text, args.readme, block(data))
+        text = SPEED.replace(text, args.readme, block(data, args.readme))
+        SPEED.save(args.readme, data)
         done = f"speed tables rewritten ({data['commit']}, {data['machine']})"
     with atomic_path(args.readme) as tmp:
         tmp.write_text(text)
