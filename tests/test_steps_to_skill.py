@@ -76,3 +76,16 @@ def test_kept_checkpoints_give_a_table_a_curve_and_a_block(tmp_path: Path) -> No
     missing = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--out",
                               "x"], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert missing.returncode == 1 and "--checkpoints is needed (or --rows)" in missing.stderr
+    check = [sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--check", "--rows",
+             "skill/steps_to_skill.json", "--markdown", str(doc)]
+    assert subprocess.run(check, cwd=tmp_path, env=env).returncode == 0
+    doc.write_text(text.replace("| 0.0 | 3 |", "| 0.0 | 4 |"))  # a figure edited by hand
+    proc = subprocess.run(check, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert proc.returncode == 1 and "the steps to skill block differs from" in proc.stderr
+
+
+def test_the_committed_block_renders_its_rows() -> None:
+    assert subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--check",
+                           "--rows", str(ROOT / "docs/data/steps_to_skill.json"), "--markdown",
+                           str(ROOT / "docs/results.md")],
+                          env={**os.environ, "PYTHONPATH": str(ROOT)}).returncode == 0
