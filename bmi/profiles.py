@@ -111,9 +111,9 @@ def _kind(path: tuple[str, ...]) -> str:
         elif typing.get_origin(tp) is dict:
             tp = typing.get_args(tp)[1]
         else:
+            tp = None
+        if tp is None:  # a plain value, or a key the default lacks (merge refuses it)
             return "value"
-        if tp is None:
-            return "unknown"
     if dataclasses.is_dataclass(tp):
         return "fields"
     if typing.get_origin(tp) is dict and dataclasses.is_dataclass(typing.get_args(tp)[1]):
