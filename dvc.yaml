@@ -8,15 +8,16 @@ stages:
       - pipeline/fetch.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/fetch.py
       - bmi/data/synthetic.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/motion/__init__.py
+      - bmi/motion/names.py
       - bmi/robot/__init__.py
       - bmi/robot/constants.py
+      - bmi/stage.py
     params:
       - fetch
     outs:
@@ -28,16 +29,17 @@ stages:
       - pipeline/fetch_mocap.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/fetch.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/motion/__init__.py
+      - bmi/motion/names.py
       - bmi/retarget/__init__.py
       - bmi/retarget/fetch.py
       - bmi/robot/__init__.py
       - bmi/robot/constants.py
+      - bmi/stage.py
     params:
       - fetch_mocap
     outs:
@@ -51,20 +53,18 @@ stages:
       - pipeline/retarget.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/fetch.py
       - bmi/data/format.py
-      - bmi/env/__init__.py
-      - bmi/env/layout.py
-      - bmi/env/rotations.py
-      - bmi/env/state.py
-      - bmi/eval/__init__.py
-      - bmi/eval/metrics.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/motion/__init__.py
+      - bmi/motion/layout.py
+      - bmi/motion/metrics.py
+      - bmi/motion/names.py
+      - bmi/motion/rotations.py
+      - bmi/motion/state.py
       - bmi/retarget/__init__.py
       - bmi/retarget/character.py
       - bmi/retarget/clip.py
@@ -81,6 +81,7 @@ stages:
       - bmi/robot/constants.py
       - bmi/robot/kinematics.py
       - bmi/robot/mit_humanoid.xml
+      - bmi/stage.py
       - data/raw/mocap
       - data/raw/fld_mit_humanoid
     params:
@@ -99,19 +100,20 @@ stages:
       - pipeline/prepare.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/fetch.py
       - bmi/data/format.py
       - bmi/data/motion_file.py
       - bmi/data/prepare.py
-      - bmi/data/prepared.py
+      - bmi/data/prepared_dataset.py
+      - bmi/errors.py
+      - bmi/io.py
+      - bmi/motion/__init__.py
+      - bmi/motion/names.py
       - bmi/robot/__init__.py
       - bmi/robot/constants.py
+      - bmi/stage.py
       - data/raw/fld_mit_humanoid
       - data/raw/extra
       - artifacts/retarget
@@ -131,33 +133,36 @@ stages:
       - pipeline/train_latent.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/perf.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/format.py
-      - bmi/data/prepared.py
-      - bmi/env/__init__.py
-      - bmi/env/layout.py
-      - bmi/env/rotations.py
+      - bmi/data/prepared_dataset.py
+      - bmi/errors.py
       - bmi/eval/__init__.py
-      - bmi/eval/fidelity.py
-      - bmi/eval/metrics.py
-      - bmi/eval/reference.py
-      - bmi/eval/replay.py
+      - bmi/eval/dataset_metrics.py
+      - bmi/io.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
+      - bmi/latent/fidelity.py
       - bmi/latent/losses.py
       - bmi/latent/model.py
       - bmi/latent/sequence.py
       - bmi/latent/trainer.py
       - bmi/latent/windows.py
-      - bmi/robot
+      - bmi/motion/__init__.py
+      - bmi/motion/layout.py
+      - bmi/motion/metrics.py
+      - bmi/motion/names.py
+      - bmi/motion/replay.py
+      - bmi/motion/rotations.py
+      - bmi/perf.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
+      - bmi/robot/kinematics.py
+      - bmi/robot/mit_humanoid.xml
+      - bmi/stage.py
       - bmi/writer.py
       - artifacts/prepare/train
     params:
@@ -198,14 +203,12 @@ stages:
       - pipeline/build_buffer.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/format.py
-      - bmi/data/prepared.py
+      - bmi/data/prepared_dataset.py
+      - bmi/errors.py
+      - bmi/io.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
@@ -213,8 +216,11 @@ stages:
       - bmi/latent/model.py
       - bmi/latent/plots.py
       - bmi/latent/windows.py
+      - bmi/motion/__init__.py
+      - bmi/motion/names.py
       - bmi/robot/__init__.py
       - bmi/robot/constants.py
+      - bmi/stage.py
       - artifacts/prepare/train
       - artifacts/prepare/unseen
       - artifacts/train_latent/${item.variant}/model.pt
@@ -236,16 +242,22 @@ stages:
       - pipeline/pretrain.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/perf.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/format.py
-      - bmi/data/prepared.py
-      - bmi/env
+      - bmi/data/prepared_dataset.py
+      - bmi/env/__init__.py
+      - bmi/env/adaptive_tolerance.py
+      - bmi/env/latent_references.py
+      - bmi/env/observations.py
+      - bmi/env/reference_bodies.py
+      - bmi/env/reset.py
+      - bmi/env/rewards.py
+      - bmi/env/sampling.py
+      - bmi/env/terminations.py
+      - bmi/env/tracking_env.py
+      - bmi/errors.py
+      - bmi/io.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
@@ -253,16 +265,34 @@ stages:
       - bmi/latent/model.py
       - bmi/latent/sequence.py
       - bmi/latent/windows.py
+      - bmi/motion/__init__.py
+      - bmi/motion/layout.py
+      - bmi/motion/names.py
+      - bmi/motion/rotations.py
+      - bmi/motion/state.py
+      - bmi/perf.py
       - bmi/rl/__init__.py
+      - bmi/rl/bilevel.py
+      - bmi/rl/bmi_decoder.py
       - bmi/rl/checkpoint.py
-      - bmi/rl/episodes.py
-      - bmi/rl/loop.py
       - bmi/rl/distributed.py
-      - bmi/rl/ppo.py
+      - bmi/rl/episodes.py
       - bmi/rl/monitored_ppo.py
+      - bmi/rl/ppo.py
+      - bmi/rl/ppo_iteration.py
+      - bmi/rl/runner.py
       - bmi/rl/summary.py
-      - bmi/robot
-      - bmi/sim
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
+      - bmi/robot/kinematics.py
+      - bmi/robot/mit_humanoid.xml
+      - bmi/sim/__init__.py
+      - bmi/sim/make.py
+      - bmi/sim/model_names.py
+      - bmi/sim/mujoco_cpu.py
+      - bmi/sim/mujoco_warp.py
+      - bmi/sim/simulator.py
+      - bmi/stage.py
       - bmi/writer.py
       - artifacts/train_latent/${item.variant}/model.pt
       - artifacts/build_buffer/${item.variant}/buffer.pt
@@ -301,7 +331,7 @@ stages:
 
   finetune:
     matrix:
-      run: [bmi, continued]  # BMI, and its control: the same PPO budget, decoder fixed
+      run: [bmi, control]  # BMI, and its control: the same PPO budget, decoder fixed
     cmd: >-
       python pipeline/finetune.py --run ${item.run} --policy artifacts/pretrain/scae/policy.pt
       --model artifacts/train_latent/scae/model.pt
@@ -311,31 +341,63 @@ stages:
       - pipeline/finetune.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/perf.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/format.py
-      - bmi/data/prepared.py
-      - bmi/env
+      - bmi/data/prepared_dataset.py
+      - bmi/env/__init__.py
+      - bmi/env/adaptive_tolerance.py
+      - bmi/env/latent_references.py
+      - bmi/env/observations.py
+      - bmi/env/reference_bodies.py
+      - bmi/env/reset.py
+      - bmi/env/rewards.py
+      - bmi/env/sampling.py
+      - bmi/env/terminations.py
+      - bmi/env/tracking_env.py
+      - bmi/errors.py
       - bmi/eval/__init__.py
-      - bmi/eval/fidelity.py
-      - bmi/eval/metrics.py
-      - bmi/eval/reference.py
-      - bmi/eval/replay.py
+      - bmi/eval/dataset_metrics.py
+      - bmi/io.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
+      - bmi/latent/fidelity.py
       - bmi/latent/model.py
       - bmi/latent/sequence.py
       - bmi/latent/windows.py
-      - bmi/rl
-      - bmi/robot
-      - bmi/sim
+      - bmi/motion/__init__.py
+      - bmi/motion/layout.py
+      - bmi/motion/metrics.py
+      - bmi/motion/names.py
+      - bmi/motion/replay.py
+      - bmi/motion/rotations.py
+      - bmi/motion/state.py
+      - bmi/perf.py
+      - bmi/rl/__init__.py
+      - bmi/rl/bilevel.py
+      - bmi/rl/bmi_decoder.py
+      - bmi/rl/checkpoint.py
+      - bmi/rl/decoder_drift.py
+      - bmi/rl/distributed.py
+      - bmi/rl/episodes.py
+      - bmi/rl/monitored_ppo.py
+      - bmi/rl/ppo.py
+      - bmi/rl/ppo_iteration.py
+      - bmi/rl/runner.py
+      - bmi/rl/summary.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
+      - bmi/robot/kinematics.py
+      - bmi/robot/mit_humanoid.xml
+      - bmi/sim/__init__.py
+      - bmi/sim/make.py
+      - bmi/sim/model_names.py
+      - bmi/sim/mujoco_cpu.py
+      - bmi/sim/mujoco_warp.py
+      - bmi/sim/simulator.py
+      - bmi/stage.py
       - bmi/writer.py
       - artifacts/pretrain/scae/policy.pt
       - artifacts/train_latent/scae/model.pt
@@ -390,8 +452,8 @@ stages:
         model: artifacts/train_latent/scae/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
         unseen: artifacts/build_buffer/scae/unseen.pt
-      scae_continued:  # control: PPO continued for BMI's budget, the original references
-        policy: artifacts/finetune/continued/policy.pt
+      control:  # PPO continued for BMI's budget on the original references
+        policy: artifacts/finetune/control/policy.pt
         model: artifacts/train_latent/scae/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
         unseen: artifacts/build_buffer/scae/unseen.pt
@@ -400,7 +462,7 @@ stages:
         model: artifacts/finetune/bmi/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
         unseen: artifacts/build_buffer/scae/unseen.pt  # the encoder is not fine-tuned
-      bmi_on_scae:  # the BMI policy on the original decoder's references (official protocol)
+      bmi_scae_refs:  # the BMI policy on the original decoder's references (official protocol)
         policy: artifacts/finetune/bmi/policy.pt
         model: artifacts/train_latent/scae/model.pt
         buffer: artifacts/build_buffer/scae/buffer.pt
@@ -415,31 +477,61 @@ stages:
         - pipeline/evaluate.py
         - bmi/__init__.py
         - bmi/config.py
-        - bmi/data/names.py
-        - bmi/errors.py
-        - bmi/io.py
-        - bmi/perf.py
-        - bmi/stage.py
         - bmi/data/__init__.py
         - bmi/data/convert.py
         - bmi/data/format.py
-        - bmi/data/prepared.py
-        - bmi/env
-        - bmi/eval
+        - bmi/data/prepared_dataset.py
+        - bmi/env/__init__.py
+        - bmi/env/adaptive_tolerance.py
+        - bmi/env/latent_references.py
+        - bmi/env/observations.py
+        - bmi/env/reference_bodies.py
+        - bmi/env/reset.py
+        - bmi/env/rewards.py
+        - bmi/env/sampling.py
+        - bmi/env/terminations.py
+        - bmi/env/tracking_env.py
+        - bmi/errors.py
+        - bmi/eval/__init__.py
+        - bmi/eval/dataset_metrics.py
+        - bmi/eval/episode_files.py
+        - bmi/eval/evaluation.py
+        - bmi/eval/foxglove.py
+        - bmi/eval/mcap_log.py
+        - bmi/eval/rollout.py
+        - bmi/io.py
         - bmi/latent/__init__.py
         - bmi/latent/buffer.py
         - bmi/latent/checkpoint.py
         - bmi/latent/dft_conv.py
+        - bmi/latent/fidelity.py
         - bmi/latent/model.py
         - bmi/latent/sequence.py
         - bmi/latent/windows.py
+        - bmi/motion/__init__.py
+        - bmi/motion/layout.py
+        - bmi/motion/metrics.py
+        - bmi/motion/names.py
+        - bmi/motion/replay.py
+        - bmi/motion/rotations.py
+        - bmi/motion/state.py
+        - bmi/perf.py
         - bmi/rl/__init__.py
         - bmi/rl/checkpoint.py
         - bmi/rl/distributed.py
-        - bmi/rl/ppo.py
         - bmi/rl/monitored_ppo.py
-        - bmi/robot
-        - bmi/sim
+        - bmi/rl/ppo.py
+        - bmi/robot/__init__.py
+        - bmi/robot/constants.py
+        - bmi/robot/kinematics.py
+        - bmi/robot/mit_humanoid.xml
+        - bmi/sim/__init__.py
+        - bmi/sim/make.py
+        - bmi/sim/model_names.py
+        - bmi/sim/mujoco_cpu.py
+        - bmi/sim/mujoco_warp.py
+        - bmi/sim/simulator.py
+        - bmi/stage.py
         - bmi/view/__init__.py
         - bmi/view/render.py
         - bmi/view/show.py
@@ -489,44 +581,47 @@ stages:
       - pipeline/report.py
       - bmi/__init__.py
       - bmi/config.py
-      - bmi/data/names.py
-      - bmi/errors.py
-      - bmi/io.py
-      - bmi/markdown.py
-      - bmi/stage.py
       - bmi/data/__init__.py
       - bmi/data/convert.py
       - bmi/data/format.py
-      - bmi/data/prepared.py
-      - bmi/env/__init__.py
-      - bmi/env/layout.py
-      - bmi/env/rotations.py
+      - bmi/data/prepared_dataset.py
+      - bmi/errors.py
       - bmi/eval/__init__.py
-      - bmi/eval/fidelity.py
-      - bmi/eval/metrics.py
-      - bmi/eval/reference.py
-      - bmi/eval/replay.py
+      - bmi/eval/dataset_metrics.py
       - bmi/eval/tables.py
+      - bmi/io.py
       - bmi/latent/__init__.py
       - bmi/latent/buffer.py
       - bmi/latent/checkpoint.py
       - bmi/latent/dft_conv.py
+      - bmi/latent/fidelity.py
       - bmi/latent/model.py
       - bmi/latent/sequence.py
       - bmi/latent/windows.py
-      - bmi/robot
+      - bmi/markdown.py
+      - bmi/motion/__init__.py
+      - bmi/motion/layout.py
+      - bmi/motion/metrics.py
+      - bmi/motion/names.py
+      - bmi/motion/replay.py
+      - bmi/motion/rotations.py
+      - bmi/robot/__init__.py
+      - bmi/robot/constants.py
+      - bmi/robot/kinematics.py
+      - bmi/robot/mit_humanoid.xml
+      - bmi/stage.py
       - artifacts/prepare/train
       - artifacts/prepare/unseen
       - artifacts/evaluate/fld/metrics.json
       - artifacts/evaluate/scae/metrics.json
-      - artifacts/evaluate/scae_continued/metrics.json
+      - artifacts/evaluate/control/metrics.json
       - artifacts/evaluate/bmi/metrics.json
-      - artifacts/evaluate/bmi_on_scae/metrics.json
+      - artifacts/evaluate/bmi_scae_refs/metrics.json
       - artifacts/evaluate/fld/csv
       - artifacts/evaluate/scae/csv
-      - artifacts/evaluate/scae_continued/csv
+      - artifacts/evaluate/control/csv
       - artifacts/evaluate/bmi/csv
-      - artifacts/evaluate/bmi_on_scae/csv
+      - artifacts/evaluate/bmi_scae_refs/csv
       - artifacts/pretrain/fld/live/plots
       - artifacts/pretrain/scae/live/plots
     params:
@@ -574,19 +669,19 @@ plots:
       x: step
       y:
         artifacts/finetune/bmi/live/plots/metrics/drift/kick/kick_time_pct.tsv: kick_time_pct
-        artifacts/finetune/continued/live/plots/metrics/drift/kick/kick_time_pct.tsv: kick_time_pct
+        artifacts/finetune/control/live/plots/metrics/drift/kick/kick_time_pct.tsv: kick_time_pct
   - finetune_decoded_kick_peak:
       title: Fine-tuning, decoded kicking-foot peak (m)
       x: step
       y:
         artifacts/finetune/bmi/live/plots/metrics/drift/kick/kick_foot_peak.tsv: kick_foot_peak
-        artifacts/finetune/continued/live/plots/metrics/drift/kick/kick_foot_peak.tsv: kick_foot_peak
+        artifacts/finetune/control/live/plots/metrics/drift/kick/kick_foot_peak.tsv: kick_foot_peak
   - finetune_decoded_jump_time:
       title: Fine-tuning, decoded jump time (%)
       x: step
       y:
         artifacts/finetune/bmi/live/plots/metrics/drift/jump/jump_time_pct.tsv: jump_time_pct
-        artifacts/finetune/continued/live/plots/metrics/drift/jump/jump_time_pct.tsv: jump_time_pct
+        artifacts/finetune/control/live/plots/metrics/drift/jump/jump_time_pct.tsv: jump_time_pct
   - finetune_motion_distance:
       title: Fine-tuning, decoded targets' distance from the original decoder
       x: step
@@ -597,6 +692,6 @@ plots:
       x: step
       y:
         artifacts/finetune/bmi/live/plots/metrics/mean_reward.tsv: mean_reward
-        artifacts/finetune/continued/live/plots/metrics/mean_reward.tsv: mean_reward
+        artifacts/finetune/control/live/plots/metrics/mean_reward.tsv: mean_reward
   - artifacts/report/kick_foot_heights.png
   - artifacts/report/training_curves.png

@@ -41,11 +41,11 @@ import numpy as np
 import torch
 
 from bmi.config import EnvConfig, TrainLatentConfig, load_section
-from bmi.env import layout
 from bmi.env.tracking_env import TrackingEnv
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint, load_latent_model
 from bmi.latent.model import LatentParams, PeriodicAutoencoder
+from bmi.motion import layout
 from bmi.perf import tune_allocator
 from bmi.robot.kinematics import default_joint_pos, floor_height, load_model
 from bmi.sim.make import make_simulator
@@ -141,8 +141,8 @@ def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
     (``steps_per_s``) and seconds (``iteration_s``)."""
     from bmi.config import PretrainConfig
     from bmi.rl.episodes import EpisodeTracker
-    from bmi.rl.loop import ppo_iteration
     from bmi.rl.ppo import make_ppo
+    from bmi.rl.ppo_iteration import ppo_iteration
 
     pre = load_section(PretrainConfig, params, "pretrain")
     torch.manual_seed(0)

@@ -3,11 +3,11 @@
 From one pretrained SCAE policy (``pretrain@scae``) and its latent model and buffer, each
 lever (a set of ``finetune`` overrides, cumulative: each adds one official mechanism to
 the one before) runs, for every fine-tuning seed: ``finetune --run bmi`` (Algorithm 1)
-and ``finetune --run continued`` (the control: the same PPO budget, the decoder never
+and ``finetune --run control`` (the control: the same PPO budget, the decoder never
 updated; shared by the levers that do not change it), then the evaluation of the kick and
 jump motions (``evaluate.episodes_per_motion`` episodes each, the evaluation's own seed)
 of the BMI policy on its fine-tuned references (``bmi``), the same policy on SCAE's
-references (``bmi_on_scae``), the control (``scae_continued``) and, once, the pretrained
+references (``bmi_scae_refs``), the control (``control``) and, once, the pretrained
 policy (``scae``). One JSON line per (lever, seed) in ``OUT/results.jsonl``, then a
 Markdown table of the means and ranges over the seeds.
 
@@ -41,7 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.ablation import apply_overrides, lever_names
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.eval.evaluation import evaluate_motions, table1_entries
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import load_latent_model
@@ -118,12 +118,12 @@ def run_lever(name: str, seed: int, params: dict[str, Any], args: argparse.Names
     bmi = _finetune(args.out / f"{name}/seed{seed}", lever, "bmi", args)
     seconds = time.perf_counter() - start
     control_id = "_".join(str(_value(lever, k)) for k in CONTROL_KEYS)
-    control = _finetune(args.out / f"control_{control_id}/seed{seed}", lever, "continued", args)
+    control = _finetune(args.out / f"control_{control_id}/seed{seed}", lever, "control", args)
     params_file = bmi / "params.yaml"
     row: dict[str, Any] = {"lever": name, "seed": seed, "finetune_s": round(seconds, 1)}
     for policy, folder, model in (("bmi", bmi, bmi / "model.pt"),
-                                  ("bmi_on_scae", bmi, args.model),
-                                  ("scae_continued", control, args.model)):
+                                  ("bmi_scae_refs", bmi, args.model),
+                                  ("control", control, args.model)):
         figures = evaluate(params_file, folder / "policy.pt", model, buffer, data)
         row |= {f"{policy}/{k}": v for k, v in figures.items()
                 if not k.startswith("decoded_") or policy == "bmi"}
@@ -152,12 +152,12 @@ def aggregate(rows: list[dict[str, Any]], baseline: dict[str, Any]) -> list[dict
 
 
 COLUMNS = (("bmi/kick_time_episode_pct", "bmi kick % (episode)"),
-           ("scae_continued/kick_time_episode_pct", "continued kick % (episode)"),
-           ("bmi_on_scae/kick_time_episode_pct", "bmi_on_scae kick % (episode)"),
+           ("control/kick_time_episode_pct", "control kick % (episode)"),
+           ("bmi_scae_refs/kick_time_episode_pct", "bmi_scae_refs kick % (episode)"),
            ("bmi/kick_survival", "bmi kick survival"),
-           ("scae_continued/kick_survival", "continued kick survival"),
+           ("control/kick_survival", "control kick survival"),
            ("bmi/jump_time_pct", "bmi jump %"),
-           ("scae_continued/jump_time_pct", "continued jump %"),
+           ("control/jump_time_pct", "control jump %"),
            ("bmi/decoded_kick_time_pct", "decoded_bmi kick %"),
            ("bmi/decoded_kick_height", "decoded_bmi kick height (m)"),
            ("motion_distance", "decoder drift"))

@@ -8,7 +8,7 @@
 #   gpu_<N>.json     benchmarks/gpu.py at N = 1024, 4096 and 8192 robots
 #   pretrain.json    20 PPO iterations of the paper profile's pretraining (4096 robots,
 #                    its PPO and policy sizes, a decoder of its architecture with random
-#                    weights; the stage's own loop, bmi.rl.loop.ppo_iteration)
+#                    weights; the stage's own loop, bmi.rl.ppo_iteration.ppo_iteration)
 #   summary.json     the figures above in one object
 #
 # The lent machines hold Python 3.12 and CUDA PyTorch but reach no package index. The

@@ -136,8 +136,8 @@ def profile_ppo(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint, buffer: La
     """Seconds per PPO iteration by phase (one warm-up iteration first), the environment
     step's own phases within it (ms per step), and env steps/s."""
     from bmi.rl.episodes import EpisodeTracker
-    from bmi.rl.loop import ppo_iteration
     from bmi.rl.ppo import make_ppo
+    from bmi.rl.ppo_iteration import ppo_iteration
 
     pre = load_section(PretrainConfig, params, "pretrain")
     torch.manual_seed(0)

@@ -21,8 +21,8 @@ from typing import Any, Literal, TypeVar
 
 import yaml
 
-from bmi.data.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
 from bmi.errors import BmiError
+from bmi.motion.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
 from bmi.robot.constants import JOINT_NAMES
 
 T = TypeVar("T")
@@ -621,7 +621,7 @@ class PretrainConfig(Checked):
 
 @dataclass(frozen=True)
 class FinetuneRunConfig(Checked):
-    """One fine-tuning run: ``bmi`` (Algorithm 1) or a control (``continued``: the same
+    """One fine-tuning run: ``bmi`` (Algorithm 1) or its control (``control``: the same
     loop and PPO budget with the decoder never updated)."""
 
     update_decoder: bool = param("update the decoder (false: PPO alone, references fixed)")
@@ -648,7 +648,7 @@ class FinetuneConfig(Checked):
     drift_interval: int = param(
         "outer iterations between measurements of the decoded kick and jump", ge=1)
     drift_episodes: int = param("references per motion in those measurements", ge=1)
-    runs: dict[str, FinetuneRunConfig] = param("fine-tuning runs by name (bmi, continued)",
+    runs: dict[str, FinetuneRunConfig] = param("fine-tuning runs by name (bmi, control)",
                                                min_items=1)
 
 

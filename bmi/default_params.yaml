@@ -90,7 +90,7 @@ train_latent:
   minibatches: 4
   samples_per_iteration: 1024   # groups drawn per iteration (0 = all)
   eval_stride: 40               # errors measured on every 40th group of every trajectory
-  fidelity:                     # decoded references measured after training (bmi/eval/fidelity.py);
+  fidelity:                     # decoded references measured after training (bmi/latent/fidelity.py);
     episodes_per_motion: 8        # evaluate's episodes and length: the same references
     episode_length_s: 20.0
   variants:
@@ -219,9 +219,9 @@ finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   drift_episodes: 8             # references per motion in them (each env.episode_length_s)
   runs:                         # finetune@<run>
     bmi: {update_decoder: true}  # Algorithm 1
-    continued: {update_decoder: false}  # control: same PPO budget, references fixed
+    control: {update_decoder: false}  # same PPO budget, references fixed
 
-evaluate:                       # every motion, deterministic policy (bmi/eval/metrics.py)
+evaluate:                       # every motion, deterministic policy (bmi/motion/metrics.py)
   seed: 0
   episodes_per_motion: 8
   episode_length_s: 20.0

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from bmi.config import BuildBufferConfig, load_section, to_dict
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.io import atomic_dir, sha256, write_json, write_yaml
 from bmi.latent.buffer import build_buffer
 from bmi.latent.checkpoint import load_latent_model

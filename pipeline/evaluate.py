@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.eval.episode_files import write_mcaps, write_videos
 from bmi.eval.evaluation import evaluate_motions, finite_json, overall, table1_entries
 from bmi.io import atomic_dir, sha256, write_json

@@ -1,8 +1,8 @@
 """Stage finetune: BMI, Algorithm 1, from pretrain@scae and train_latent@scae, or its
 control run; ``--run`` names the run (``finetune.runs``: ``bmi`` updates the decoder,
-``continued`` runs the same loop and PPO budget with the decoder never updated).
+``control`` runs the same loop and PPO budget with the decoder never updated).
 
-The loop is ``bmi.rl.bmi_loop.run_bmi`` (K = ``finetune.iterations`` outer iterations of
+The loop is ``bmi.rl.bilevel.run_bmi`` (K = ``finetune.iterations`` outer iterations of
 M1 = ``finetune.ppo_iterations`` PPO iterations, then the decoder update on the pairs they
 collected, the official stop rule). The official mechanics are params: the decoder's
 Adam weight decay, its batch norms in train mode during the update, PPO's learning rate
@@ -19,6 +19,7 @@ Every ``finetune.drift_interval`` outer iterations the decoded kick and jump
 
 from __future__ import annotations
 
+import argparse
 import copy
 from pathlib import Path
 
@@ -33,49 +34,47 @@ from bmi.config import (
     result_dict,
     to_dict,
 )
-from bmi.data.convert import LATENT_NAMES
-from bmi.data.prepared import PreparedDataset
-from bmi.env.tracking_env import TrackingEnv
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.errors import BmiError
-from bmi.eval.reference import reference_metrics
-from bmi.io import sha256, write_json, write_yaml
+from bmi.eval.dataset_metrics import reference_metrics
 from bmi.latent.buffer import LatentBuffer
-from bmi.latent.checkpoint import load_latent_model, save_latent_model
-from bmi.perf import tune_allocator
+from bmi.latent.checkpoint import load_latent_model
 from bmi.rl import checkpoint as ckpt_io
-from bmi.rl.bmi_decoder import (
-    STATE_GROUPS,
-    decoder_optimizer,
-    decoder_parameters,
-    decoding_distance,
-    freeze_all_but_decoder,
-    parameters_equal,
-)
-from bmi.rl.bmi_loop import reset_learning_rate, run_bmi
+from bmi.rl.bilevel import run_bmi
+from bmi.rl.bmi_decoder import decoder_optimizer, freeze_all_but_decoder
 from bmi.rl.decoder_drift import DecoderDrift
-from bmi.rl.distributed import init_distributed, process_env_config, relaunch
-from bmi.rl.ppo import make_ppo
-from bmi.rl.summary import summarize
+from bmi.rl.runner import Runner
+from bmi.rl.summary import finetune_summary
 from bmi.robot.kinematics import load_model
 from bmi.stage import Progress, parser, run
-from bmi.writer import MetricsWriter, NullWriter
 
 DISTANCE_SAMPLES = 2048
 """Buffer rows (with their own phases) on which the decodings are compared."""
 
 
-def main(argv: list[str] | None = None) -> None:
+def _parser() -> argparse.ArgumentParser:
     p = parser(__doc__)
-    p.add_argument("--run", default="bmi", help="which of finetune.runs (bmi, continued)")
+    p.add_argument("--run", default="bmi", help="which of finetune.runs (bmi, control)")
     p.add_argument("--policy", required=True, type=Path, help="pretrain@scae's policy.pt")
     p.add_argument("--model", required=True, type=Path, help="train_latent@scae's model.pt")
     p.add_argument("--buffer", required=True, type=Path, help="build_buffer@scae's buffer.pt")
     p.add_argument("--prepared", required=True, type=Path,
                    help="prepare's training data (the kicking foot of the drift figures)")
     p.add_argument("--out", required=True, type=Path, help="output folder")
-    args = p.parse_args(argv)
-    env_cfg = load_section(EnvConfig, args.params, "env")
-    pre = load_section(PretrainConfig, args.params, "pretrain")
+    return p
+
+
+def _report(progress: Progress, is_main: bool, k: int, row: dict[str, float]) -> None:
+    if is_main:
+        progress.print(k, f"{row['env_steps_per_s']:.0f} steps/s  reward {row['mean_reward']:.3f}"
+                          f"  decoder motion {row['decoder/motion']:.4f} "
+                          f"latent {row['decoder/latent']:.4f}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = _parser().parse_args(argv)
+    env_cfg, pre = load_section(EnvConfig, args.params, "env"), load_section(
+        PretrainConfig, args.params, "pretrain")
     cfg = load_section(FinetuneConfig, args.params, "finetune")
     ev = load_section(EvaluateConfig, args.params, "evaluate")
     if args.run not in cfg.runs:
@@ -83,96 +82,45 @@ def main(argv: list[str] | None = None) -> None:
                        f"'finetune.runs' has {sorted(cfg.runs)}")
     learn_decoder = cfg.runs[args.run].update_decoder
     latent, buffer = load_latent_model(args.model), LatentBuffer.load(args.buffer)
-    data = PreparedDataset.load(args.prepared)
-    policy = ckpt_io.load_policy(args.policy)
-    relaunch(pre.nproc_per_node, __file__, argv)  # G > 1: this script again on G processes
-    ddp = init_distributed(pre.device)
-    device = ddp.device(pre.device)
-    tune_allocator()
-
-    latent = latent.to(device)  # the decoder learns where the environment decodes
+    data, policy = PreparedDataset.load(args.prepared), ckpt_io.load_policy(args.policy)
+    runner = Runner(__file__, argv, pre)
+    latent = latent.to(runner.device)  # the decoder learns where the environment decodes
     original = copy.deepcopy(latent)
-    torch.manual_seed(ddp.seed(cfg.seed))
-    generator = torch.Generator().manual_seed(ddp.seed(cfg.seed))
-    env = TrackingEnv(process_env_config(env_cfg, ddp), latent, buffer,
-                      seed=ddp.seed(cfg.seed), device=device)
-    env.record_physics = False
-    alg = make_ppo(env, pre, device, ddp)
-    ckpt_io.restore(alg, policy, args.policy, env=env)  # the same file on every process
-    if cfg.reset_learning_rate:
-        reset_learning_rate(alg, pre.ppo.learning_rate)
-    env.spread_time_outs()  # the pretrained robots survive: no burst of time-outs
+    generator = torch.Generator().manual_seed(runner.ddp.seed(cfg.seed))
+    runner.build(env_cfg, latent, buffer, cfg.seed)
+    runner.restore_pretrained(policy, args.policy,
+                              pre.ppo.learning_rate if cfg.reset_learning_rate else None)
     freeze_all_but_decoder(latent.model)
     optimizer = decoder_optimizer(latent.model, cfg.decoder_learning_rate,
                                   cfg.decoder_weight_decay) if learn_decoder else None
-
     rows = torch.randperm(len(buffer.motion_id), generator=generator)[:DISTANCE_SAMPLES]
-    samples = tuple(x[rows].to(device) for x in buffer.params)
+    samples = tuple(x[rows].to(runner.device) for x in buffer.params)
     drift = None
-    if ddp.is_main:
+    if runner.is_main:
         args.out.mkdir(parents=True, exist_ok=True)
         _, feet = reference_metrics(load_model(), data, ev.kick_height, ev.jump_height)
         drift = DecoderDrift(original, buffer, feet, cfg.drift_episodes,
-                             int(env.max_episode_length), env.dt, ev.kick_height,
-                             ev.jump_height, samples)
+                             int(runner.env.max_episode_length), runner.env.dt,
+                             ev.kick_height, ev.jump_height, samples)
     progress = Progress(args.run, cfg.iterations)
-
-    def report(k: int, row: dict[str, float]) -> None:
-        if ddp.is_main:
-            progress.print(k, f"{row['env_steps_per_s']:.0f} steps/s  "
-                              f"reward {row['mean_reward']:.3f}  "
-                              f"decoder motion {row['decoder/motion']:.4f} "
-                              f"latent {row['decoder/latent']:.4f}")
-
-    with MetricsWriter(args.out) if ddp.is_main else NullWriter() as writer:
-        result = run_bmi(env, alg, latent, optimizer, cfg, pre.num_steps_per_env, generator,
-                         ddp, writer, drift, report)
-    env.close()
-    ddp.close()
-    if not ddp.is_main:
+    with runner.writer(args.out) as writer:
+        result = run_bmi(runner.env, runner.alg, latent, optimizer, cfg, pre.num_steps_per_env,
+                         generator, runner.ddp, writer, drift,
+                         lambda k, row: _report(progress, runner.is_main, k, row))
+    if not runner.finish():
         return
     if result.stopped_at is not None:
         print(f"[{args.run}] decoder frozen after outer iteration {result.stopped_at} "
               f"(motion loss below {cfg.decoder_stop_loss})", flush=True)
-
-    distance = decoding_distance(original, latent, samples)
-    first, last = result.decoder[0], result.decoder[-1]
-    summary = summarize(result.history, args.run, 0, pre.ppo.min_learning_rate) | {
-        "run": args.run, "update_decoder": learn_decoder,
-        "decoder_changed": not parameters_equal(decoder_parameters(latent.model),
-                                                decoder_parameters(original.model)),
-        "encoder_changed": latent.model.encoder_digest() != original.model.encoder_digest(),
-        "latent_distance": distance["latent"], "motion_distance": distance["motion"],
-        "decoder_motion_loss_first": first["decoder/motion"],
-        "decoder_motion_loss_last": last["decoder/motion"],
-        "decoder_latent_loss_first": first["decoder/latent"],
-        "decoder_latent_loss_last": last["decoder/latent"],
-        "decoder_motion_loss_last_frame_first": first["decoder/check/motion_last_frame"],
-        "decoder_motion_loss_last_frame_last": last["decoder/check/motion_last_frame"],
-        "decoder_motion_by_group_first": {g: first[f"decoder/by_group/{g}"] for g in STATE_GROUPS},
-        "decoder_motion_by_group_last": {g: last[f"decoder/by_group/{g}"] for g in STATE_GROUPS},
-        "decoder_motion_by_dimension_first": dict(zip(LATENT_NAMES, result.per_dimension_first,
-                                                      strict=True)),
-        "decoder_motion_by_dimension_last": dict(zip(LATENT_NAMES, result.per_dimension_last,
-                                                     strict=True)),
-        "decoder_stopped_at": result.stopped_at,
-        "drift": result.drift,
-    }
+    summary = finetune_summary(result, args.run, learn_decoder, original, latent, samples,
+                               pre.ppo.min_learning_rate)
     resolved = {"env": result_dict("env", env_cfg), "pretrain": result_dict("pretrain", pre),
                 "finetune": to_dict(cfg), "run": args.run}
-    write_yaml(args.out / "config.yaml", resolved)
-    write_json(args.out / "summary.json", summary)
-    save_latent_model(args.out / "model.pt", latent.model, latent.mean, latent.std, "bmi",
-                      latent.beta, latent.config | {"finetune": to_dict(cfg), "run": args.run,
-                                                    "finetuned_from": sha256(args.model)})
-    meta = {"variant": "bmi", "run": args.run, "model_sha256": sha256(args.out / "model.pt"),
-            "buffer_sha256": sha256(args.buffer), "pretrained_from": sha256(args.policy)}
-    ckpt_io.save_policy(args.out / "policy.pt", alg, len(result.history),
-                        ckpt_io.without_timings(result.history), ckpt_io.fingerprint(meta),
-                        meta | resolved, env.learning_state())
+    runner.save_finetuned(args.out, latent, result, summary, resolved,
+                          {"model": args.model, "buffer": args.buffer, "policy": args.policy})
     print(f"[{args.run}] done in {progress.elapsed():.0f}s: decoder changed "
           f"{summary['decoder_changed']}, encoder changed {summary['encoder_changed']}, "
-          f"motion distance {distance['motion']:.4g}")
+          f"motion distance {summary['motion_distance']:.4g}")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from bmi.config import PrepareConfig, load_section
 from bmi.data.prepare import prepare, split_params
-from bmi.data.prepared import write_prepared
+from bmi.data.prepared_dataset import write_prepared
 from bmi.io import atomic_dir, write_yaml
 from bmi.stage import parser, run
 

@@ -25,9 +25,8 @@ import numpy as np
 import pandas as pd
 
 from bmi.config import EvaluateConfig, load_section
-from bmi.data.prepared import PreparedDataset
-from bmi.eval.metrics import foot_heights
-from bmi.eval.reference import dataset_qpos, reference_metrics
+from bmi.data.prepared_dataset import PreparedDataset
+from bmi.eval.dataset_metrics import dataset_qpos, reference_metrics
 from bmi.eval.tables import (
     POLICIES,
     fidelity_table,
@@ -39,6 +38,7 @@ from bmi.eval.tables import (
     unseen_table,
 )
 from bmi.io import atomic_dir, write_json
+from bmi.motion.metrics import foot_heights
 from bmi.robot.kinematics import load_model
 from bmi.stage import parser, run
 
@@ -123,9 +123,9 @@ def main(argv: list[str] | None = None) -> None:
              "dataset motions replayed kinematically. `decoded_<name>`: the decoded "
              "references of that latent model (fld, scae, BMI's fine-tuned one) over the "
              "evaluation episodes, replayed kinematically (contact or ballistic flight, "
-             "bmi/eval/replay.py). `scae_continued`: SCAE's policy after the fine-tuning "
+             "bmi/motion/replay.py). `control`: SCAE's policy after the fine-tuning "
              "loop's PPO budget with the decoder fixed (the control); `bmi`: the fine-tuned "
-             "policy on its own fine-tuned references; `bmi_on_scae`: the same policy on "
+             "policy on its own fine-tuned references; `bmi_scae_refs`: the same policy on "
              "SCAE's original references. `paper_*`: Zhao et al. (CoRL 2024), Table 1 "
              "(Isaac Gym, 4096 envs, 3000 iterations).")
     note3 = ("Per motion and source. `dataset`: recorded base positions; `dataset_replayed`: "

@@ -2,7 +2,7 @@
 
 Besides the reconstruction errors, ``metrics.json`` reports how dynamic the decoded
 references are: the decoded kick time, kick height and jump time as fractions of the
-dataset's (``bmi.eval.fidelity``), on ``train_latent.fidelity``'s episodes: with
+dataset's (``bmi.latent.fidelity``), on ``train_latent.fidelity``'s episodes: with
 ``evaluate``'s values, exactly the references the evaluation episodes will track, so that
 ``dvc exp show`` compares latent schedules by what the policies will be asked to do.
 """
@@ -21,13 +21,13 @@ from bmi.config import (
     load_section,
     to_dict,
 )
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.errors import BmiError
-from bmi.eval.fidelity import decoded_metrics, ratios
-from bmi.eval.reference import reference_metrics
+from bmi.eval.dataset_metrics import reference_metrics
 from bmi.io import write_json, write_yaml
 from bmi.latent.buffer import build_buffer
 from bmi.latent.checkpoint import LatentCheckpoint, save_latent_model
+from bmi.latent.fidelity import decoded_metrics, ratios
 from bmi.latent.model import PeriodicAutoencoder
 from bmi.latent.trainer import train_latent
 from bmi.perf import tune_allocator

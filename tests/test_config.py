@@ -150,7 +150,7 @@ def test_figure_motions_may_be_trained_retargeted_clips() -> None:
 
 def test_the_checked_names_are_the_pinned_files() -> None:
     from bmi.data import fetch
-    from bmi.data.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
+    from bmi.motion.names import DATASET_MOTIONS, DEEPMIMIC_CLIPS
     from bmi.retarget import fetch as mocap_fetch
 
     assert tuple(fetch.PINNED) == fetch.MOTIONS == DATASET_MOTIONS  # the paper's order

@@ -74,7 +74,7 @@ def test_smoke_run_writes_every_figure(tmp_path: Path) -> None:
             .splitlines()]
     assert [(r["lever"], r["seed"]) for r in rows] == [("official", 0), ("official", 1)]
     for r in rows:
-        for policy in ("bmi", "bmi_on_scae", "scae_continued"):
+        for policy in ("bmi", "bmi_scae_refs", "control"):
             for key in ("kick_time_episode_pct", "kick_survival", "jump_time_pct"):
                 assert math.isfinite(r[f"{policy}/{key}"]), (policy, key)
         assert math.isfinite(r["bmi/decoded_kick_time_pct"])

@@ -86,7 +86,7 @@ def test_values_replace_sections_merge_and_comments_follow(tmp_path: Path) -> No
     assert "    frozen: {update_decoder: false}" in lines
     params = yaml.safe_load(text)
     assert params["finetune"]["runs"] == {"bmi": {"update_decoder": True},
-                                          "continued": {"update_decoder": False},
+                                          "control": {"update_decoder": False},
                                           "frozen": {"update_decoder": False}}
     assert params["env"]["rewards"]["track_lin_vel"] == {"weight": 1.0,
                                                          "params": {"tolerance": 5.0}}

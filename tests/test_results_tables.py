@@ -35,7 +35,7 @@ def _artifacts(root: Path) -> Path:
                "mean_episode_length_first": 20.0, "mean_episode_length_last": 347.94,
                "mean_step_reward_first": 0.03, "mean_step_reward_last": 0.04478,
                "env_steps_per_s": 5222.5}
-    for folder in ("pretrain/fld", "pretrain/scae", "finetune/bmi", "finetune/continued"):
+    for folder in ("pretrain/fld", "pretrain/scae", "finetune/bmi", "finetune/control"):
         plots = a / folder / "live/plots/metrics"
         # 12 iterations: reward = iteration number, NaN before the first finished episode
         _write(plots / "mean_reward.tsv", "step\tmean_reward\n" + "".join(
@@ -63,7 +63,7 @@ def _artifacts(root: Path) -> Path:
                    "drift/kick/kick_foot_peak": 0.3, "drift/jump/jump_time_pct": 1.0},
                   {"outer_iteration": 50, "drift/kick/kick_time_pct": 45.25,
                    "drift/kick/kick_foot_peak": 0.25, "drift/jump/jump_time_pct": 0.5}]}))
-    _write(a / "finetune/continued/summary.json", json.dumps(summary | {"iterations": 100}))
+    _write(a / "finetune/control/summary.json", json.dumps(summary | {"iterations": 100}))
     mean = {"survival_rate": 0.538, "robust_survival_rate": 0.1, "mean_time_alive_s": 13.19,
             "tracking_failure_rate": 0.25, "ref_state_mse": 0.3331, "data_state_mse": 0.5,
             "data_joint_rmse": 0.45}
@@ -102,7 +102,7 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert "frozen after outer iteration 42" in block
     assert "leg_joints 5.00 -> 2.50" in block and "give 9.25 -> 6.50" in block
     assert "decoded kick time went 50.0 -> 45.2 %" in block
-    assert "| `finetune@continued` | 100 |" in block
+    assert "| `finetune@control` | 100 |" in block
     # 6 points of 12 iterations: ends 2, 4, ..., 12; windows of up to 20 iterations
     # (1: NaN skipped -> mean of 1 = 1.0; 4: mean(1..3) = 2.0; 12: mean(1..11) = 6.0)
     assert "| finetune@bmi reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
@@ -111,7 +111,7 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert ("| bmi | 0.5 | - | 17.2 | 0.2 | 12.5 | 0.38 | 0.62 | 71.3 | 0.164 | 35.2 |"
             in block)  # no kick: a dash
     assert "| reference | 35.1 | 0.326 | 32.5 | 35.1 | 32.5 | - | - | - | - | - |" in block
-    # survival of fld, scae, scae_continued, bmi, bmi_on_scae, then their tracking failures
+    # survival of fld, scae, control, bmi, bmi_scae_refs, then their tracking failures
     assert ("| kick | 0.38 | 0.88 | 1.00 | 0.50 | 0.25 | 0.62 | 0.38 | 0.00 | 0.50 | 0.75 |"
             in block)
     assert "| kick | decoded_scae | 1.00 | 0.392 | 51.9 | 0.0 |" in block

@@ -165,7 +165,7 @@ def test_gpu_wheels_dry_run() -> None:
 def test_ablation(tmp_path: Path) -> None:
     from bmi.config import PrepareConfig, from_dict
     from bmi.data.prepare import prepare
-    from bmi.data.prepared import write_prepared
+    from bmi.data.prepared_dataset import write_prepared
     from bmi.data.synthetic import write_synthetic_dataset
 
     write_synthetic_dataset(tmp_path / "raw", trajectories=1, steps=80, seed=1)

@@ -29,7 +29,7 @@ SHARE = 0.5
 
 def _evaluate(args: argparse.Namespace) -> list[dict[str, float]]:
     from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
-    from bmi.data.prepared import PreparedDataset
+    from bmi.data.prepared_dataset import PreparedDataset
     from bmi.eval.skill_curve import evaluate_checkpoints
     from bmi.latent.buffer import LatentBuffer
     from bmi.latent.checkpoint import load_latent_model

@@ -13,7 +13,7 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
-from bmi.data.names import DATASET_MOTIONS
+from bmi.motion.names import DATASET_MOTIONS
 from bmi.errors import BmiError
 from bmi.io import atomic_dir, sha256, write_json
 
@@ -39,7 +39,7 @@ PINNED: dict[str, tuple[str, str]] = {
     "stride": ("misc", "f608fa00f551144816f0bb7147786f4fd6329f32abf1e646f5e2cd31eb454576"),
     "step": ("misc", "1e8ade7f14e930b06f6f7466e9d3ffb951962a437e1b40444f7b68db4a4d2e59"),
 }
-MOTIONS: tuple[str, ...] = DATASET_MOTIONS  # the params' names (bmi.data.names); PINNED's keys
+MOTIONS: tuple[str, ...] = DATASET_MOTIONS  # the params' names (bmi.motion.names); PINNED's keys
 
 
 def motion_filename(motion: str) -> str:

@@ -13,7 +13,7 @@ from bmi.config import PrepareConfig, to_dict
 from bmi.data.convert import full_to_latent, raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.data.motion_file import MotionChecks, load_motion
-from bmi.data.prepared import FRAME_COLUMNS, MOTION_COLUMNS, PreparedDataset
+from bmi.data.prepared_dataset import FRAME_COLUMNS, MOTION_COLUMNS, PreparedDataset
 from bmi.errors import BmiError
 from bmi.io import sha256
 

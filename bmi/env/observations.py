@@ -20,7 +20,25 @@ import torch
 from tensordict import TensorDict
 
 from bmi.config import EnvConfig
-from bmi.env import layout
+from bmi.motion import layout
+
+
+def observation_layout(latent_channels: int,
+                       reference_frames: tuple[int, ...] = ()) -> dict[str, slice]:
+    """Name -> columns of the policy observation (paper appendix, observation table), then
+    one 27-d ``reference_<k>`` block per observed reference frame ``k`` (frames after the
+    target frame; ``env.observation.reference_frames``)."""
+    sizes = [("lin_vel", 3), ("ang_vel", 3), ("gravity", 3), ("joint_pos", layout.NUM_JOINTS),
+             ("joint_vel", layout.NUM_JOINTS), ("last_action", layout.NUM_JOINTS),
+             ("phase_sin", latent_channels), ("phase_cos", latent_channels),
+             ("frequency", latent_channels), ("amplitude", latent_channels),
+             ("offset", latent_channels),
+             *((f"reference_{k}", layout.STATE_DIM) for k in reference_frames)]
+    columns, start = {}, 0
+    for name, size in sizes:
+        columns[name] = slice(start, start + size)
+        start += size
+    return columns
 
 
 def noise_vector(cfg: EnvConfig, obs_layout: dict[str, slice], num_obs: int) -> torch.Tensor:

@@ -1,7 +1,7 @@
 """Heights of the reference's base, feet and hands, for the tracking terminations.
 
 A decoded target is a 27-d latent state with no base position. Its pose is rebuilt as
-``bmi.eval.replay`` rebuilds a whole reference: tilt from the target's projected
+``bmi.motion.replay`` rebuilds a whole reference: tilt from the target's projected
 gravity, the target's joints, and a base height in contact or in ballistic flight
 (``contact_or_flight``), stepped once per policy step from the previous target's. At a
 restart the reference starts on the floor, as the robot does. The body heights are
@@ -13,8 +13,8 @@ from __future__ import annotations
 import mujoco
 import torch
 
-from bmi.env import layout
-from bmi.env.rotations import quat_from_gravity, quat_rotate
+from bmi.motion import layout
+from bmi.motion.rotations import quat_from_gravity, quat_rotate
 from bmi.robot.kinematics import TRACKED_BODIES, contact_or_flight, pose_heights
 
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 import mujoco
 import torch
 
-from bmi.env import layout
-from bmi.env.rotations import quat_from_gravity, quat_rotate
+from bmi.motion import layout
+from bmi.motion.rotations import quat_from_gravity, quat_rotate
 from bmi.robot.kinematics import pose_heights
 
 

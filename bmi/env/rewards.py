@@ -9,7 +9,7 @@ weights are per second) and sums the terms.
 Tracking terms are ``exp(-|target - actual|^2 / tolerance)`` over one part of the 27-d
 latent state (the paper's ``exp(-sigma |.|^2)`` with ``sigma = 1 / tolerance``: its sigma
 multiplies, while legged_gym's and mjlab's divide, so the params name the divisor); the
-target is the decoded reference state (see ``bmi.env.references``). Their squared errors
+target is the decoded reference state (see ``bmi.env.latent_references``). Their squared errors
 are functions of their own (``TRACKING_ERRORS``), so that an adaptive tolerance
 (``bmi.env.adaptive_tolerance``) can follow them.
 """
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import torch
 
 from bmi.config import RewardTermConfig
-from bmi.env import layout
 from bmi.errors import BmiError
+from bmi.motion import layout
 
 
 @dataclass(frozen=True)

@@ -46,19 +46,24 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from bmi.config import EnvConfig
-from bmi.env import layout
-from bmi.env import terminations as T
+from bmi.env import terminations
 from bmi.env.adaptive_tolerance import TrackingTolerances
-from bmi.env.observations import ObservationData, noise_vector, observations
+from bmi.env.latent_references import LatentReferences
+from bmi.env.observations import (
+    ObservationData,
+    noise_vector,
+    observation_layout,
+    observations,
+)
 from bmi.env.reference_bodies import ReferenceBodies
-from bmi.env.references import LatentReferences
 from bmi.env.reset import reference_state
 from bmi.env.rewards import StepData, build_terms
 from bmi.env.sampling import ReferenceSampler
-from bmi.env.state import robot_state
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.motion import layout
+from bmi.motion.state import robot_state
 from bmi.robot.constants import BASE_BODY
 from bmi.robot.kinematics import (
     TRACKED_BODIES,
@@ -153,7 +158,7 @@ class TrackingEnv(VecEnv):
         self.sampler = ReferenceSampler(cfg.sampling, buffer, device)
         self.reference_bodies = ReferenceBodies(model, self.num_envs, self.dt, RESET_CLEARANCE,
                                                 device)
-        self.curriculum = T.HeightCurriculum(cfg.termination.tracking)
+        self.curriculum = terminations.HeightCurriculum(cfg.termination.tracking)
         self.end_on_tracking = end_on_tracking
 
         n, j, dev = self.num_envs, self.num_actions, device
@@ -171,8 +176,8 @@ class TrackingEnv(VecEnv):
                            f"lie past the latent model's window (target frame "
                            f"{model_cfg.target_frame} of {model_cfg.window})")
         self.observed_reference: torch.Tensor | None = None
-        self.obs_layout = layout.observation_layout(self.references.channels,
-                                                    self.reference_frames)
+        self.obs_layout = observation_layout(self.references.channels,
+                                             self.reference_frames)
         self.num_obs = max(s.stop for s in self.obs_layout.values())
         self._noise = noise_vector(cfg, self.obs_layout, self.num_obs).to(dev)
 
@@ -399,16 +404,17 @@ class TrackingEnv(VecEnv):
     def _terminations(self) -> tuple[torch.Tensor, torch.Tensor]:
         """``(fell, tracking_failed)``, each ``(N,)`` bool, against the current target."""
         term = self.cfg.termination
-        d = T.TerminationData(self.contacts[:, 0], self.state[:, layout.GRAVITY],
-                              self.target[:, layout.GRAVITY], self.body_heights,
-                              self.reference_bodies.heights)
-        fell = T.base_too_low(d, term.min_base_height) | T.tilted(d, term.max_tilt)
+        d = terminations.TerminationData(
+            self.contacts[:, 0], self.state[:, layout.GRAVITY], self.target[:, layout.GRAVITY],
+            self.body_heights, self.reference_bodies.heights)
+        fell = (terminations.base_too_low(d, term.min_base_height)
+                | terminations.tilted(d, term.max_tilt))
         if term.base_contact:
-            fell |= T.base_contact(d)
+            fell |= terminations.base_contact(d)
         tracking = torch.zeros_like(fell)
         if term.tracking.enabled:
-            tracking = (T.gravity_z_error(d, term.tracking.gravity_z_error)
-                        | T.body_height_error(d, self.curriculum.threshold))
+            tracking = (terminations.gravity_z_error(d, term.tracking.gravity_z_error)
+                        | terminations.body_height_error(d, self.curriculum.threshold))
         return fell, tracking
 
     def _push(self) -> None:
@@ -464,7 +470,7 @@ class TrackingEnv(VecEnv):
             log[f"Episode_Reward/{name}"] = float(sums[done_ids].mean()) / \
                 self.cfg.episode_length_s
         log |= {f"Episode_Termination/{cause}": float(count) for cause, count in
-                T.termination_counts(fell, terminated, time_outs, diverged).items()}
+                terminations.termination_counts(fell, terminated, time_outs, diverged).items()}
         log["Curriculum/height_error"] = self.curriculum.threshold
         log["Curriculum/mean_length"] = self.curriculum.mean_length
         return log | self.tolerances.log() | self.sampler.motion_log()

@@ -5,7 +5,7 @@ decoded from that motion's windows (``bmi.eval.rollout``), once as trained (no o
 noise, no pushes, nominal mass) and once with ``added_base_mass`` kg on the base
 (robustness). Episodes end on falls; tracking failures (the training's tracking
 terminations, at the trained threshold) are counted. The decoded references those episodes
-tracked are measured with the same metrics by kinematic replay (``bmi.eval.fidelity``),
+tracked are measured with the same metrics by kinematic replay (``bmi.latent.fidelity``),
 and both the robot and the decoded references are compared with the motion's own frames.
 
 The same code evaluates the training motions and the unseen ones (motions no latent model
@@ -27,15 +27,23 @@ import pandas as pd
 import torch
 
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
-from bmi.eval import metrics as M
-from bmi.eval.fidelity import decoded_metrics
-from bmi.eval.reference import reference_metrics
+from bmi.eval.dataset_metrics import reference_metrics
 from bmi.eval.rollout import Episode, dataset_targets, run_episodes
 from bmi.latent.buffer import LatentBuffer, pick_rows
 from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.fidelity import decoded_metrics
+from bmi.motion.metrics import (
+    TABLE1_ENTRIES,
+    foot_heights,
+    leg_amplitude,
+    motion_metrics,
+    saturation_pct,
+    tracking_errors,
+    whole_episode_pct,
+)
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
 from bmi.robot.constants import BASE_BODY, EFFORT_LIMIT, JOINT_NAMES
@@ -82,19 +90,19 @@ def episode_metrics(ep: Episode, heights: np.ndarray, cfg: EvaluateConfig, foot:
     ``data_target`` ``(<= T, 27)`` the motion's own frames from the reference's start."""
     a = ep.arrays
     out = {"alive_s": len(a.qpos) * a.dt, "survived": float(not ep.fell)}
-    out |= {f"ref_{k}": v for k, v in M.tracking_errors(a.state, a.target).items()}
+    out |= {f"ref_{k}": v for k, v in tracking_errors(a.state, a.target).items()}
     n = min(len(data_target), len(a.state))
-    data_err = M.tracking_errors(a.state[:n], data_target[:n]) if n else {
+    data_err = tracking_errors(a.state[:n], data_target[:n]) if n else {
         "state_mse": math.nan, "joint_rmse": math.nan, "base_vel_error": math.nan}
     out |= {f"data_{k}": v for k, v in data_err.items()}
     limits = np.array([EFFORT_LIMIT[j] for j in JOINT_NAMES])
-    out["torque_saturation_pct"] = M.saturation_pct(a.torque, limits, cfg.saturation)
-    out |= M.motion_metrics(heights, foot, cfg.kick_height, cfg.jump_height)
+    out["torque_saturation_pct"] = saturation_pct(a.torque, limits, cfg.saturation)
+    out |= motion_metrics(heights, foot, cfg.kick_height, cfg.jump_height)
     episode_steps = round(cfg.episode_length_s / a.dt)
     for key in ("kick_time", "jump_time"):  # over the whole episode: a fall ends them
-        out[f"{key}_episode_pct"] = M.whole_episode_pct(out[f"{key}_pct"], len(heights),
+        out[f"{key}_episode_pct"] = whole_episode_pct(out[f"{key}_pct"], len(heights),
                                                         episode_steps)
-    out["leg_amplitude"] = M.leg_amplitude(a.state)
+    out["leg_amplitude"] = leg_amplitude(a.state)
     out["tracking_failure"] = float(ep.tracking_failed.any())
     out["tracking_failure_pct"] = 100.0 * float(ep.tracking_failed.mean())
     return out
@@ -123,11 +131,11 @@ def motion_summary(episodes: list[dict[str, float]], robust: list[Episode]
 
 
 def table1_entries(per_motion: dict[str, dict[str, float]]) -> dict[str, float | None]:
-    """``bmi.eval.metrics.TABLE1_ENTRIES`` of one policy's (or reference's) per-motion
+    """``bmi.motion.metrics.TABLE1_ENTRIES`` of one policy's (or reference's) per-motion
     figures; None where the motion or the figure is absent (a decoded reference has no
     survival)."""
     return {name: per_motion.get(motion, {}).get(key)
-            for name, (motion, key) in M.TABLE1_ENTRIES.items()}
+            for name, (motion, key) in TABLE1_ENTRIES.items()}
 
 
 def finite_json(value: Any) -> Any:
@@ -144,7 +152,7 @@ class MotionsEvaluation:
     """The evaluation of one policy on one buffer's motions.
 
     ``per_motion``: motion -> ``motion_summary`` (plus ``kicking_foot``); ``decoded``:
-    motion -> the decoded references' figures (``bmi.eval.fidelity.FIDELITY_KEYS`` and
+    motion -> the decoded references' figures (``bmi.latent.fidelity.FIDELITY_KEYS`` and
     ``data_state_mse``, their 27-d error against the motion's frames); ``nominal``: the
     nominal episodes; ``foot_heights``: their sole heights over time (one row per step);
     ``base_mass_kg``: the simulated base mass, nominal and robust; ``threshold``: the
@@ -203,7 +211,7 @@ def evaluate_motions(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfi
     for motion in motions:
         rows_m = []
         for k, e in enumerate(e for e in nominal if e.motion == motion):
-            heights = M.foot_heights(model, e.arrays.qpos)
+            heights = foot_heights(model, e.arrays.qpos)
             rows_m.append(episode_metrics(e, heights, cfg, feet[motion],
                                           targets(e.row)))
             curves.append(pd.DataFrame({"motion": motion, "episode": k,

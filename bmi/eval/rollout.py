@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.env.tracking_env import TrackingEnv
 from bmi.eval.mcap_log import EpisodeArrays
 from bmi.latent.buffer import LatentBuffer

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.errors import BmiError
 from bmi.eval.evaluation import evaluate_motions, overall
 from bmi.latent.buffer import LatentBuffer

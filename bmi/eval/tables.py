@@ -2,7 +2,7 @@
 survival and tracking, and the unseen motions; from the evaluations' ``metrics.json``.
 
 ``POLICIES`` are the evaluated policies, ``DECODERS`` the latent models whose references
-they track (``scae_continued`` and ``bmi_on_scae`` track SCAE's); ``PAPER_TABLE1`` the
+they track (``control`` and ``bmi_scae_refs`` track SCAE's); ``PAPER_TABLE1`` the
 paper's published values.
 """
 
@@ -15,15 +15,15 @@ import numpy as np
 import pandas as pd
 
 from bmi import markdown
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.errors import BmiError
-from bmi.eval.fidelity import sequence_fidelity
-from bmi.eval.metrics import TABLE1_ENTRIES
+from bmi.latent.fidelity import sequence_fidelity
+from bmi.motion.metrics import TABLE1_ENTRIES
 
-POLICIES = ("fld", "scae", "scae_continued", "bmi", "bmi_on_scae")
-"""``fld`` and ``scae``: pretrained; ``scae_continued``: SCAE's policy after the fine-tuning
+POLICIES = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
+"""``fld`` and ``scae``: pretrained; ``control``: SCAE's policy after the fine-tuning
 loop's PPO budget with the decoder fixed (the control); ``bmi``: the fine-tuned policy on
-its fine-tuned references; ``bmi_on_scae``: the same policy on SCAE's original references
+its fine-tuned references; ``bmi_scae_refs``: the same policy on SCAE's original references
 (the official evaluation's protocol)."""
 DECODERS = ("fld", "scae", "bmi")
 """The evaluations whose decoded references are Table 1's ``decoded_<name>`` rows."""
@@ -151,7 +151,7 @@ UNSEEN_TABLE_COLUMNS = (
 def unseen_table(clips: dict[str, dict[str, float]], results: dict[str, dict]
                  ) -> pd.DataFrame:
     """One row per (policy, unseen motion). ``clips``: each motion's own figures
-    (``bmi.eval.reference.reference_metrics`` of the unseen frames); ``results``: policy ->
+    (``bmi.eval.dataset_metrics.reference_metrics`` of the unseen frames); ``results``: policy ->
     its ``metrics.json``, whose ``unseen`` part holds ``motions`` and ``decoded``.
 
     Columns: the policy's survival, time alive, robust survival and tracking failures;

@@ -72,7 +72,7 @@ def quat_rotate_inverse(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def quat_from_gravity(g: np.ndarray) -> np.ndarray:
-    """The zero-yaw orientation whose projected gravity is ``g`` (``bmi.env.rotations``)."""
+    """The zero-yaw orientation whose projected gravity is ``g`` (``bmi.motion.rotations``)."""
     g = g / max(float(np.linalg.norm(g)), 1e-9)
     pitch = math.asin(min(max(float(g[0]), -1.0), 1.0))
     roll = math.atan2(-float(g[1]), -float(g[2]))
@@ -82,7 +82,7 @@ def quat_from_gravity(g: np.ndarray) -> np.ndarray:
 
 
 def robot_state(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-    """The 27-d latent state ``(v_base, w_base, g_base, q)`` (``bmi.env.state``), float64."""
+    """The 27-d latent state ``(v_base, w_base, g_base, q)`` (``bmi.motion.state``), float64."""
     quat = qpos[3:7]
     return np.concatenate([quat_rotate_inverse(quat, qvel[:3]), qvel[3:6],
                            quat_rotate_inverse(quat, np.array([0.0, 0.0, -1.0])), qpos[7:]])

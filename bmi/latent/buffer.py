@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.io import load_format, malformed, save_tensors
 from bmi.latent.model import LatentParams, PeriodicAutoencoder
 from bmi.latent.windows import gather_groups, group_starts

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import torch
 
 from bmi.config import TrainLatentConfig
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.errors import BmiError
 from bmi.latent.losses import multi_step_loss, sample_offsets
 from bmi.latent.model import PeriodicAutoencoder

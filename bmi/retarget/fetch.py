@@ -17,9 +17,9 @@ import shutil
 from pathlib import Path
 
 from bmi.data.fetch import download
-from bmi.data.names import DEEPMIMIC_CLIPS
 from bmi.errors import BmiError
 from bmi.io import atomic_dir, write_json
+from bmi.motion.names import DEEPMIMIC_CLIPS
 
 SOURCE_ENV = "BMI_MOCAP_SOURCE"
 UPSTREAM = "https://raw.githubusercontent.com/xbpeng/DeepMimic/{ref}/data/{path}"
@@ -47,7 +47,7 @@ PINNED: dict[str, tuple[str, str]] = {
         "motions/humanoid3d_cartwheel.txt",
         "752b99c6d9cd84e984d9bdd52e4514da468c48ee77ee90a64bdb31de329299f7"),
 }
-CLIPS: tuple[str, ...] = DEEPMIMIC_CLIPS  # the params' names (bmi.data.names), pinned above
+CLIPS: tuple[str, ...] = DEEPMIMIC_CLIPS  # the params' names (bmi.motion.names), pinned above
 
 
 def clip_filename(clip: str) -> str:

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import torch
 
-from bmi.env.state import robot_state
+from bmi.motion.state import robot_state
 from bmi.robot import MODEL_TO_DATASET
 
 

@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from bmi.config import IkConfig, RetargetConfig
-from bmi.eval.metrics import foot_heights
+from bmi.motion.metrics import foot_heights
 from bmi.retarget.character import Character, forward_kinematics
 from bmi.retarget.clip import Clip, cycle_keys, sample_clip
 from bmi.retarget.contacts import floor_offsets, human_sole_corners, lock_feet, stance_mask

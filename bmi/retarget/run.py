@@ -10,7 +10,7 @@ from bmi.data.convert import raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.errors import BmiError
 from bmi.io import load_tensors
-from bmi.retarget import validation as V
+from bmi.retarget import validation
 from bmi.retarget.character import REQUIRED_JOINTS, load_character
 from bmi.retarget.clip import load_clip
 from bmi.retarget.fetch import CHARACTER_FILE, clip_filename
@@ -53,15 +53,15 @@ def validation_report(cfg: RetargetConfig, results: dict[str, Retargeted], datas
     joints = joint_qpos_index(model)
     plaus, versus = {}, {}
     for clip, r in results.items():
-        plaus[clip] = V.plausibility(model, r, cfg.dt)
+        plaus[clip] = validation.plausibility(model, r, cfg.dt)
         theirs = None
-        ours_stats = V.motion_stats(model, r.motion, kick_height, jump_height)
+        ours_stats = validation.motion_stats(model, r.motion, kick_height, jump_height)
         if clip in cfg.validate:
             path = dataset / motion_filename(cfg.validate[clip])
             fld = load_tensors(path, what="motion file")
-            fld_stats = V.motion_stats(model, fld, kick_height, jump_height)
+            fld_stats = validation.motion_stats(model, fld, kick_height, jump_height)
             versus[clip] = {"fld_motion": cfg.validate[clip], "ours": ours_stats,
-                            "fld": fld_stats, "distance": V.compare(ours_stats, fld_stats)}
+                            "fld": fld_stats, "distance": validation.compare(ours_stats, fld_stats)}
             theirs = raw_to_full(fld[0].float()).numpy()[:, 16:34]
         lag = joint_figure(r.qpos[1:-1][:, joints], theirs, cfg.dt,
                            round(r.period_s / cfg.dt), figures / f"{clip}.png",
@@ -72,13 +72,14 @@ def validation_report(cfg: RetargetConfig, results: dict[str, Retargeted], datas
                       "joint_mean_max_abs_diff": v["distance"]["joint_mean_max_abs_diff"],
                       "joint_mean_worst": v["distance"]["joint_mean_worst"],
                       **{f"{m}_rel": v["distance"][f"{m}_rel"]
-                         for m in V.METRICS_OF.get(v["fld_motion"], ())}}
+                         for m in validation.METRICS_OF.get(v["fld_motion"], ())}}
                for clip, v in versus.items()}
     return _rounded({"plausibility": plaus, "versus_fld": versus, "summary": summary,
-                     "thresholds": {"floor_p10_m": V.FLOOR_P10, "floor_min_m": -V.FLOOR_MIN,
-                                    "stance_slide_m": V.MAX_SLIDE,
-                                    "joint_mean_rad": V.JOINT_MEAN_TOL,
-                                    "metric_rel": V.METRIC_TOL,
+                     "thresholds": {"floor_p10_m": validation.FLOOR_P10,
+                                    "floor_min_m": -validation.FLOOR_MIN,
+                                    "stance_slide_m": validation.MAX_SLIDE,
+                                    "joint_mean_rad": validation.JOINT_MEAN_TOL,
+                                    "metric_rel": validation.METRIC_TOL,
                                     "kick_height_m": kick_height,
                                     "jump_height_m": jump_height},
                      "note": "distances are |ours - FLD|; *_rel are |ours - FLD| / |FLD|"}

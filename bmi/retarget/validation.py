@@ -8,7 +8,7 @@ own poses (the convention check the dataset passes, recomputed from the file's c
 
 Validation against FLD's hand-made motion from the same clip, both measured by the same
 functions: per-joint mean and range, base height, forward speed, sole-height statistics,
-floor-contact share, and the evaluation's own kick and jump metrics (``bmi.eval.metrics``).
+floor-contact share, and the evaluation's own kick and jump metrics (``bmi.motion.metrics``).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 import torch
 
 from bmi.data.convert import raw_to_full
-from bmi.env.rotations import quat_rotate_inverse
-from bmi.eval import metrics as M
+from bmi.motion.metrics import foot_heights, kicking_foot, motion_metrics
+from bmi.motion.rotations import quat_rotate_inverse
 from bmi.retarget.motion_data import central_velocities
 from bmi.retarget.retarget import Retargeted
 from bmi.robot import JOINT_NAMES
@@ -53,7 +53,7 @@ def plausibility(model: mujoco.MjModel, r: Retargeted, dt: float) -> dict[str, f
     """Every plausibility figure of one retargeted clip, and ``ok``."""
     q = r.qpos[1:-1]  # the frames the rows hold
     stance = r.stance[1:-1]
-    low = M.foot_heights(model, q).min(axis=1)
+    low = foot_heights(model, q).min(axis=1)
     joints = q[:, joint_qpos_index(model)]
     ranges = model.jnt_range[[model.joint(n).id for n in JOINT_NAMES]]
     excess = np.maximum(ranges[:, 0] - joints, joints - ranges[:, 1]).max()
@@ -95,9 +95,9 @@ def motion_stats(model: mujoco.MjModel, motion: torch.Tensor, kick_height: float
     full = raw_to_full(motion.double()).numpy()
     flat = full.reshape(-1, 52)
     qpos = np.concatenate([flat[:, :7], flat[:, 16:34]], axis=1)
-    heights = M.foot_heights(model, qpos)
-    foot = M.kicking_foot(heights)
-    per_traj = [M.motion_metrics(h, foot, kick_height, jump_height)
+    heights = foot_heights(model, qpos)
+    foot = kicking_foot(heights)
+    per_traj = [motion_metrics(h, foot, kick_height, jump_height)
                 for h in heights.reshape(full.shape[0], full.shape[1], 2)]
     metrics = {k: float(np.nanmean([p[k] for p in per_traj])) for k in per_traj[0]}
     joints = flat[:, 16:34]

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import torch
 
-from bmi.env.layout import ANG_VEL, ARM_INDEX, GRAVITY, JOINT_POS, LEG_INDEX, LIN_VEL
 from bmi.env.tracking_env import TrackedStep, TrackingEnv
 from bmi.errors import BmiError
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import PeriodicAutoencoder
+from bmi.motion.layout import ANG_VEL, ARM_INDEX, GRAVITY, JOINT_POS, LEG_INDEX, LIN_VEL
 from bmi.rl.distributed import Distributed
 
 

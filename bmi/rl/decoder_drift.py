@@ -2,7 +2,7 @@
 
 ``DecoderDrift`` measures, on a fixed set of kick and jump references (the evaluation's
 rows of the latent buffer), the decoded references' kick time, kick height, kicking-foot
-peak and jump time (``bmi.eval.fidelity.decoded_metrics``, the numbers of Table 1's
+peak and jump time (``bmi.latent.fidelity.decoded_metrics``, the numbers of Table 1's
 ``decoded_*`` rows), and the decodings' distance from the original decoder on fixed
 latent samples (``decoding_distance``). The fine-tuning loop calls it every
 ``finetune.drift_interval`` outer iterations.
@@ -14,9 +14,9 @@ import copy
 
 import torch
 
-from bmi.eval.fidelity import decoded_metrics
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.fidelity import decoded_metrics
 from bmi.rl.bmi_decoder import decoding_distance
 from bmi.robot.kinematics import load_model
 

@@ -1,10 +1,23 @@
-"""summary.json of a policy-learning stage, from its per-iteration metrics."""
+"""summary.json of a policy-learning stage, from its per-iteration metrics (and, for
+fine-tuning, its decoder's figures)."""
 
 from __future__ import annotations
 
 import math
 import statistics
 from typing import Any
+
+import torch
+
+from bmi.data.convert import LATENT_NAMES
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.rl.bilevel import BmiRun
+from bmi.rl.bmi_decoder import (
+    STATE_GROUPS,
+    decoder_parameters,
+    decoding_distance,
+    parameters_equal,
+)
 
 SUMMARY_FRACTION = 0.05
 """first / last = mean over the first / last 5 % of iterations (at least one)."""
@@ -51,4 +64,36 @@ def summarize(history: list[dict[str, float]], variant: str, resumed_from: int,
             str(m): mean("mean_episode_length", history[max(0, m - MILESTONE_WINDOW):m])
             for m in MILESTONES if m <= len(history)},
         "action_std_last": history[-1]["action_std"],
+    }
+
+
+def finetune_summary(result: BmiRun, run: str, update_decoder: bool,
+                     original: LatentCheckpoint, tuned: LatentCheckpoint,
+                     samples: tuple[torch.Tensor, ...], min_learning_rate: float
+                     ) -> dict[str, Any]:
+    """summary.json of a fine-tuning run: ``summarize`` of its PPO iterations, then how far
+    the decoder moved (parameters, decodings of ``samples``: buffer rows' latent parameters)
+    and its motion loss on D, first and last, whole, by state group and by dimension."""
+    distance = decoding_distance(original, tuned, samples)
+    first, last = result.decoder[0], result.decoder[-1]
+    return summarize(result.history, run, 0, min_learning_rate) | {
+        "run": run, "update_decoder": update_decoder,
+        "decoder_changed": not parameters_equal(decoder_parameters(tuned.model),
+                                                decoder_parameters(original.model)),
+        "encoder_changed": tuned.model.encoder_digest() != original.model.encoder_digest(),
+        "latent_distance": distance["latent"], "motion_distance": distance["motion"],
+        "decoder_motion_loss_first": first["decoder/motion"],
+        "decoder_motion_loss_last": last["decoder/motion"],
+        "decoder_latent_loss_first": first["decoder/latent"],
+        "decoder_latent_loss_last": last["decoder/latent"],
+        "decoder_motion_loss_last_frame_first": first["decoder/check/motion_last_frame"],
+        "decoder_motion_loss_last_frame_last": last["decoder/check/motion_last_frame"],
+        "decoder_motion_by_group_first": {g: first[f"decoder/by_group/{g}"] for g in STATE_GROUPS},
+        "decoder_motion_by_group_last": {g: last[f"decoder/by_group/{g}"] for g in STATE_GROUPS},
+        "decoder_motion_by_dimension_first": dict(zip(LATENT_NAMES, result.per_dimension_first,
+                                                      strict=True)),
+        "decoder_motion_by_dimension_last": dict(zip(LATENT_NAMES, result.per_dimension_last,
+                                                     strict=True)),
+        "decoder_stopped_at": result.stopped_at,
+        "drift": result.drift,
     }

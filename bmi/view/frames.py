@@ -12,11 +12,11 @@ from bmi.data.convert import raw_to_full
 from bmi.data.fetch import motion_filename
 from bmi.data.motion_file import MotionChecks, load_motion
 from bmi.errors import BmiError
-from bmi.eval.replay import replay
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
+from bmi.motion.replay import replay
 
 
 def motion_qpos(dataset: Path, motion: str, trajectory: int,
@@ -31,7 +31,7 @@ def motion_qpos(dataset: Path, motion: str, trajectory: int,
 
 
 def states_to_qpos(model: mujoco.MjModel, states: torch.Tensor, dt: float) -> np.ndarray:
-    """Poses from 27-d latent states ``(T, 27)`` -> ``(T, 25)``: ``bmi.eval.replay``.
+    """Poses from 27-d latent states ``(T, 27)`` -> ``(T, 25)``: ``bmi.motion.replay``.
 
     Joints are the states' own; roll and pitch come from the projected gravity; yaw and
     the horizontal position integrate the base velocities; the height is in contact or

@@ -10,7 +10,7 @@ import torch
 from bmi.config import PrepareConfig, SourceConfig, from_dict
 from bmi.data.convert import raw_to_full
 from bmi.data.prepare import prepare
-from bmi.data.prepared import PreparedDataset, write_prepared
+from bmi.data.prepared_dataset import PreparedDataset, write_prepared
 from bmi.data.synthetic import synthetic_motion, write_synthetic_dataset
 from bmi.errors import BmiError
 

@@ -10,10 +10,10 @@ import pytest
 import torch
 
 from bmi.config import EnvConfig, from_dict
-from bmi.env import layout
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams, PeriodicAutoencoder
+from bmi.motion import layout
 from bmi.robot.kinematics import default_joint_pos
 from tests.conftest import profile
 
@@ -59,7 +59,7 @@ def write_prepared_files(folder: Path) -> Path:
     motions, one 80-frame trajectory each, as the prepare stage writes it."""
     from bmi.config import PrepareConfig
     from bmi.data.prepare import prepare
-    from bmi.data.prepared import write_prepared
+    from bmi.data.prepared_dataset import write_prepared
     from bmi.data.synthetic import write_synthetic_dataset
 
     write_synthetic_dataset(folder / "raw", trajectories=1, steps=80, seed=1)

@@ -3,7 +3,7 @@
 Every frame of every trajectory of all 13 motions is set as the robot's pose; the
 velocities MuJoCo's free joint would have are the central finite differences of
 consecutive poses (``mj_differentiatePos``: world-frame linear, body-frame angular), and
-``bmi.env.state.robot_state`` turns them into the latent state the env observes and
+``bmi.motion.state.robot_state`` turns them into the latent state the env observes and
 rewards. Tolerances (median absolute error over a motion's frames):
 
 - projected gravity: 1e-5 (a function of the quaternion alone; measured about 1e-8);
@@ -27,8 +27,8 @@ import torch
 
 from bmi.data.convert import raw_to_full
 from bmi.data.fetch import MOTIONS, motion_filename
-from bmi.env import layout
-from bmi.env.state import robot_state
+from bmi.motion import layout
+from bmi.motion.state import robot_state
 from bmi.robot.kinematics import load_model
 
 DT = 0.02

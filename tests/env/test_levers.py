@@ -9,13 +9,13 @@ import pytest
 import torch
 
 from bmi.config import EnvConfig, RewardTermConfig
-from bmi.env import layout
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_frames, decode_targets
+from bmi.motion import layout
 from tests.env.conftest import env_config, tiny_checkpoint
 
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from bmi.env import layout
 from bmi.env.reset import reference_state
+from bmi.motion import layout
 from bmi.robot.kinematics import default_joint_pos, load_model, lowest_foot_point
 
 

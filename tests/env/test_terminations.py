@@ -9,53 +9,54 @@ import pytest
 import torch
 
 from bmi.config import TrackingTerminationConfig
-from bmi.env import terminations as T
+from bmi.env import terminations
 from bmi.env.tracking_env import TrackingEnv
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from tests.env.conftest import env_config
 
 
-def _data(**overrides: torch.Tensor) -> T.TerminationData:
+def _data(**overrides: torch.Tensor) -> terminations.TerminationData:
     """Two robots standing upright exactly on their references."""
     heights = torch.tensor([[0.66, 0.1, 0.1, 0.7, 0.7]] * 2)
     g = torch.tensor([[0.0, 0.0, -1.0]] * 2)
     fields = {"base_contact": torch.tensor([False, False]), "gravity": g,
               "target_gravity": g.clone(), "body_heights": heights,
               "target_body_heights": heights.clone()} | overrides
-    return T.TerminationData(**fields)
+    return terminations.TerminationData(**fields)
 
 
 def test_each_fall_cause_alone() -> None:
     ok = _data()
-    assert not (T.base_contact(ok) | T.base_too_low(ok, 0.3) | T.tilted(ok, 1.0)).any()
+    assert not (terminations.base_contact(ok) | terminations.base_too_low(ok, 0.3)
+                | terminations.tilted(ok, 1.0)).any()
     contact = _data(base_contact=torch.tensor([False, True]))
-    assert T.base_contact(contact).tolist() == [False, True]
+    assert terminations.base_contact(contact).tolist() == [False, True]
     low = _data(body_heights=torch.tensor([[0.29, 0.1, 0.1, 0.7, 0.7],
                                            [0.31, 0.1, 0.1, 0.7, 0.7]]))
-    assert T.base_too_low(low, 0.3).tolist() == [True, False]
+    assert terminations.base_too_low(low, 0.3).tolist() == [True, False]
     # tilted by 1.1 and by 0.9 rad about x: g = (0, -sin, -cos)
     g = torch.tensor([[0.0, -math.sin(1.1), -math.cos(1.1)],
                       [0.0, -math.sin(0.9), -math.cos(0.9)]])
-    assert T.tilted(_data(gravity=g), 1.0).tolist() == [True, False]
+    assert terminations.tilted(_data(gravity=g), 1.0).tolist() == [True, False]
 
 
 def test_tracking_causes_by_hand() -> None:
     # the reference leans: g_z -0.1 (robot upright, -1): error 0.9 > 0.8; 0.7 within
     ref_g = torch.tensor([[0.0, -0.995, -0.1], [0.0, -0.714, -0.3]])
     d = _data(target_gravity=ref_g)
-    assert T.gravity_z_error(d, 0.8).tolist() == [True, False]
-    assert not T.body_height_error(d, 0.25).any()  # heights agree
+    assert terminations.gravity_z_error(d, 0.8).tolist() == [True, False]
+    assert not terminations.body_height_error(d, 0.25).any()  # heights agree
     # robot 0's right foot 0.6 m from the reference's, robot 1's left hand 0.2 m
     target = torch.tensor([[0.66, 0.1, 0.7, 0.7, 0.7], [0.66, 0.1, 0.1, 0.5, 0.7]])
     d = _data(target_body_heights=target)
-    assert T.body_height_error(d, 0.25).tolist() == [True, False]
-    assert T.body_height_error(d, 0.15).tolist() == [True, True]
-    assert T.body_height_error(d, 0.61).tolist() == [False, False]
+    assert terminations.body_height_error(d, 0.25).tolist() == [True, False]
+    assert terminations.body_height_error(d, 0.15).tolist() == [True, True]
+    assert terminations.body_height_error(d, 0.61).tolist() == [False, False]
     # the base counts too: robot 1 crouched 0.3 m below its reference
     low = _data(body_heights=torch.tensor([[0.66, 0.1, 0.1, 0.7, 0.7],
                                            [0.36, 0.1, 0.1, 0.7, 0.7]]))
-    assert T.body_height_error(low, 0.25).tolist() == [False, True]
+    assert terminations.body_height_error(low, 0.25).tolist() == [False, True]
 
 
 def _tracking(**overrides: float) -> TrackingTerminationConfig:
@@ -66,7 +67,7 @@ def _tracking(**overrides: float) -> TrackingTerminationConfig:
 
 
 def test_curriculum_schedule_by_hand_and_it_never_loosens() -> None:
-    cur = T.HeightCurriculum(_tracking())
+    cur = terminations.HeightCurriculum(_tracking())
     # linear from 0.5 at 30 % to 0.25 at 80 %
     assert cur.target(0.0) == 0.5 and cur.target(0.3) == 0.5
     assert cur.target(0.55) == pytest.approx(0.375)
@@ -79,7 +80,7 @@ def test_curriculum_schedule_by_hand_and_it_never_loosens() -> None:
     cur.update(torch.tensor([0.0, 0.0, 0.0]))  # episodes shorten: mean 0.084
     assert cur.mean_length == pytest.approx(0.675 / 8)
     assert cur.threshold == tightened  # never loosens
-    again = T.HeightCurriculum(_tracking())
+    again = terminations.HeightCurriculum(_tracking())
     again.load_state_dict(cur.state_dict())
     assert again.state_dict() == cur.state_dict()
     again.freeze()  # evaluation: long episodes change nothing
@@ -191,5 +192,5 @@ def test_each_ended_episode_is_counted_under_one_cause() -> None:
     tracking = torch.tensor([False, False, True, False, False, False])
     terminated = fell | diverged | tracking
     time_outs = torch.tensor([False, False, False, True, False, False])
-    assert T.termination_counts(fell, terminated, time_outs, diverged) == {
+    assert terminations.termination_counts(fell, terminated, time_outs, diverged) == {
         "diverged": 2, "fall": 1, "tracking": 1, "time_out": 1}

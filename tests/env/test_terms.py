@@ -10,9 +10,16 @@ import pytest
 import torch
 
 from bmi.config import RewardTermConfig
-from bmi.env import layout, rewards
-from bmi.env.rotations import projected_gravity, quat_from_gravity, quat_rotate, quat_rotate_inverse
+from bmi.env import rewards
+from bmi.env.observations import observation_layout
 from bmi.errors import BmiError
+from bmi.motion import layout
+from bmi.motion.rotations import (
+    projected_gravity,
+    quat_from_gravity,
+    quat_rotate,
+    quat_rotate_inverse,
+)
 from bmi.robot.constants import ARM_JOINTS, JOINT_NAMES, LEG_JOINTS
 
 PAPER_TABLE = [  # entry, start, stop (paper appendix, observation space table)
@@ -22,7 +29,7 @@ PAPER_TABLE = [  # entry, start, stop (paper appendix, observation space table)
 
 
 def test_observation_layout_is_the_papers_table() -> None:
-    lay = layout.observation_layout(8)
+    lay = observation_layout(8)
     assert [(k, s.start, s.stop) for k, s in lay.items()] == PAPER_TABLE
 
 

@@ -12,12 +12,12 @@ import pytest
 import torch
 
 from bmi.config import EnvConfig, from_dict
-from bmi.env import layout
 from bmi.env.tracking_env import RESET_CLEARANCE, TrackingEnv
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.sequence import advance_phase
+from bmi.motion import layout
 from bmi.robot.kinematics import lowest_foot_point
 from tests.env.conftest import env_config, env_params, tiny_buffer, tiny_checkpoint
 
@@ -441,7 +441,7 @@ def test_a_restarted_robot_starts_with_zero_actions(ckpt: LatentCheckpoint,
 
 def test_restart_starts_chosen_windows_and_refreshes_the_state(ckpt: LatentCheckpoint,
                                                                buffer: LatentBuffer) -> None:
-    from bmi.env.state import robot_state
+    from bmi.motion.state import robot_state
 
     env = TrackingEnv(_no_tracking(_quiet(num_envs=3)), ckpt, buffer, seed=12)
     for _ in range(3):

@@ -15,14 +15,14 @@ import torch
 
 from bmi.config import PrepareConfig, from_dict
 from bmi.data.prepare import prepare
-from bmi.data.prepared import PreparedDataset
-from bmi.env import layout
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.env.tracking_env import TrackingEnv
-from bmi.eval.fidelity import ratios, sequence_fidelity
-from bmi.eval.reference import reference_metrics
-from bmi.eval.replay import replay
+from bmi.eval.dataset_metrics import reference_metrics
+from bmi.latent.fidelity import ratios, sequence_fidelity
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
+from bmi.motion import layout
+from bmi.motion.replay import replay
 from bmi.robot.kinematics import GRAVITY, default_joint_pos, load_model
 from tests.conftest import profile
 from tests.env.conftest import env_config, tiny_buffer, tiny_checkpoint

@@ -15,12 +15,12 @@ from bmi.data.synthetic import write_synthetic_dataset
 from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
 from bmi.eval.evaluation import eval_env_config, evaluate_motions, evaluation_env
-from bmi.eval.metrics import tracking_errors
 from bmi.eval.rollout import dataset_targets
 from bmi.io import save_tensors, write_json
 from bmi.latent.buffer import LatentBuffer, build_buffer, pick_rows
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
+from bmi.motion.metrics import tracking_errors
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
 from tests.conftest import profile

@@ -7,7 +7,7 @@ import torch
 
 from bmi.config import PrepareConfig, TrainLatentConfig, from_dict
 from bmi.data.prepare import prepare
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.data.synthetic import write_synthetic_dataset
 from bmi.errors import BmiError
 from bmi.latent import trainer

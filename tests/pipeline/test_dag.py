@@ -27,15 +27,15 @@ pytestmark = pytest.mark.slow
 
 ALL_STAGES = {"fetch", "fetch_mocap", "retarget", "prepare", "train_latent@fld",
               "train_latent@scae", "build_buffer@fld", "build_buffer@scae", "pretrain@fld",
-              "pretrain@scae", "finetune@bmi", "finetune@continued",
-              "evaluate@fld", "evaluate@scae", "evaluate@scae_continued", "evaluate@bmi",
-              "evaluate@bmi_on_scae", "report"}
-EVALUATION = {"evaluate@fld", "evaluate@scae", "evaluate@scae_continued", "evaluate@bmi",
-              "evaluate@bmi_on_scae", "report"}
-FINETUNE = {"finetune@bmi", "finetune@continued"}
+              "pretrain@scae", "finetune@bmi", "finetune@control",
+              "evaluate@fld", "evaluate@scae", "evaluate@control", "evaluate@bmi",
+              "evaluate@bmi_scae_refs", "report"}
+EVALUATION = {"evaluate@fld", "evaluate@scae", "evaluate@control", "evaluate@bmi",
+              "evaluate@bmi_scae_refs", "report"}
+FINETUNE = {"finetune@bmi", "finetune@control"}
 POLICIES = {"fld": "pretrain/fld", "scae": "pretrain/scae",
-            "scae_continued": "finetune/continued", "bmi": "finetune/bmi",
-            "bmi_on_scae": "finetune/bmi"}
+            "control": "finetune/control", "bmi": "finetune/bmi",
+            "bmi_scae_refs": "finetune/bmi"}
 
 
 def _env() -> dict[str, str]:
@@ -95,7 +95,7 @@ def test_full_dag_then_noop(repo: Path) -> None:
             assert (repo / f"artifacts/build_buffer/{variant}" / name).is_file()
         for name in ("policy.pt", "summary.json", "config.yaml"):
             assert (repo / f"artifacts/pretrain/{variant}" / name).is_file()
-    for run in ("bmi", "continued"):
+    for run in ("bmi", "control"):
         for name in ("policy.pt", "model.pt", "summary.json",
                      "live/plots/metrics/decoder/motion.tsv",
                      "live/plots/metrics/drift/kick/kick_time_pct.tsv"):
@@ -127,7 +127,7 @@ def test_full_dag_then_noop(repo: Path) -> None:
     table = (repo / "artifacts/report/table1.csv").read_text().splitlines()
     assert table[0].startswith("policy,") and [r.split(",")[0] for r in table[1:]] == [
         "reference", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae",
-        "scae_continued", "bmi", "bmi_on_scae"]
+        "control", "bmi", "bmi_scae_refs"]
     assert "kick_time_episode_pct" in table[0] and "kick_survival" in table[0]
     fidelity = (repo / "artifacts/report/fidelity.csv").read_text().splitlines()
     assert fidelity[0] == ("motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,"

@@ -109,6 +109,6 @@ def test_stage_lists_every_file_its_script_imports(stage: str) -> None:
 
 def test_the_walk_follows_imports_transitively() -> None:
     files = {str(f.relative_to(ROOT)) for f in imported_files(ROOT / "pipeline/report.py")}
-    # report -> bmi.eval.fidelity -> bmi.eval.replay -> bmi.env.rotations (and bmi/env/__init__)
-    assert {"bmi/eval/fidelity.py", "bmi/eval/replay.py", "bmi/env/rotations.py",
-            "bmi/env/__init__.py", "bmi/__init__.py"} <= files
+    # report -> bmi.latent.fidelity -> bmi.motion.replay -> bmi.motion.rotations
+    assert {"bmi/latent/fidelity.py", "bmi/motion/replay.py", "bmi/motion/rotations.py",
+            "bmi/motion/__init__.py", "bmi/__init__.py"} <= files

@@ -11,9 +11,9 @@ import pytest
 from bmi.config import EvaluateConfig, from_dict
 from bmi.eval.evaluation import episode_metrics, finite_mean, motion_summary, table1_entries
 from bmi.eval.mcap_log import EpisodeArrays
-from bmi.eval.metrics import whole_episode_pct
 from bmi.eval.rollout import Episode
 from bmi.eval.tables import fidelity_table, table1
+from bmi.motion.metrics import whole_episode_pct
 from tests.conftest import profile
 
 
@@ -118,17 +118,17 @@ def _result(kick: float, jump: float) -> dict:
 
 def test_table1_rows_come_from_each_source() -> None:
     results = {"fld": _result(10.0, 5.0), "scae": _result(20.0, 6.0), "bmi": _result(30.0, 7.0),
-               "scae_continued": _result(25.0, 6.5), "bmi_on_scae": _result(35.0, 8.0)}
+               "control": _result(25.0, 6.5), "bmi_scae_refs": _result(35.0, 8.0)}
     results["bmi"]["motions"]["kick"] |= {"kick_time_episode_pct": 12.0, "survival_rate": 0.4}
     reference = {"kick": {"kick_time_pct": 35.0, "kick_height": 0.33, "jump_time_pct": 0.0,
                           "survival_rate": 1.0},
                  "jump": {"kick_time_pct": 0.0, "kick_height": 0.0, "jump_time_pct": 32.0}}
     t = table1(reference, results).set_index("policy")
     assert list(t.index) == ["reference", "decoded_fld", "decoded_scae", "decoded_bmi",
-                             "fld", "scae", "scae_continued", "bmi", "bmi_on_scae"]
+                             "fld", "scae", "control", "bmi", "bmi_scae_refs"]
     assert t.loc["bmi", "kick_time_episode_pct"] == 12.0 and t.loc["bmi", "kick_survival"] == 0.4
-    assert t.loc["scae_continued", "kick_time_pct"] == 25.0
-    assert t.loc["bmi_on_scae", "jump_time_pct"] == 8.0
+    assert t.loc["control", "kick_time_pct"] == 25.0
+    assert t.loc["bmi_scae_refs", "jump_time_pct"] == 8.0
     # a reference never falls: whole-episode time = its time, no survival figure
     assert t.loc["reference", "kick_time_episode_pct"] == 35.0
     assert t.loc["decoded_scae", "kick_time_episode_pct"] == 21.0

@@ -18,7 +18,7 @@ import yaml
 from bmi.config import PrepareConfig, from_dict
 from bmi.data.motion_file import validate_motion
 from bmi.data.prepare import checks_from, prepare, split_params
-from bmi.data.prepared import PreparedDataset, write_prepared
+from bmi.data.prepared_dataset import PreparedDataset, write_prepared
 from bmi.data.synthetic import write_synthetic_dataset
 from bmi.errors import BmiError
 from bmi.io import save_tensors, write_json

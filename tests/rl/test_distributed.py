@@ -38,8 +38,8 @@ from bmi.rl.distributed import (
     relaunch,
 )
 from bmi.rl.episodes import EpisodeTracker
-from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
+from bmi.rl.ppo_iteration import ppo_iteration
 from tests.conftest import ROOT, profile
 from tests.env.conftest import (
     tiny_buffer,

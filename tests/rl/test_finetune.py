@@ -23,6 +23,7 @@ from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint, load_latent_model
 from bmi.rl import checkpoint as ckpt_io
+from bmi.rl.bilevel import reset_learning_rate, run_bmi
 from bmi.rl.bmi_decoder import (
     LOSS_KEYS,
     STATE_GROUPS,
@@ -34,7 +35,6 @@ from bmi.rl.bmi_decoder import (
     freeze_all_but_decoder,
     update_decoder,
 )
-from bmi.rl.bmi_loop import reset_learning_rate, run_bmi
 from bmi.rl.ppo import make_ppo
 from tests.conftest import ROOT, profile
 from tests.env.conftest import (
@@ -65,11 +65,11 @@ def stage_outputs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     common = ["--params", "params.yaml", "--model", "model.pt", "--buffer", "buffer.pt"]
     _stage(tmp, "pretrain.py", *common, "--variant", "scae", "--out", "pre",
            "--checkpoints", "ckpt")
-    for run in ("bmi", "continued"):
+    for run in ("bmi", "control"):
         _stage(tmp, "finetune.py", *common, "--run", run, "--policy", "pre/policy.pt",
                "--prepared", "prepared", "--out", run)
     return {"tmp": tmp, "model": tmp / "model.pt", "buffer": tmp / "buffer.pt",
-            "ft": tmp / "bmi", "continued": tmp / "continued"}
+            "ft": tmp / "bmi", "control": tmp / "control"}
 
 
 def test_encoder_bit_identical_decoder_changed(stage_outputs: dict[str, Path]) -> None:
@@ -100,15 +100,15 @@ def test_encoder_bit_identical_decoder_changed(stage_outputs: dict[str, Path]) -
 
 def test_the_control_run_never_touches_the_decoder(stage_outputs: dict[str, Path]) -> None:
     before = torch.load(stage_outputs["model"], weights_only=True)["state_dict"]
-    after = torch.load(stage_outputs["continued"] / "model.pt", weights_only=True)["state_dict"]
+    after = torch.load(stage_outputs["control"] / "model.pt", weights_only=True)["state_dict"]
     for k in before:
         assert torch.equal(before[k], after[k]), k
-    summary = json.loads((stage_outputs["continued"] / "summary.json").read_text())
+    summary = json.loads((stage_outputs["control"] / "summary.json").read_text())
     assert summary["decoder_changed"] is False and summary["motion_distance"] == 0.0
     assert summary["update_decoder"] is False and summary["decoder_stopped_at"] is None
     # same PPO budget as BMI's run: the policy learned
     bmi = ckpt_io.load_policy(stage_outputs["ft"] / "policy.pt")
-    control = ckpt_io.load_policy(stage_outputs["continued"] / "policy.pt")
+    control = ckpt_io.load_policy(stage_outputs["control"] / "policy.pt")
     assert bmi["iteration"] == control["iteration"] == profile("smoke")["finetune"]["iterations"]
     pre = ckpt_io.load_policy(stage_outputs["tmp"] / "pre/policy.pt")
     assert any(not torch.equal(a, b) for a, b in zip(pre["actor_state_dict"].values(),
@@ -146,7 +146,7 @@ def test_an_unknown_run_is_one_line(stage_outputs: dict[str, Path]) -> None:
         cwd=tmp, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 2 and not (tmp / "other").exists()
     assert proc.stderr == ("error: params.yaml: no fine-tuning run 'other': 'finetune.runs' "
-                           "has ['bmi', 'continued']\n")
+                           "has ['bmi', 'control']\n")
 
 
 def _pairs(ckpt: LatentCheckpoint, n: int = 16) -> tuple[list[torch.Tensor], torch.Tensor]:

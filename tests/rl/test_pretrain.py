@@ -20,8 +20,8 @@ from bmi.env.tracking_env import TrackingEnv
 from bmi.errors import BmiError
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.episodes import EpisodeTracker
-from bmi.rl.loop import ppo_iteration
 from bmi.rl.ppo import make_ppo
+from bmi.rl.ppo_iteration import ppo_iteration
 from bmi.rl.summary import summarize
 from tests.conftest import ROOT, profile
 from tests.env.conftest import write_latent_files

@@ -12,8 +12,8 @@ import torch
 from PIL import Image
 
 from bmi.cli import main
-from bmi.env import layout
-from bmi.env.state import robot_state
+from bmi.motion import layout
+from bmi.motion.state import robot_state
 from bmi.robot.kinematics import default_joint_pos, load_model, lowest_foot_point
 from bmi.view import frames, show
 

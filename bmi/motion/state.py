@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import torch
 
-from bmi.env.rotations import projected_gravity, quat_rotate_inverse
+from bmi.motion.rotations import projected_gravity, quat_rotate_inverse
 
 
 def robot_state(qpos: torch.Tensor, qvel: torch.Tensor) -> torch.Tensor:

@@ -29,8 +29,8 @@ import mujoco
 import numpy as np
 import torch
 
-from bmi.env import layout
-from bmi.env.rotations import quat_from_gravity, quat_rotate
+from bmi.motion import layout
+from bmi.motion.rotations import quat_from_gravity, quat_rotate
 from bmi.robot.kinematics import contact_or_flight, pose_heights
 
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bmi.data.prepared import PreparedDataset
-from bmi.eval import metrics as M
+from bmi.data.prepared_dataset import PreparedDataset
+from bmi.motion.metrics import foot_heights, kicking_foot, leg_amplitude, motion_metrics
 
 
 def dataset_qpos(data: PreparedDataset) -> np.ndarray:
@@ -22,20 +22,20 @@ def reference_metrics(model: object, data: PreparedDataset, kick_height: float,
                       jump_height: float) -> tuple[dict[str, dict[str, float]], dict[str, int]]:
     """Per motion: kick and jump metrics averaged over trajectories; and kicking feet."""
     qpos = dataset_qpos(data)
-    heights = M.foot_heights(model, qpos)  # type: ignore[arg-type]
+    heights = foot_heights(model, qpos)  # type: ignore[arg-type]
     frames = data.frames
     out, feet = {}, {}
     for motion in data.motion_names:
         rows = (frames["motion"] == motion).to_numpy()
-        foot = M.kicking_foot(heights[rows])
+        foot = kicking_foot(heights[rows])
         feet[motion] = foot
         per_traj = []
         for traj in sorted(frames.loc[rows, "trajectory"].unique()):
             sel = rows & (frames["trajectory"] == traj).to_numpy()
             h = heights[sel]
-            per_traj.append(M.motion_metrics(h, foot, kick_height, jump_height)
+            per_traj.append(motion_metrics(h, foot, kick_height, jump_height)
                             | {"max_foot_height": float(h.max()),
-                               "leg_amplitude": M.leg_amplitude(data.latent[sel])})
+                               "leg_amplitude": leg_amplitude(data.latent[sel])})
         out[motion] = {k: float(np.nanmean([r[k] for r in per_traj])) for k in per_traj[0]}
         out[motion] |= {"survival_rate": 1.0, "kicking_foot": float(foot)}
     return out, feet

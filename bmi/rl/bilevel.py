@@ -7,7 +7,7 @@ One function, ``run_bmi``, with the order of the official runner spelled out:
    robot state) pairs to a fresh D (``PairBuffer``).
 2. The check of the decoder's motion term on D before the update, at the frame the
    environment tracks and at the window's last frame (the official code's frame).
-3. The decoder update on D, unless the run never updates it (the ``continued`` control)
+3. The decoder update on D, unless the run never updates it (the ``control`` run)
    or the stop rule froze it: once an update's mean motion term is below
    ``decoder_stop_loss`` the decoder stays frozen for the rest of the run (D's losses are
    still measured). D is dropped after each outer iteration.
@@ -38,7 +38,7 @@ from bmi.rl.bmi_decoder import (
 )
 from bmi.rl.distributed import Distributed
 from bmi.rl.episodes import EpisodeTracker
-from bmi.rl.loop import ppo_iteration
+from bmi.rl.ppo_iteration import ppo_iteration
 from bmi.writer import MetricsWriter, NullWriter
 
 DriftHook = Callable[[LatentCheckpoint], dict[str, float]]

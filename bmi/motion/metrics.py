@@ -18,7 +18,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from bmi.env.layout import LEG_INDEX
+from bmi.motion.layout import LEG_INDEX
 from bmi.robot.kinematics import sole_heights
 
 

@@ -3,8 +3,8 @@
 ``decoded_metrics`` decodes, for every motion, exactly the references that evaluation
 episodes track (``pick_rows``: that motion's windows evenly spaced, each from its own
 encoded phase, for the episode's length; ``bmi.latent.sequence``), replays them
-kinematically (``bmi.eval.replay``) and measures them with the policies' metrics and
-thresholds; ``bmi.eval.reference`` gives the dataset's own figures, from its recorded
+kinematically (``bmi.motion.replay``) and measures them with the policies' metrics and
+thresholds; ``bmi.eval.dataset_metrics`` gives the dataset's own figures, from its recorded
 base positions.
 """
 
@@ -16,12 +16,12 @@ import mujoco
 import numpy as np
 import torch
 
-from bmi.eval import metrics as M
-from bmi.eval.replay import replay
 from bmi.latent.buffer import LatentBuffer, pick_rows
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
+from bmi.motion.metrics import leg_amplitude, motion_metrics, tracking_errors
+from bmi.motion.replay import replay
 
 FIDELITY_KEYS = ("kick_time_pct", "kick_height", "kick_foot_peak", "jump_time_pct",
                  "leg_amplitude")
@@ -37,8 +37,8 @@ def sequence_fidelity(model: mujoco.MjModel, states: np.ndarray, foot: int, dt: 
                       kick_height: float, jump_height: float) -> dict[str, float]:
     """``FIDELITY_KEYS`` of latent-state sequences ``(E, T, 27)``, averaged over E."""
     heights = replay(model, states, dt).sole_heights
-    rows = [M.motion_metrics(h, foot, kick_height, jump_height)
-            | {"leg_amplitude": M.leg_amplitude(s)} for h, s in zip(heights, states,
+    rows = [motion_metrics(h, foot, kick_height, jump_height)
+            | {"leg_amplitude": leg_amplitude(s)} for h, s in zip(heights, states,
                                                                    strict=True)]
     return {k: _mean([r[k] for r in rows]) for k in FIDELITY_KEYS}
 
@@ -69,7 +69,7 @@ def decoded_metrics(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer:
             errors = []
             for row, decoded in zip(picked, states, strict=True):
                 target = data_targets(row)
-                errors.append(M.tracking_errors(decoded[:len(target)], target)["state_mse"]
+                errors.append(tracking_errors(decoded[:len(target)], target)["state_mse"]
                               if len(target) else float("nan"))
             out[motion]["data_state_mse"] = _mean(errors)
     return out
