@@ -588,6 +588,7 @@ stages:
       - bmi/errors.py
       - bmi/eval/__init__.py
       - bmi/eval/dataset_metrics.py
+      - bmi/eval/report.py
       - bmi/eval/tables.py
       - bmi/io.py
       - bmi/latent/__init__.py

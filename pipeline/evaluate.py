@@ -13,16 +13,14 @@ motions in ``mcap/unseen/``) and, with ``evaluate.video``, a GIF per motion.
 
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
 
-import pandas as pd
-
 from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
 from bmi.data.prepared_dataset import PreparedDataset
-from bmi.eval.episode_files import write_mcaps, write_videos
-from bmi.eval.evaluation import evaluate_motions, finite_json, overall, table1_entries
-from bmi.io import atomic_dir, sha256, write_json
+from bmi.eval.episode_files import write_evaluation
+from bmi.eval.evaluation import evaluate_motions, evaluation_result, summary_line
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import load_latent_model
 from bmi.perf import tune_allocator
@@ -31,7 +29,7 @@ from bmi.robot.kinematics import load_model
 from bmi.stage import parser, run
 
 
-def main(argv: list[str] | None = None) -> None:
+def _parser() -> argparse.ArgumentParser:
     p = parser(__doc__)
     p.add_argument("--name", required=True, help="policy name: fld, scae or bmi")
     p.add_argument("--policy", required=True, type=Path)
@@ -42,7 +40,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--prepared", required=True, type=Path, help="the training motions")
     p.add_argument("--unseen", required=True, type=Path, help="the unseen motions")
     p.add_argument("--out", required=True, type=Path)
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = _parser().parse_args(argv)
     env_cfg = load_section(EnvConfig, args.params, "env")
     pre = load_section(PretrainConfig, args.params, "pretrain")
     cfg = load_section(EvaluateConfig, args.params, "evaluate")
@@ -60,45 +62,10 @@ def main(argv: list[str] | None = None) -> None:
     unseen = (evaluate_motions(env_cfg, cfg, pre, latent, unseen_buffer, unseen_data,
                                policy_data, args.policy, trained_buffer=buffer)
               if len(unseen_buffer.motion_id) else None)
-    result = {"policy": args.name, "episodes_per_motion": cfg.episodes_per_motion,
-              "table1": table1_entries(trained.per_motion),
-              "table1_decoded": table1_entries(trained.decoded),
-              "tracking_height_threshold": trained.threshold,
-              "base_mass_kg": trained.base_mass_kg, "mean": overall(trained.per_motion),
-              "motions": trained.per_motion, "decoded": trained.decoded,
-              "unseen": {} if unseen is None else {
-                  "mean": overall(unseen.per_motion), "motions": unseen.per_motion,
-                  "decoded": unseen.decoded}}
-    model = load_model()
-    with atomic_dir(args.out / "mcap") as folder:
-        digest = sha256(args.policy)
-        write_mcaps(folder, model, trained.motions, trained.nominal, args.name, digest)
-        if unseen is not None:
-            write_mcaps(folder / "unseen", model, unseen.motions, unseen.nominal, args.name,
-                        digest)
-    with atomic_dir(args.out / "video") as folder:
-        write_videos(folder, cfg, trained.motions, trained.nominal)
-    with atomic_dir(args.out / "csv") as folder:
-        _table(trained.per_motion).to_csv(folder / "per_motion.csv", float_format="%.6g")
-        trained.foot_heights.to_csv(folder / "foot_heights.csv", index=False,
-                                    float_format="%.5g")
-        _table(unseen.per_motion if unseen else {}).to_csv(folder / "unseen.csv",
-                                                           float_format="%.6g")
-    write_json(args.out / "metrics.json", finite_json(result))
-    t1, t1d = result["table1"], result["table1_decoded"]
-    print(f"[{args.name}] {len(trained.nominal)} + "
-          f"{len(unseen.nominal) if unseen else 0} unseen episodes x 2 in "
-          f"{time.perf_counter() - start:.0f}s: survival {result['mean']['survival_rate']:.2f}"
-          f", kick time {t1['kick_time_pct']} (decoded reference {t1d['kick_time_pct']}), "
-          f"jump time {t1['jump_time_pct']} (decoded reference {t1d['jump_time_pct']})"
-          + (f"; unseen survival {result['unseen']['mean']['survival_rate']:.2f}"
-             if unseen else ""))
-
-
-def _table(per_motion: dict[str, dict[str, float]]) -> pd.DataFrame:
-    table = pd.DataFrame.from_dict(per_motion, orient="index")
-    table.index.name = "motion"
-    return table
+    result = evaluation_result(args.name, cfg, trained, unseen)
+    write_evaluation(args.out, load_model(), cfg, args.name, args.policy, trained, unseen,
+                     result)
+    print(summary_line(result, trained, unseen, time.perf_counter() - start))
 
 
 if __name__ == "__main__":

@@ -1,14 +1,19 @@
-"""An evaluation's episodes as files: one MCAP rollout and, optionally, one GIF per motion."""
+"""An evaluation as files: one MCAP rollout and, optionally, one GIF per motion, the
+per-motion tables and ``metrics.json``."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import mujoco
+import pandas as pd
 
 from bmi.config import EvaluateConfig
+from bmi.eval.evaluation import MotionsEvaluation, finite_json
 from bmi.eval.mcap_log import write_episode
 from bmi.eval.rollout import Episode
+from bmi.io import atomic_dir, sha256, write_json
 
 
 def write_mcaps(folder: Path, model: mujoco.MjModel, motions: list[str],
@@ -40,3 +45,34 @@ def write_videos(folder: Path, cfg: EvaluateConfig, motions: list[str],
         if not written:
             (folder / "SKIPPED.txt").write_text(message + "\n")
             return
+
+
+def per_motion_table(per_motion: dict[str, dict[str, float]]) -> pd.DataFrame:
+    """One row per motion (index ``motion``), one column per figure."""
+    table = pd.DataFrame.from_dict(per_motion, orient="index")
+    table.index.name = "motion"
+    return table
+
+
+def write_evaluation(out: Path, model: mujoco.MjModel, cfg: EvaluateConfig,
+                     policy: str, policy_path: Path, trained: MotionsEvaluation,
+                     unseen: MotionsEvaluation | None, result: dict[str, Any]) -> None:
+    """An evaluation's outputs in ``out``, each folder written whole under a temporary
+    name first: ``mcap/`` (``mcap/unseen/``), ``video/``, ``csv/`` (``per_motion.csv``,
+    ``foot_heights.csv``, ``unseen.csv``), then ``metrics.json`` (``result``)."""
+    with atomic_dir(out / "mcap") as folder:
+        digest = sha256(policy_path)
+        write_mcaps(folder, model, trained.motions, trained.nominal, policy, digest)
+        if unseen is not None:
+            write_mcaps(folder / "unseen", model, unseen.motions, unseen.nominal, policy,
+                        digest)
+    with atomic_dir(out / "video") as folder:
+        write_videos(folder, cfg, trained.motions, trained.nominal)
+    with atomic_dir(out / "csv") as folder:
+        per_motion_table(trained.per_motion).to_csv(folder / "per_motion.csv",
+                                                    float_format="%.6g")
+        trained.foot_heights.to_csv(folder / "foot_heights.csv", index=False,
+                                    float_format="%.5g")
+        per_motion_table(unseen.per_motion if unseen else {}).to_csv(
+            folder / "unseen.csv", float_format="%.6g")
+    write_json(out / "metrics.json", finite_json(result))

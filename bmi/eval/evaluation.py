@@ -228,3 +228,33 @@ def overall(per_motion: dict[str, dict[str, float]]) -> dict[str, float]:
     """Every per-motion figure averaged over the motions (``kicking_foot`` aside)."""
     table = pd.DataFrame.from_dict(per_motion, orient="index")
     return {k: float(table[k].mean()) for k in table.columns if k != "kicking_foot"}
+
+
+def evaluation_result(name: str, cfg: EvaluateConfig, trained: MotionsEvaluation,
+                      unseen: MotionsEvaluation | None) -> dict[str, Any]:
+    """metrics.json of one policy: Table 1's entries of the policy and of its decoded
+    references, the trained threshold and base mass, the means and per-motion figures, and
+    the unseen motions' (``{}`` without any)."""
+    return {"policy": name, "episodes_per_motion": cfg.episodes_per_motion,
+            "table1": table1_entries(trained.per_motion),
+            "table1_decoded": table1_entries(trained.decoded),
+            "tracking_height_threshold": trained.threshold,
+            "base_mass_kg": trained.base_mass_kg, "mean": overall(trained.per_motion),
+            "motions": trained.per_motion, "decoded": trained.decoded,
+            "unseen": {} if unseen is None else {
+                "mean": overall(unseen.per_motion), "motions": unseen.per_motion,
+                "decoded": unseen.decoded}}
+
+
+def summary_line(result: dict[str, Any], trained: MotionsEvaluation,
+                 unseen: MotionsEvaluation | None, seconds: float) -> str:
+    """The stage's last line: episodes, time, survival, kick and jump against the decoded
+    reference's."""
+    t1, t1d = result["table1"], result["table1_decoded"]
+    return (f"[{result['policy']}] {len(trained.nominal)} + "
+            f"{len(unseen.nominal) if unseen else 0} unseen episodes x 2 in {seconds:.0f}s: "
+            f"survival {result['mean']['survival_rate']:.2f}, kick time {t1['kick_time_pct']} "
+            f"(decoded reference {t1d['kick_time_pct']}), jump time {t1['jump_time_pct']} "
+            f"(decoded reference {t1d['jump_time_pct']})"
+            + (f"; unseen survival {result['unseen']['mean']['survival_rate']:.2f}"
+               if unseen else ""))

@@ -1,0 +1,161 @@
+"""The report stage's work: Table 1 beside the paper's, the per-motion tables, the
+unseen motions, the reference's own figures, and the kick and training figures, written
+to one folder (``write_report``).
+
+Table 1 rows: ``reference`` (the dataset motions replayed kinematically with their
+recorded base positions, measured the same way), ``decoded_fld``, ``decoded_scae``,
+``decoded_bmi`` (the decoded references that each policy's evaluation episodes tracked,
+replayed kinematically: what the policy was asked to do), then the policies; the paper's
+published values beside ours (``bmi.eval.tables``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from bmi.config import EvaluateConfig
+from bmi.data.prepared_dataset import PreparedDataset
+from bmi.eval.dataset_metrics import dataset_qpos, reference_metrics
+from bmi.eval.tables import (
+    POLICIES,
+    fidelity_table,
+    load_metrics,
+    markdown_table,
+    motion_table,
+    replayed_dataset,
+    table1,
+    unseen_table,
+)
+from bmi.io import atomic_dir, write_json
+from bmi.motion.metrics import foot_heights
+from bmi.robot.kinematics import load_model
+
+TITLES = {"table1": "Table 1: kick and jump", "motions": "Survival and tracking per motion",
+          "fidelity": "Reference fidelity per motion", "unseen": "Unseen motions"}
+
+
+def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int],
+                reference: np.ndarray, dt: float, seconds: float = 4.0) -> None:
+    """``reference``: ``(T, 2)`` sole heights of the dataset's first kick trajectory."""
+    foot = feet["kick"]
+    names = ("left_foot", "right_foot")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharex=True)
+    time = (np.arange(len(reference)) + 1) * dt
+    keep = time <= seconds
+    for ax, col in zip(axes, (foot, 1 - foot), strict=True):
+        ax.plot(time[keep], reference[keep, col], color="black", lw=1.5, label="reference")
+    for color, (name, df) in zip(("tab:gray", "tab:blue", "tab:orange", "tab:green", "tab:red"),
+                                 curves.items(),
+                                 strict=False):
+        kick = df[(df["motion"] == "kick") & (df["time_s"] <= seconds)]
+        for k, (_, ep) in enumerate(kick.groupby("episode")):
+            for ax, col in zip(axes, (names[foot], names[1 - foot]), strict=True):
+                ax.plot(ep["time_s"], ep[col], color=color, alpha=0.5, lw=1,
+                        label=name if k == 0 else None)
+    axes[0].set_title("kicking foot height when kicking")
+    axes[1].set_title("standing foot height when kicking")
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("sole height (m)")
+        ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def training_figure(path: Path, pretrain: Path) -> None:
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for name in ("fld", "scae"):
+        for ax, metric in zip(axes, ("mean_reward", "mean_episode_length"), strict=True):
+            tsv = pretrain / name / "live/plots/metrics" / f"{metric}.tsv"
+            if tsv.is_file():
+                df = pd.read_csv(tsv, sep="\t")
+                ax.plot(df["step"], df[metric], label=name)
+            ax.set_title(metric.replace("_", " "))
+            ax.set_xlabel("iteration")
+            ax.grid(alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def notes(cfg: EvaluateConfig) -> dict[str, str]:
+    """The note under each table (``table1``, ``motions``, ``fidelity``, ``unseen``),
+    with the thresholds of ``cfg``."""
+    note1 = ("Kick time %: share of the kick episodes' steps with the kicking foot's sole "
+             f"above {cfg.kick_height} m; kick height: mean peak height per kick; jump time "
+             f"%: share of the jump episodes' steps with both soles above {cfg.jump_height} "
+             "m; these three count the steps alive, as the paper's. `*_episode_pct`: the same "
+             "times over the whole episode (the steps after a fall count as not kicking); "
+             "kick/jump survival: share of those episodes without a fall. `reference`: the "
+             "dataset motions replayed kinematically. `decoded_<name>`: the decoded "
+             "references of that latent model (fld, scae, BMI's fine-tuned one) over the "
+             "evaluation episodes, replayed kinematically (contact or ballistic flight, "
+             "bmi/motion/replay.py). `control`: SCAE's policy after the fine-tuning "
+             "loop's PPO budget with the decoder fixed (the control); `bmi`: the fine-tuned "
+             "policy on its own fine-tuned references; `bmi_scae_refs`: the same policy on "
+             "SCAE's original references. `paper_*`: Zhao et al. (CoRL 2024), Table 1 "
+             "(Isaac Gym, 4096 envs, 3000 iterations).")
+    note3 = ("Per motion and source. `dataset`: recorded base positions; `dataset_replayed`: "
+             "its 27-d states alone, replayed as the decoded references are (the yardstick's "
+             "own error); `decoded_<policy>`: the references that policy tracked; then the "
+             "policies. leg_amplitude: mean over the leg joints of each joint's standard "
+             "deviation over time (rad), ratio to the dataset's; kick_foot_peak_m: the "
+             "kicking foot's highest sole point (mean over episodes); kick and jump time % "
+             "as in Table 1.")
+    note2 = ("Survival: share of episodes without a fall (nominal, and with "
+             f"{cfg.added_base_mass} kg on the base); tracking_failure: share of episodes in "
+             "which a tracking termination fired at the trained threshold (evaluation "
+             "episodes end on falls only); ref_state_mse: 27-d state MSE against "
+             "the decoded reference; data_joint_rmse: joint RMSE (rad) against the dataset "
+             "frames that follow the reference's window.")
+    note4 = ("Motions no latent model or policy was trained on (the retargeted clips with "
+             "prepare.retargeted: unseen), each window encoded by the policy's own encoder "
+             "and tracked like the training motions. state_mse: the robot's 27-d states "
+             "against the motion's own frames; reference_state_mse: the decoded references "
+             "against them (what the latent space carries of the motion); "
+             "tracking_state_mse: the robot against its decoded reference. Kick and jump "
+             "figures as in Table 1, of the policy, of its decoded references (`decoded_*`) "
+             "and of the motion itself (`clip_*`).")
+    return {"table1": note1, "motions": note2, "fidelity": note3, "unseen": note4}
+
+
+def write_report(out: Path, cfg: EvaluateConfig, evaluations: Path, pretrain: Path,
+                 prepared: Path, unseen_motions: Path) -> str:
+    """Every table as ``<name>.csv`` and ``<name>.md``, ``reference_metrics.json`` and the
+    two figures in ``out`` (written whole under a temporary name, then renamed), from the
+    evaluations of ``POLICIES`` under ``evaluations`` and the pretraining curves under
+    ``pretrain``. Returns Table 1 as markdown."""
+    results = {name: load_metrics(evaluations / name / "metrics.json") for name in POLICIES}
+    data = PreparedDataset.load(prepared)
+    model = load_model()
+    reference, feet = reference_metrics(model, data, cfg.kick_height, cfg.jump_height)
+    curves = {name: pd.read_csv(evaluations / name / "csv/foot_heights.csv")
+              for name in POLICIES}
+    replayed = replayed_dataset(model, data, feet, cfg.kick_height, cfg.jump_height)
+    clips, _ = reference_metrics(model, PreparedDataset.load(unseen_motions), cfg.kick_height,
+                                 cfg.jump_height)
+    tables = {"table1": table1(reference, results), "motions": motion_table(results),
+              "fidelity": fidelity_table(reference, replayed, results),
+              "unseen": unseen_table(clips, results)}
+    text = notes(cfg)
+    with atomic_dir(out) as folder:
+        for name in ("table1", "motions", "fidelity", "unseen"):
+            tables[name].to_csv(folder / f"{name}.csv", index=False, float_format="%.4g")
+            (folder / f"{name}.md").write_text(markdown_table(tables[name], TITLES[name],
+                                                              text[name]))
+        write_json(folder / "reference_metrics.json", reference)
+        first = ((data.frames["motion"] == "kick") & (data.frames["trajectory"] == 0)).to_numpy()
+        heights = foot_heights(model, dataset_qpos(data)[first])
+        kick_figure(folder / "kick_foot_heights.png", curves, feet, heights, data.dt)
+        training_figure(folder / "training_curves.png", pretrain)
+    return markdown_table(tables["table1"], TITLES["table1"], text["table1"])
