@@ -101,5 +101,5 @@ def test_bad_runs_are_named(tmp_path: Path) -> None:
         pt.load_run(tmp_path / "missing")
 
 
-def test_the_committed_readme_block_renders_its_data() -> None:
-    assert pt.main(["--check", "--readme", str(ROOT / "README.md")]) == 0
+def test_the_committed_long_block_renders_its_data() -> None:
+    assert pt.main(["--check", "--readme", str(ROOT / "docs/long.md")]) == 0

@@ -6,8 +6,10 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
+from bmi.eval.tables import table_data
 from tests.conftest import ROOT
 
 _spec = importlib.util.spec_from_file_location("results_tables",
@@ -75,6 +77,8 @@ def _artifacts(root: Path) -> Path:
            "jump_time_episode_pct,kick_survival,jump_survival,paper_kick_time_pct,"
            "paper_kick_height_m,paper_jump_time_pct\nreference,35.08,0.3257,32.5,35.08,32.5,,,"
            ",,\nbmi,0.51,,17.16,0.25,12.5,0.375,0.625,71.3,0.164,35.2\n")
+    table1 = pd.read_csv(a / "report/table1.csv")
+    _write(a / "report/table1.json", json.dumps(table_data(table1, "Table 1", "The note.")))
     _write(a / "report/motions.csv", "motion," + ",".join(
         f"{p}_survival,{p}_tracking_failure" for p in rt.POLICIES)
         + "\nkick,0.375,0.625,0.875,0.375,1,0,0.5,0.5,0.25,0.75\n")
@@ -108,9 +112,12 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert "| finetune@bmi reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
     assert "| pretrain@fld episode length | 5.0 | 15.0 | 25.0 | 35.0 | 45.0 | 55.0 |" in block
     assert "| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.436 | 0.333 | 0.500 | 0.450 |" in block
-    assert ("| bmi | 0.5 | - | 17.2 | 0.2 | 12.5 | 0.38 | 0.62 | 71.3 | 0.164 | 35.2 |"
-            in block)  # no kick: a dash
-    assert "| reference | 35.1 | 0.326 | 32.5 | 35.1 | 32.5 | - | - | - | - | - |" in block
+    # Table 1: the report's own rendering (no kick: a blank cell), its note above it
+    assert "The note.\n\n| policy | kick_time_pct | kick_height_m |" in block
+    assert ("| bmi | 0.510 |  | 17.160 | 0.250 | 12.500 | 0.375 | 0.625 | 71.300 | 0.164 | "
+            "35.200 |" in block)
+    assert ("| reference | 35.080 | 0.326 | 32.500 | 35.080 | 32.500 |  |  |  |  |  |"
+            in block)
     # survival of fld, scae, control, bmi, bmi_scae_refs, then their tracking failures
     assert ("| kick | 0.38 | 0.88 | 1.00 | 0.50 | 0.25 | 0.62 | 0.38 | 0.00 | 0.50 | 0.75 |"
             in block)
@@ -136,8 +143,8 @@ def test_splice_replaces_only_the_block_and_check_detects_stale(tmp_path: Path) 
     assert "old table" not in text
     assert rt.main([*args, "--check"]) == 0
     # an artifact changes: the block is stale again
-    (artifacts / "report/table1.csv").write_text(
-        (artifacts / "report/table1.csv").read_text().replace("35.08", "36.0"))
+    (artifacts / "report/table1.json").write_text(
+        (artifacts / "report/table1.json").read_text().replace("35.08", "36.0"))
     assert rt.main([*args, "--check"]) == 1
 
 

@@ -1,4 +1,4 @@
-"""Table 1 of several profiles' runs side by side, for the README.
+"""Table 1 of several profiles' runs side by side, for docs/long.md.
 
 Each run is the ``artifacts/`` folder of one ``dvc repro`` (one profile). The block
 shows, per Table 1 row (the reference motions, the decoded references, the policies),
@@ -8,10 +8,10 @@ seconds of collection and update per pretrained policy), and the paper's Table 1
 the first run's report).
 
     python tools/profile_tables.py cpu=artifacts long=/tmp/long/artifacts \\
-        --readme README.md                              # rewrite the block
-    python tools/profile_tables.py cpu=artifacts --keep long --readme README.md
+        --readme docs/long.md                           # rewrite the block
+    python tools/profile_tables.py cpu=artifacts --keep long --readme docs/long.md
                                     # a new cpu run beside the block's long one
-    python tools/profile_tables.py --check --readme README.md
+    python tools/profile_tables.py --check --readme docs/long.md
 
 The block keeps the figures it shows as JSON (``--check`` fails on a figure edited by
 hand); the runs themselves need not exist any more.

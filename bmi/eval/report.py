@@ -27,10 +27,11 @@ from bmi.eval.tables import (
     POLICIES,
     fidelity_table,
     load_metrics,
-    markdown_table,
     motion_table,
     replayed_dataset,
     table1,
+    table_data,
+    table_markdown,
     unseen_table,
 )
 from bmi.io import atomic_dir, write_json
@@ -131,10 +132,11 @@ def notes(cfg: EvaluateConfig) -> dict[str, str]:
 
 def write_report(out: Path, cfg: EvaluateConfig, evaluations: Path, pretrain: Path,
                  prepared: Path, unseen_motions: Path) -> str:
-    """Every table as ``<name>.csv`` and ``<name>.md``, ``reference_metrics.json`` and the
-    two figures in ``out`` (written whole under a temporary name, then renamed), from the
-    evaluations of ``POLICIES`` under ``evaluations`` and the pretraining curves under
-    ``pretrain``. Returns Table 1 as markdown."""
+    """Every table as ``<name>.csv``, ``<name>.json`` (``table_data``: what the docs
+    splice) and ``<name>.md``, ``reference_metrics.json`` and the two figures in ``out``
+    (written whole under a temporary name, then renamed), from the evaluations of
+    ``POLICIES`` under ``evaluations`` and the pretraining curves under ``pretrain``.
+    Returns Table 1 as Markdown."""
     results = {name: load_metrics(evaluations / name / "metrics.json") for name in POLICIES}
     data = PreparedDataset.load(prepared)
     model = load_model()
@@ -148,14 +150,15 @@ def write_report(out: Path, cfg: EvaluateConfig, evaluations: Path, pretrain: Pa
               "fidelity": fidelity_table(reference, replayed, results),
               "unseen": unseen_table(clips, results)}
     text = notes(cfg)
+    shown = {name: table_data(frame, TITLES[name], text[name]) for name, frame in tables.items()}
     with atomic_dir(out) as folder:
-        for name in ("table1", "motions", "fidelity", "unseen"):
-            tables[name].to_csv(folder / f"{name}.csv", index=False, float_format="%.4g")
-            (folder / f"{name}.md").write_text(markdown_table(tables[name], TITLES[name],
-                                                              text[name]))
+        for name, frame in tables.items():
+            frame.to_csv(folder / f"{name}.csv", index=False, float_format="%.4g")
+            write_json(folder / f"{name}.json", shown[name])
+            (folder / f"{name}.md").write_text(table_markdown(shown[name]))
         write_json(folder / "reference_metrics.json", reference)
         first = ((data.frames["motion"] == "kick") & (data.frames["trajectory"] == 0)).to_numpy()
         heights = foot_heights(model, dataset_qpos(data)[first])
         kick_figure(folder / "kick_foot_heights.png", curves, feet, heights, data.dt)
         training_figure(folder / "training_curves.png", pretrain)
-    return markdown_table(tables["table1"], TITLES["table1"], text["table1"])
+    return table_markdown(shown["table1"])

@@ -9,7 +9,9 @@ paper's published values.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -114,14 +116,44 @@ def fidelity_table(reference: dict[str, dict[str, float]],
     return pd.DataFrame(rows)
 
 
-def markdown_table(frame: pd.DataFrame, title: str, note: str) -> str:
+def _plain(value: object) -> object:
+    """A cell as JSON: numbers as Python floats or ints, NaN and None as None."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return None
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return None if np.isnan(value) else float(value)
+    return value
+
+
+def table_data(frame: pd.DataFrame, title: str, note: str) -> dict[str, Any]:
+    """A report table as JSON-ready data: ``title``, ``note``, ``columns`` and ``rows``
+    (one list of cells per row, numbers as floats or ints, a missing figure as None)."""
+    rows = [[_plain(row[c]) for c in frame.columns] for _, row in frame.iterrows()]
+    return {"title": title, "note": note, "columns": [str(c) for c in frame.columns],
+            "rows": rows}
+
+
+def table_markdown(data: dict[str, Any], heading: bool = True) -> str:
+    """The one Markdown rendering of a report table (``table_data``): ``# title`` (with
+    ``heading``), the note, then the table; floats with 3 decimals, a missing figure blank.
+    The report stage writes it; the docs splice it (``tools/report_blocks.py``)."""
     def cell(v: object) -> str:
-        if v is None or (isinstance(v, float) and pd.isna(v)):
+        if v is None:
             return ""
         return f"{v:.3f}" if isinstance(v, float) else str(v)
 
-    rows = [[cell(row[c]) for c in frame.columns] for _, row in frame.iterrows()]
-    return f"# {title}\n\n{note}\n\n" + markdown.table(list(frame.columns), rows) + "\n"
+    body = f"{data['note']}\n\n" + markdown.table(
+        data["columns"], [[cell(v) for v in row] for row in data["rows"]]) + "\n"
+    return f"# {data['title']}\n\n{body}" if heading else body
+
+
+def markdown_table(frame: pd.DataFrame, title: str, note: str) -> str:
+    """``table_markdown`` of ``frame``."""
+    return table_markdown(table_data(frame, title, note))
 
 
 
