@@ -1,7 +1,7 @@
 """Generated parts of Markdown files, each with the JSON it was rendered from in a file
 beside it.
 
-Used by ``tools/speed_tables.py``, ``tools/learning_curves.py`` and
+Used by ``tools/speed_tables.py``, ``tools/learning_curves.py``, ``tools/report_blocks.py`` and
 ``tools/profile_tables.py`` (no pipeline stage imports it).
 """
 

@@ -21,6 +21,7 @@ import torch
 import yaml
 from mcap.reader import make_reader
 
+from bmi.eval.tables import table_markdown
 from tests.conftest import ROOT, profile_text
 
 pytestmark = pytest.mark.slow
@@ -129,6 +130,11 @@ def test_full_dag_then_noop(repo: Path) -> None:
         "reference", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae",
         "control", "bmi", "bmi_scae_refs"]
     assert "kick_time_episode_pct" in table[0] and "kick_survival" in table[0]
+    for name in ("table1", "motions", "fidelity", "unseen"):  # each .md: its .json rendered
+        data = json.loads((repo / f"artifacts/report/{name}.json").read_text())
+        assert (repo / f"artifacts/report/{name}.md").read_text() == table_markdown(data)
+    assert json.loads((repo / "artifacts/report/table1.json").read_text())["columns"] == \
+        table[0].split(",")
     fidelity = (repo / "artifacts/report/fidelity.csv").read_text().splitlines()
     assert fidelity[0] == ("motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,"
                            "kick_time_pct,jump_time_pct")
