@@ -42,6 +42,14 @@ TITLES = {"table1": "Table 1: kick and jump", "motions": "Survival and tracking 
           "fidelity": "Reference fidelity per motion", "unseen": "Unseen motions"}
 
 
+def _save(fig: plt.Figure, legend: plt.Axes, path: Path) -> None:
+    """The legend on ``legend``, then ``fig`` saved to ``path`` and closed."""
+    legend.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int],
                 reference: np.ndarray, dt: float, seconds: float = 4.0) -> None:
     """``reference``: ``(T, 2)`` sole heights of the dataset's first kick trajectory."""
@@ -66,10 +74,7 @@ def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int
         ax.set_xlabel("time (s)")
         ax.set_ylabel("sole height (m)")
         ax.grid(alpha=0.3)
-    axes[0].legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, axes[0], path)
 
 
 def training_figure(path: Path, pretrain: Path) -> None:
@@ -83,10 +88,7 @@ def training_figure(path: Path, pretrain: Path) -> None:
             ax.set_title(metric.replace("_", " "))
             ax.set_xlabel("iteration")
             ax.grid(alpha=0.3)
-    axes[0].legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, axes[0], path)
 
 
 def notes(cfg: EvaluateConfig) -> dict[str, str]:
