@@ -94,7 +94,7 @@ class Runner:
         ckpt_io.restore(self.alg, policy, path, env=self.env)
         if learning_rate is not None:
             reset_learning_rate(self.alg, learning_rate)
-        self.env.spread_time_outs()
+        self.env.spread_time_outs()  # the pretrained robots survive: no burst of time-outs
 
     def writer(self, out: Path) -> MetricsWriter | NullWriter:
         """Rank 0 logs (dvclive and TensorBoard under ``out``); the others log nothing."""
