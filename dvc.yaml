@@ -575,8 +575,8 @@ stages:
 
   report:
     cmd: >-
-      python pipeline/report.py --evaluations artifacts/evaluate --pretrain artifacts/pretrain
-      --prepared artifacts/prepare/train --unseen artifacts/prepare/unseen --out artifacts/report
+      python pipeline/report.py --artifacts artifacts --prepared artifacts/prepare/train
+      --unseen artifacts/prepare/unseen --out artifacts/report
     deps:
       - pipeline/report.py
       - bmi/__init__.py
@@ -589,6 +589,7 @@ stages:
       - bmi/eval/__init__.py
       - bmi/eval/dataset_metrics.py
       - bmi/eval/report.py
+      - bmi/eval/results.py
       - bmi/eval/tables.py
       - bmi/io.py
       - bmi/latent/__init__.py
@@ -625,6 +626,17 @@ stages:
       - artifacts/evaluate/bmi_scae_refs/csv
       - artifacts/pretrain/fld/live/plots
       - artifacts/pretrain/scae/live/plots
+      - artifacts/pretrain/fld/summary.json
+      - artifacts/pretrain/scae/summary.json
+      - artifacts/train_latent/fld/metrics.json
+      - artifacts/train_latent/scae/metrics.json
+      - artifacts/train_latent/fld/live/plots
+      - artifacts/train_latent/scae/live/plots
+      - artifacts/finetune/bmi/summary.json
+      - artifacts/finetune/control/summary.json
+      - artifacts/finetune/bmi/live/plots
+      - artifacts/finetune/control/live/plots
+      - artifacts/retarget
     params:
       - evaluate
     outs:

@@ -10,7 +10,9 @@ decoded references' yardstick) beside each decoder's and each policy's. A third 
 gives every motion's survival, tracking failures and tracking error per policy; a fourth
 the unseen motions (``unseen.md``: motions no policy trained on), per policy and motion.
 Figures: the kicking foot's and the standing foot's height over the kick episodes (the
-paper's Figure 6) and the pretraining curves of both variants.
+paper's Figure 6) and the pretraining curves of both variants. ``results.md``: every table of
+the run (``bmi.eval.results``), which ``tools/results_tables.py`` splices into
+docs/results.md.
 """
 
 from __future__ import annotations
@@ -24,15 +26,14 @@ from bmi.stage import parser, run
 
 def main(argv: list[str] | None = None) -> None:
     p = parser(__doc__)
-    p.add_argument("--evaluations", required=True, type=Path, help="artifacts/evaluate")
-    p.add_argument("--pretrain", required=True, type=Path, help="artifacts/pretrain")
+    p.add_argument("--artifacts", required=True, type=Path,
+                   help="the stages' outputs (artifacts/: evaluate, pretrain, finetune, ...)")
     p.add_argument("--prepared", required=True, type=Path, help="the training motions")
     p.add_argument("--unseen", required=True, type=Path, help="the unseen motions")
     p.add_argument("--out", required=True, type=Path)
     args = p.parse_args(argv)
     cfg = load_section(EvaluateConfig, args.params, "evaluate")
-    print(write_report(args.out, cfg, args.evaluations, args.pretrain, args.prepared,
-                       args.unseen))
+    print(write_report(args.out, cfg, args.artifacts, args.prepared, args.unseen))
 
 
 if __name__ == "__main__":

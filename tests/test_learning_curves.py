@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from bmi.errors import BmiError
+
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("learning_curves",
                                                ROOT / "tools/learning_curves.py")
@@ -113,7 +115,7 @@ def test_bad_runs_are_named(tmp_path: Path) -> None:
         lc.main([f"x={tmp_path / 'missing'}"])
     a = _run_folder(tmp_path, "a", 4, [1.0], [10])
     (a / "live/plots/metrics/update_s.tsv").unlink()
-    with pytest.raises(SystemExit, match="update_s.tsv: cannot read"):
+    with pytest.raises(BmiError, match="update_s.tsv: cannot read"):
         lc.main([f"x={a}"])
     assert math.isnan(lc._window_mean([float("nan")], 1, 5))
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from bmi.errors import BmiError
 from tests.conftest import ROOT
 from tests.test_results_tables import _artifacts
 
@@ -97,7 +98,7 @@ def test_bad_runs_are_named(tmp_path: Path) -> None:
     (a / "pretrain/scae/config.yaml").write_text("env: {}\n")
     with pytest.raises(SystemExit, match=r"pretrain/scae/config.yaml: cannot read the policy"):
         pt.load_run(a)
-    with pytest.raises(SystemExit, match=r"missing/report/table1.csv: cannot read"):
+    with pytest.raises(BmiError, match=r"missing/report/table1.csv: cannot read"):
         pt.load_run(tmp_path / "missing")
 
 

@@ -1,4 +1,5 @@
-"""tools/results_tables.py: README tables from hand-made artifacts."""
+"""The run's results block (``bmi.eval.results``, written by the report stage) from
+hand-made artifacts, and ``tools/results_tables.py`` splicing it into a doc."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from bmi.errors import BmiError
+from bmi.eval import results as res
 from bmi.eval.tables import table_data
 from tests.conftest import ROOT
 
@@ -69,7 +72,7 @@ def _artifacts(root: Path) -> Path:
     mean = {"survival_rate": 0.538, "robust_survival_rate": 0.1, "mean_time_alive_s": 13.19,
             "tracking_failure_rate": 0.25, "ref_state_mse": 0.3331, "data_state_mse": 0.5,
             "data_joint_rmse": 0.45}
-    for p in rt.POLICIES:
+    for p in res.POLICIES:
         _write(a / f"evaluate/{p}/metrics.json",
                json.dumps({"mean": mean, "tracking_height_threshold": 0.4364}))
     _write(a / "report/table1.csv",
@@ -80,7 +83,7 @@ def _artifacts(root: Path) -> Path:
     table1 = pd.read_csv(a / "report/table1.csv")
     _write(a / "report/table1.json", json.dumps(table_data(table1, "Table 1", "The note.")))
     _write(a / "report/motions.csv", "motion," + ",".join(
-        f"{p}_survival,{p}_tracking_failure" for p in rt.POLICIES)
+        f"{p}_survival,{p}_tracking_failure" for p in res.POLICIES)
         + "\nkick,0.375,0.625,0.875,0.375,1,0,0.5,0.5,0.25,0.75\n")
     _write(a / "report/fidelity.csv",
            "motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,kick_time_pct,"
@@ -93,11 +96,14 @@ def _artifacts(root: Path) -> Path:
            "decoded_jump_time_pct,clip_kick_time_pct,clip_kick_height,clip_jump_time_pct\n"
            "scae,mocap_kick,0.25,7.34,0,1,2.5,1.25,0.8,12.34,0.2,0,40,0.3,,30.9,0.74,0\n"
            "fld,mocap_kick,1,20,1,0,3,2,1,5,0.1,0,10,0.2,0,30.9,0.74,0\n")
+    _write(a / "report/results.md", res.results_block(a, a / "report"))  # as the stage does
     return a
 
 
 def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
-    block = rt.results_block(_artifacts(tmp_path))
+    a = _artifacts(tmp_path)
+    block = res.results_block(a, a / "report")
+    assert (a / "report/results.md").read_text() == block
     assert "| `scae` | 1 | 3 | 2.000 | 0.500 | 1.23 | 0.90 | 0.25 |" in block
     # iterations 1, 10, ...: the curve has 3 entries, the rest are dashes
     assert "| fld motion | 12.00 | - | - | - | - |" in block
@@ -142,9 +148,11 @@ def test_splice_replaces_only_the_block_and_check_detects_stale(tmp_path: Path) 
         rt.END + "\n\nafter\n")
     assert "old table" not in text
     assert rt.main([*args, "--check"]) == 0
-    # an artifact changes: the block is stale again
+    # an artifact changes and the report stage reruns: the block is stale again
     (artifacts / "report/table1.json").write_text(
         (artifacts / "report/table1.json").read_text().replace("35.08", "36.0"))
+    assert rt.main([*args, "--check"]) == 0  # the splice reads the report's results.md
+    _write(artifacts / "report/results.md", res.results_block(artifacts, artifacts / "report"))
     assert rt.main([*args, "--check"]) == 1
 
 
@@ -154,8 +162,11 @@ def test_missing_block_or_artifact_is_one_clear_error(tmp_path: Path) -> None:
     readme.write_text("# no block\n")
     with pytest.raises(SystemExit, match="README.md: no"):
         rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
-    (artifacts / "finetune/bmi/summary.json").unlink()
+    (artifacts / "report/results.md").unlink()
     readme.write_text(f"{rt.BEGIN}\n{rt.END}\n")
-    with pytest.raises(SystemExit, match="finetune/bmi/summary.json: cannot read"):
+    with pytest.raises(SystemExit, match="report/results.md: cannot read the report's results"):
         rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
     assert readme.read_text() == f"{rt.BEGIN}\n{rt.END}\n"  # nothing lost
+    (artifacts / "finetune/bmi/summary.json").unlink()  # the report stage's error
+    with pytest.raises(BmiError, match="finetune/bmi/summary.json: cannot read"):
+        res.results_block(artifacts, artifacts / "report")

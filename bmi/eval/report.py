@@ -23,6 +23,7 @@ import pandas as pd
 from bmi.config import EvaluateConfig
 from bmi.data.prepared_dataset import PreparedDataset
 from bmi.eval.dataset_metrics import dataset_qpos, reference_metrics
+from bmi.eval.results import results_block
 from bmi.eval.tables import (
     POLICIES,
     fidelity_table,
@@ -132,13 +133,14 @@ def notes(cfg: EvaluateConfig) -> dict[str, str]:
     return {"table1": note1, "motions": note2, "fidelity": note3, "unseen": note4}
 
 
-def write_report(out: Path, cfg: EvaluateConfig, evaluations: Path, pretrain: Path,
-                 prepared: Path, unseen_motions: Path) -> str:
+def write_report(out: Path, cfg: EvaluateConfig, artifacts: Path, prepared: Path,
+                 unseen_motions: Path) -> str:
     """Every table as ``<name>.csv``, ``<name>.json`` (``table_data``: what the docs
-    splice) and ``<name>.md``, ``reference_metrics.json`` and the two figures in ``out``
-    (written whole under a temporary name, then renamed), from the evaluations of
-    ``POLICIES`` under ``evaluations`` and the pretraining curves under ``pretrain``.
-    Returns Table 1 as Markdown."""
+    splice) and ``<name>.md``, ``reference_metrics.json``, the two figures and
+    ``results.md`` (``bmi.eval.results``: every table of the run, for docs/results.md) in
+    ``out`` (written whole under a temporary name, then renamed), from the stages' outputs
+    under ``artifacts`` (``evaluate/``, ``pretrain/``, ...). Returns Table 1 as Markdown."""
+    evaluations, pretrain = artifacts / "evaluate", artifacts / "pretrain"
     results = {name: load_metrics(evaluations / name / "metrics.json") for name in POLICIES}
     data = PreparedDataset.load(prepared)
     model = load_model()
@@ -163,4 +165,5 @@ def write_report(out: Path, cfg: EvaluateConfig, evaluations: Path, pretrain: Pa
         heights = foot_heights(model, dataset_qpos(data)[first])
         kick_figure(folder / "kick_foot_heights.png", curves, feet, heights, data.dt)
         training_figure(folder / "training_curves.png", pretrain)
+        (folder / "results.md").write_text(results_block(artifacts, folder))
     return table_markdown(shown["table1"])
