@@ -135,6 +135,10 @@ def test_full_dag_then_noop(repo: Path) -> None:
         assert (repo / f"artifacts/report/{name}.md").read_text() == table_markdown(data)
     assert json.loads((repo / "artifacts/report/table1.json").read_text())["columns"] == \
         table[0].split(",")
+    results = (repo / "artifacts/report/results.md").read_text()  # what docs/results.md splices
+    assert "**Latent models**" in results and "**Retargeted clips**" in results
+    assert table_markdown(json.loads((repo / "artifacts/report/table1.json").read_text()),
+                          heading=False).rstrip() in results
     fidelity = (repo / "artifacts/report/fidelity.csv").read_text().splitlines()
     assert fidelity[0] == ("motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,"
                            "kick_time_pct,jump_time_pct")
