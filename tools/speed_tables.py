@@ -1,8 +1,9 @@
 """Regenerate the speed figures of docs/speed.md by running the benchmarks.
 
 The block between ``BEGIN`` and ``END`` in docs/speed.md holds the tables of three benchmark
-runs, made on one machine in one sitting, and the JSON they were rendered from (an HTML
-comment at the block's end), so that no figure is typed by hand:
+runs, made on one machine in one sitting; the JSON they were rendered from lives in
+docs/data/speed-speed.json (named by the block's data line), so that no figure is typed by
+hand:
 
 - ``benchmarks/latent.py --json``: the autoencoder against the plain nn.Conv1d model;
 - ``benchmarks/env.py --json --pretrain-iterations 10``: env and pretraining steps/s
@@ -128,7 +129,7 @@ def _short(path: str) -> str:
 
 
 def render(data: dict[str, Any]) -> str:
-    """The block's Markdown (without its markers and data comment)."""
+    """The block's Markdown (without its markers and data line)."""
     lat, env = data["latent"], data["env"]
     head = (f"Measured on {data['date']}, commit {data['commit']}, {data['machine']}"
             f"{' (smoke sizes: these figures say nothing)' if data.get('smoke') else ''}; "
