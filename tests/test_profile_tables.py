@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from bmi.errors import BmiError
 from tests.conftest import ROOT
 from tests.test_results_tables import _artifacts
 
@@ -97,9 +98,9 @@ def test_bad_runs_are_named(tmp_path: Path) -> None:
     (a / "pretrain/scae/config.yaml").write_text("env: {}\n")
     with pytest.raises(SystemExit, match=r"pretrain/scae/config.yaml: cannot read the policy"):
         pt.load_run(a)
-    with pytest.raises(SystemExit, match=r"missing/report/table1.csv: cannot read"):
+    with pytest.raises(BmiError, match=r"missing/report/table1.csv: cannot read"):
         pt.load_run(tmp_path / "missing")
 
 
-def test_the_committed_readme_block_renders_its_data() -> None:
-    assert pt.main(["--check", "--readme", str(ROOT / "README.md")]) == 0
+def test_the_committed_long_block_renders_its_data() -> None:
+    assert pt.main(["--check", "--readme", str(ROOT / "docs/long.md")]) == 0

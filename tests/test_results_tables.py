@@ -1,4 +1,5 @@
-"""tools/results_tables.py: README tables from hand-made artifacts."""
+"""The run's results block (``bmi.eval.results``, written by the report stage) from
+hand-made artifacts, and ``tools/results_tables.py`` splicing it into a doc."""
 
 from __future__ import annotations
 
@@ -6,8 +7,12 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
+from bmi.errors import BmiError
+from bmi.eval import results as res
+from bmi.eval.tables import table_data
 from tests.conftest import ROOT
 
 _spec = importlib.util.spec_from_file_location("results_tables",
@@ -35,7 +40,7 @@ def _artifacts(root: Path) -> Path:
                "mean_episode_length_first": 20.0, "mean_episode_length_last": 347.94,
                "mean_step_reward_first": 0.03, "mean_step_reward_last": 0.04478,
                "env_steps_per_s": 5222.5}
-    for folder in ("pretrain/fld", "pretrain/scae", "finetune/bmi", "finetune/continued"):
+    for folder in ("pretrain/fld", "pretrain/scae", "finetune/bmi", "finetune/control"):
         plots = a / folder / "live/plots/metrics"
         # 12 iterations: reward = iteration number, NaN before the first finished episode
         _write(plots / "mean_reward.tsv", "step\tmean_reward\n" + "".join(
@@ -63,11 +68,11 @@ def _artifacts(root: Path) -> Path:
                    "drift/kick/kick_foot_peak": 0.3, "drift/jump/jump_time_pct": 1.0},
                   {"outer_iteration": 50, "drift/kick/kick_time_pct": 45.25,
                    "drift/kick/kick_foot_peak": 0.25, "drift/jump/jump_time_pct": 0.5}]}))
-    _write(a / "finetune/continued/summary.json", json.dumps(summary | {"iterations": 100}))
+    _write(a / "finetune/control/summary.json", json.dumps(summary | {"iterations": 100}))
     mean = {"survival_rate": 0.538, "robust_survival_rate": 0.1, "mean_time_alive_s": 13.19,
             "tracking_failure_rate": 0.25, "ref_state_mse": 0.3331, "data_state_mse": 0.5,
             "data_joint_rmse": 0.45}
-    for p in rt.POLICIES:
+    for p in res.POLICIES:
         _write(a / f"evaluate/{p}/metrics.json",
                json.dumps({"mean": mean, "tracking_height_threshold": 0.4364}))
     _write(a / "report/table1.csv",
@@ -75,8 +80,10 @@ def _artifacts(root: Path) -> Path:
            "jump_time_episode_pct,kick_survival,jump_survival,paper_kick_time_pct,"
            "paper_kick_height_m,paper_jump_time_pct\nreference,35.08,0.3257,32.5,35.08,32.5,,,"
            ",,\nbmi,0.51,,17.16,0.25,12.5,0.375,0.625,71.3,0.164,35.2\n")
+    table1 = pd.read_csv(a / "report/table1.csv")
+    _write(a / "report/table1.json", json.dumps(table_data(table1, "Table 1", "The note.")))
     _write(a / "report/motions.csv", "motion," + ",".join(
-        f"{p}_survival,{p}_tracking_failure" for p in rt.POLICIES)
+        f"{p}_survival,{p}_tracking_failure" for p in res.POLICIES)
         + "\nkick,0.375,0.625,0.875,0.375,1,0,0.5,0.5,0.25,0.75\n")
     _write(a / "report/fidelity.csv",
            "motion,source,leg_amplitude,leg_amplitude_ratio,kick_foot_peak_m,kick_time_pct,"
@@ -89,11 +96,14 @@ def _artifacts(root: Path) -> Path:
            "decoded_jump_time_pct,clip_kick_time_pct,clip_kick_height,clip_jump_time_pct\n"
            "scae,mocap_kick,0.25,7.34,0,1,2.5,1.25,0.8,12.34,0.2,0,40,0.3,,30.9,0.74,0\n"
            "fld,mocap_kick,1,20,1,0,3,2,1,5,0.1,0,10,0.2,0,30.9,0.74,0\n")
+    _write(a / "report/results.md", res.results_block(a, a / "report"))  # as the stage does
     return a
 
 
 def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
-    block = rt.results_block(_artifacts(tmp_path))
+    a = _artifacts(tmp_path)
+    block = res.results_block(a, a / "report")
+    assert (a / "report/results.md").read_text() == block
     assert "| `scae` | 1 | 3 | 2.000 | 0.500 | 1.23 | 0.90 | 0.25 |" in block
     # iterations 1, 10, ...: the curve has 3 entries, the rest are dashes
     assert "| fld motion | 12.00 | - | - | - | - |" in block
@@ -102,16 +112,19 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     assert "frozen after outer iteration 42" in block
     assert "leg_joints 5.00 -> 2.50" in block and "give 9.25 -> 6.50" in block
     assert "decoded kick time went 50.0 -> 45.2 %" in block
-    assert "| `finetune@continued` | 100 |" in block
+    assert "| `finetune@control` | 100 |" in block
     # 6 points of 12 iterations: ends 2, 4, ..., 12; windows of up to 20 iterations
     # (1: NaN skipped -> mean of 1 = 1.0; 4: mean(1..3) = 2.0; 12: mean(1..11) = 6.0)
     assert "| finetune@bmi reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
     assert "| pretrain@fld episode length | 5.0 | 15.0 | 25.0 | 35.0 | 45.0 | 55.0 |" in block
     assert "| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.436 | 0.333 | 0.500 | 0.450 |" in block
-    assert ("| bmi | 0.5 | - | 17.2 | 0.2 | 12.5 | 0.38 | 0.62 | 71.3 | 0.164 | 35.2 |"
-            in block)  # no kick: a dash
-    assert "| reference | 35.1 | 0.326 | 32.5 | 35.1 | 32.5 | - | - | - | - | - |" in block
-    # survival of fld, scae, scae_continued, bmi, bmi_on_scae, then their tracking failures
+    # Table 1: the report's own rendering (no kick: a blank cell), its note above it
+    assert "The note.\n\n| policy | kick_time_pct | kick_height_m |" in block
+    assert ("| bmi | 0.510 |  | 17.160 | 0.250 | 12.500 | 0.375 | 0.625 | 71.300 | 0.164 | "
+            "35.200 |" in block)
+    assert ("| reference | 35.080 | 0.326 | 32.500 | 35.080 | 32.500 |  |  |  |  |  |"
+            in block)
+    # survival of fld, scae, control, bmi, bmi_scae_refs, then their tracking failures
     assert ("| kick | 0.38 | 0.88 | 1.00 | 0.50 | 0.25 | 0.62 | 0.38 | 0.00 | 0.50 | 0.75 |"
             in block)
     assert "| kick | decoded_scae | 1.00 | 0.392 | 51.9 | 0.0 |" in block
@@ -135,9 +148,11 @@ def test_splice_replaces_only_the_block_and_check_detects_stale(tmp_path: Path) 
         rt.END + "\n\nafter\n")
     assert "old table" not in text
     assert rt.main([*args, "--check"]) == 0
-    # an artifact changes: the block is stale again
-    (artifacts / "report/table1.csv").write_text(
-        (artifacts / "report/table1.csv").read_text().replace("35.08", "36.0"))
+    # an artifact changes and the report stage reruns: the block is stale again
+    (artifacts / "report/table1.json").write_text(
+        (artifacts / "report/table1.json").read_text().replace("35.08", "36.0"))
+    assert rt.main([*args, "--check"]) == 0  # the splice reads the report's results.md
+    _write(artifacts / "report/results.md", res.results_block(artifacts, artifacts / "report"))
     assert rt.main([*args, "--check"]) == 1
 
 
@@ -147,8 +162,11 @@ def test_missing_block_or_artifact_is_one_clear_error(tmp_path: Path) -> None:
     readme.write_text("# no block\n")
     with pytest.raises(SystemExit, match="README.md: no"):
         rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
-    (artifacts / "finetune/bmi/summary.json").unlink()
+    (artifacts / "report/results.md").unlink()
     readme.write_text(f"{rt.BEGIN}\n{rt.END}\n")
-    with pytest.raises(SystemExit, match="finetune/bmi/summary.json: cannot read"):
+    with pytest.raises(SystemExit, match="report/results.md: cannot read the report's results"):
         rt.main(["--artifacts", str(artifacts), "--readme", str(readme)])
     assert readme.read_text() == f"{rt.BEGIN}\n{rt.END}\n"  # nothing lost
+    (artifacts / "finetune/bmi/summary.json").unlink()  # the report stage's error
+    with pytest.raises(BmiError, match="finetune/bmi/summary.json: cannot read"):
+        res.results_block(artifacts, artifacts / "report")

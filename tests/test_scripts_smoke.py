@@ -45,6 +45,8 @@ SMOKE_RUNS = {
     "tools/planted_bugs.py": "tests/test_scripts_smoke.py::test_planted_bugs_one_bug",
     "tools/profile_tables.py":
         "tests/test_profile_tables.py::test_block_rewrite_check_and_hand_edit",
+    "tools/report_blocks.py":
+        "tests/test_report_blocks.py::test_block_splices_the_report_output_and_checks_it",
     "tools/results_tables.py": "tests/test_scripts_smoke.py::test_results_tables_command",
     "tools/retarget_check.py":
         "tests/retarget/test_retarget_check.py::test_a_shared_clip_checks_plausible",
@@ -165,7 +167,7 @@ def test_gpu_wheels_dry_run() -> None:
 def test_ablation(tmp_path: Path) -> None:
     from bmi.config import PrepareConfig, from_dict
     from bmi.data.prepare import prepare
-    from bmi.data.prepared import write_prepared
+    from bmi.data.prepared_dataset import write_prepared
     from bmi.data.synthetic import write_synthetic_dataset
 
     write_synthetic_dataset(tmp_path / "raw", trajectories=1, steps=80, seed=1)

@@ -2,28 +2,30 @@
 survival and tracking, and the unseen motions; from the evaluations' ``metrics.json``.
 
 ``POLICIES`` are the evaluated policies, ``DECODERS`` the latent models whose references
-they track (``scae_continued`` and ``bmi_on_scae`` track SCAE's); ``PAPER_TABLE1`` the
+they track (``control`` and ``bmi_scae_refs`` track SCAE's); ``PAPER_TABLE1`` the
 paper's published values.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from bmi import markdown
-from bmi.data.prepared import PreparedDataset
+from bmi.data.prepared_dataset import PreparedDataset
 from bmi.errors import BmiError
-from bmi.eval.fidelity import sequence_fidelity
-from bmi.eval.metrics import TABLE1_ENTRIES
+from bmi.latent.fidelity import sequence_fidelity
+from bmi.motion.metrics import TABLE1_ENTRIES
 
-POLICIES = ("fld", "scae", "scae_continued", "bmi", "bmi_on_scae")
-"""``fld`` and ``scae``: pretrained; ``scae_continued``: SCAE's policy after the fine-tuning
+POLICIES = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
+"""``fld`` and ``scae``: pretrained; ``control``: SCAE's policy after the fine-tuning
 loop's PPO budget with the decoder fixed (the control); ``bmi``: the fine-tuned policy on
-its fine-tuned references; ``bmi_on_scae``: the same policy on SCAE's original references
+its fine-tuned references; ``bmi_scae_refs``: the same policy on SCAE's original references
 (the official evaluation's protocol)."""
 DECODERS = ("fld", "scae", "bmi")
 """The evaluations whose decoded references are Table 1's ``decoded_<name>`` rows."""
@@ -114,14 +116,44 @@ def fidelity_table(reference: dict[str, dict[str, float]],
     return pd.DataFrame(rows)
 
 
-def markdown_table(frame: pd.DataFrame, title: str, note: str) -> str:
+def _plain(value: object) -> object:
+    """A cell as JSON: numbers as Python floats or ints, NaN and None as None."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return None
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return None if np.isnan(value) else float(value)
+    return value
+
+
+def table_data(frame: pd.DataFrame, title: str, note: str) -> dict[str, Any]:
+    """A report table as JSON-ready data: ``title``, ``note``, ``columns`` and ``rows``
+    (one list of cells per row, numbers as floats or ints, a missing figure as None)."""
+    rows = [[_plain(row[c]) for c in frame.columns] for _, row in frame.iterrows()]
+    return {"title": title, "note": note, "columns": [str(c) for c in frame.columns],
+            "rows": rows}
+
+
+def table_markdown(data: dict[str, Any], heading: bool = True) -> str:
+    """The one Markdown rendering of a report table (``table_data``): ``# title`` (with
+    ``heading``), the note, then the table; floats with 3 decimals, a missing figure blank.
+    The report stage writes it; the docs splice it (``tools/report_blocks.py``)."""
     def cell(v: object) -> str:
-        if v is None or (isinstance(v, float) and pd.isna(v)):
+        if v is None:
             return ""
         return f"{v:.3f}" if isinstance(v, float) else str(v)
 
-    rows = [[cell(row[c]) for c in frame.columns] for _, row in frame.iterrows()]
-    return f"# {title}\n\n{note}\n\n" + markdown.table(list(frame.columns), rows) + "\n"
+    body = f"{data['note']}\n\n" + markdown.table(
+        data["columns"], [[cell(v) for v in row] for row in data["rows"]]) + "\n"
+    return f"# {data['title']}\n\n{body}" if heading else body
+
+
+def markdown_table(frame: pd.DataFrame, title: str, note: str) -> str:
+    """``table_markdown`` of ``frame``."""
+    return table_markdown(table_data(frame, title, note))
 
 
 
@@ -151,7 +183,7 @@ UNSEEN_TABLE_COLUMNS = (
 def unseen_table(clips: dict[str, dict[str, float]], results: dict[str, dict]
                  ) -> pd.DataFrame:
     """One row per (policy, unseen motion). ``clips``: each motion's own figures
-    (``bmi.eval.reference.reference_metrics`` of the unseen frames); ``results``: policy ->
+    (``bmi.eval.dataset_metrics.reference_metrics`` of the unseen frames); ``results``: policy ->
     its ``metrics.json``, whose ``unseen`` part holds ``motions`` and ``decoded``.
 
     Columns: the policy's survival, time alive, robust survival and tracking failures;
