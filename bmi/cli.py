@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from bmi.errors import BmiError
+from bmi.profiles import DEFAULT_PARAMS
 
 
 def _profile(args: argparse.Namespace) -> int:
@@ -56,9 +57,6 @@ def _profile(args: argparse.Namespace) -> int:
 
 DEFAULT_DATASET = "data/raw/fld_mit_humanoid"
 RETARGETED_MOTIONS = "artifacts/retarget/motions"
-DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
-"""The complete default (the cpu profile) as shipped with the package: what every profile
-overrides, and the params of commands run outside a checkout."""
 
 
 def params_file(given: str | None, what: str) -> Path:

@@ -31,7 +31,8 @@ from bmi.config import SECTIONS, validate_params
 from bmi.errors import BmiError
 
 DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
-"""The complete default (the cpu profile), shipped with the package."""
+"""The complete default (the cpu profile), shipped with the package: what every profile
+overrides, and the params of commands run outside a checkout."""
 
 _KEY = re.compile(r"^( *)([A-Za-z0-9_]+):(?: (.*)|)$")
 
