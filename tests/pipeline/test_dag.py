@@ -24,7 +24,9 @@ from mcap.reader import make_reader
 from bmi.eval.tables import table_markdown
 from tests.conftest import ROOT, profile_text
 
-pytestmark = pytest.mark.slow
+# one xdist group: the tests share the module's repository and run in order, on one worker
+# (bin/test runs pytest-xdist with --dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("dag")]
 
 ALL_STAGES = {"fetch", "fetch_mocap", "retarget", "prepare", "train_latent@fld",
               "train_latent@scae", "build_buffer@fld", "build_buffer@scae", "pretrain@fld",
@@ -168,12 +170,6 @@ def test_pretrain_key_reruns_both_policies_and_finetune(repo: Path) -> None:
     assert _repro(repo) == {"pretrain@fld", "pretrain@scae"} | FINETUNE | EVALUATION
 
 
-def test_evaluate_key_reruns_the_evaluations_and_report(repo: Path) -> None:
-    _repro(repo)
-    _edit(repo, "evaluate", "episodes_per_motion", 3)
-    assert _repro(repo) == EVALUATION
-
-
 def test_finetune_key_reruns_finetune_its_evaluation_and_report(repo: Path) -> None:
     _repro(repo)
     _edit(repo, "finetune", "beta", 100.0)
@@ -239,9 +235,12 @@ def test_missing_params_key_fails_the_repro(repo: Path) -> None:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_interrupted_pretrain_then_repro_completes(repo: Path, sig: signal.Signals) -> None:
     """Kill `dvc repro` mid-pretrain (the whole process group): no output is taken as
-    done, and a plain `dvc repro` afterwards resumes from the checkpoint and finishes."""
+    done, and a plain `dvc repro` afterwards resumes from the checkpoint and finishes.
+    Afterwards params.yaml, dvc.lock and the outputs are put back as they were (from the
+    cache), so that the next test finds the pipeline up to date."""
     _repro(repo)
     saved = (repo / "params.yaml").read_text()
+    lock = (repo / "dvc.lock").read_text()
     checkpoints = repo / "artifacts/checkpoints/pretrain_scae"
     try:
         _edit(repo, "pretrain", "iterations", 400)
@@ -267,6 +266,9 @@ def test_interrupted_pretrain_then_repro_completes(repo: Path, sig: signal.Signa
         assert "pretrain@scae" not in _sh(repo, "dvc", "status", "pretrain@scae").stdout
     finally:
         (repo / "params.yaml").write_text(saved)
+        (repo / "dvc.lock").write_text(lock)
+        _sh(repo, "dvc", "checkout", "--force")
+    assert _repro(repo) == set()
 
 
 def test_push_then_pull_in_a_second_clone_gives_identical_files(repo: Path,
@@ -290,7 +292,9 @@ def test_push_then_pull_in_a_second_clone_gives_identical_files(repo: Path,
 
 
 def test_queued_sweep_runs_in_workers_and_compares(repo: Path) -> None:
-    """The README's sweep: queue two values, run them with a worker, compare."""
+    """The README's sweep: queue two values, run them with a worker, compare. An
+    evaluation key is swept, so each experiment reruns exactly the evaluations and the
+    report (what an edit of it in the workspace reruns)."""
     _repro(repo)
     _sh(repo, "git", "add", "-A")
     _sh(repo, "git", "commit", "-qm", "before the sweep", check=False)
@@ -304,6 +308,10 @@ def test_queued_sweep_runs_in_workers_and_compares(repo: Path) -> None:
         assert time.monotonic() < end, status
         time.sleep(2)
     assert status.count("Success") == 2, status
+    for line in status.splitlines():
+        if "Success" in line:
+            log = _sh(repo, "dvc", "queue", "logs", line.split()[0]).stdout
+            assert set(re.findall(r"Running stage '([^']+)'", log)) == EVALUATION, log
     shown = json.loads(_sh(repo, "dvc", "exp", "show", "--json").stdout)
     values = set()
     for commit in shown:
