@@ -14,16 +14,14 @@ from pathlib import Path
 from typing import Any
 
 from bmi.errors import BmiError
-from bmi.eval.tables import table_markdown
+from bmi.eval.tables import POLICIES, table_markdown
 from bmi.markdown import table
 
 VARIANTS = ("fld", "scae")
-POLICIES = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
 FINETUNE_RUNS = ("bmi", "control")
 CURVE_ITERATIONS = (1, 10, 30, 60, 90)
 FIDELITY_MOTIONS = ("kick", "spinkick", "jump")
-FIDELITY_SOURCES = ("dataset", "decoded_fld", "decoded_scae", "decoded_bmi", "fld", "scae",
-                    "control", "bmi", "bmi_scae_refs")
+FIDELITY_SOURCES = ("dataset", *(f"decoded_{v}" for v in (*VARIANTS, "bmi")), *POLICIES)
 
 
 def fmt(value: Any, digits: int = 3) -> str:
