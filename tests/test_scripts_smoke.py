@@ -53,6 +53,8 @@ SMOKE_RUNS = {
     "tools/speed_tables.py": "tests/test_scripts_smoke.py::test_speed_tables",
     "tools/steps_to_skill.py":
         "tests/test_steps_to_skill.py::test_kept_checkpoints_give_a_table_a_curve_and_a_block",
+    "tools/stand_through.py":
+        "tests/eval/test_stand_through.py::test_the_tool_writes_json_and_a_block_that_checks",
     "tools/standing_check.py": "tests/test_scripts_smoke.py::test_standing_check",
     "tools/write_mjcf.py": "tests/test_scripts_smoke.py::test_write_mjcf_reproduces_the_model",
 }

@@ -1,0 +1,305 @@
+"""The stand-through gap: what the objective pays a robot that follows its reference, and
+what it pays one that only stands, on the same decoded references.
+
+Both robots are kinematic; nothing is simulated. Each motion's references are exactly
+the ones evaluation tracks (``bmi.latent.buffer.pick_rows``, each from its window's own
+encoded phase, ``steps`` policy steps; ``bmi.latent.sequence.decode_sequences``), and the
+reference's body heights are rebuilt step by step as the environment rebuilds them
+(``bmi.env.reference_bodies``). Then:
+
+- the **follower** is the reference itself: its latent state is the target's at every
+  step, its joint velocities the targets' finite differences, its action the one whose
+  PD target is the reference's joints (``(q_ref - default) / action_scale``, or 0 with
+  ``action_offset: reference``), its body heights the reference's;
+- the **stander** holds the default pose upright (gravity straight down, no velocity,
+  action 0) with its base at the reference's base height, so that only its limbs differ
+  from the reference's;
+- the **legs-down** robot is what a policy that stands through a kick does: it follows
+  the reference's tilt and arms but keeps its legs in the default pose and its base
+  still (no velocity), its lowest foot on the floor (the reference's own contact rule,
+  ``bmi.env.reference_bodies``, with no vertical velocity: it never takes off); its
+  action puts the PD targets at those joints.
+
+Neither knows its torques (a kinematic robot has none); both get 0, which leaves out a
+penalty of weight -1e-5 per N^2 m^2, about -0.005 per second for a robot holding its own
+weight. The torso-contact fall is left out for the same reason; the base-height and tilt
+falls are kept.
+
+Every reward term is evaluated per step exactly as the environment's
+(``bmi.env.rewards``: weight x kernel; the environment multiplies the sum by ``dt`` and
+clips it at 0 with ``only_positive_rewards``), and every termination term
+(``bmi.env.terminations``) per step, for each set of body-height thresholds asked for.
+A robot's return is the sum of its clipped step rewards times ``dt`` up to and
+including the step at which its first termination fires (the environment pays that
+step too).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import mujoco
+import numpy as np
+import torch
+
+from bmi.config import EnvConfig
+from bmi.env import terminations
+from bmi.env.reference_bodies import ReferenceBodies
+from bmi.env.rewards import RewardTerm, StepData, build_terms
+from bmi.errors import BmiError
+from bmi.latent.buffer import LatentBuffer, pick_rows
+from bmi.latent.checkpoint import LatentCheckpoint
+from bmi.latent.model import LatentParams
+from bmi.latent.sequence import decode_sequences
+from bmi.motion import layout
+from bmi.robot.kinematics import TRACKED_BODIES, default_joint_pos, pose_heights
+
+ROBOTS = ("follow", "stand", "legs_down")
+BODY_GROUPS: dict[str, tuple[int, ...]] = {"base": (0,), "feet": (1, 2), "hands": (3, 4)}
+"""Columns of ``TRACKED_BODIES`` (base, left/right foot, left/right hand) per threshold."""
+CAUSES = ("gravity_z", "base_height", "feet_height", "hands_height", "fall")
+"""Termination causes, in the order they are reported."""
+RESET_CLEARANCE = 0.002
+"""m between the reference's lowest foot corner and the floor at its start (the env's)."""
+
+
+@dataclass(frozen=True)
+class HeightThresholds:
+    """``|z - z_ref|`` (m) above which the base, a foot or a hand ends an episode."""
+
+    base: float
+    feet: float
+    hands: float
+
+    def __post_init__(self) -> None:
+        for name in BODY_GROUPS:
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise BmiError(f"height threshold '{name}' must be a finite number > 0 m, "
+                               f"got {value}")
+
+    def per_body(self) -> torch.Tensor:
+        """``(len(TRACKED_BODIES),)`` thresholds in ``TRACKED_BODIES`` order."""
+        out = torch.empty(len(TRACKED_BODIES))
+        for name, cols in BODY_GROUPS.items():
+            out[list(cols)] = getattr(self, name)
+        return out
+
+
+class RobotSteps(NamedTuple):
+    """One kinematic robot's steps against its references. Shapes ``(E, T, ...)``."""
+
+    state: torch.Tensor  # (E, T, 27)
+    action: torch.Tensor  # (E, T, 18)
+    joint_vel: torch.Tensor  # (E, T, 18)
+    body_heights: torch.Tensor  # (E, T, 5) m
+
+
+def reference_heights(model: mujoco.MjModel, targets: torch.Tensor, dt: float
+                      ) -> tuple[torch.Tensor, torch.Tensor]:
+    """The reference's body heights ``(E, T, 5)`` and base heights ``(E, T)`` (m) at each
+    step of ``targets (E, T, 27)``, rebuilt as the environment does (restart on the
+    floor at step 0, then one ``advance`` per step)."""
+    e, t, _ = targets.shape
+    bodies = ReferenceBodies(model, e, dt, RESET_CLEARANCE)
+    heights = torch.empty(e, t, len(TRACKED_BODIES))
+    base = torch.empty(e, t)
+    bodies.restart(torch.arange(e), targets[:, 0])
+    for k in range(t):
+        if k:
+            bodies.advance(targets[:, k])
+        heights[:, k] = bodies.heights
+        base[:, k] = bodies.base_height.float()
+    return heights, base
+
+
+def follower(targets: torch.Tensor, heights: torch.Tensor, dt: float, action_scale: float,
+             reference_offset: bool) -> RobotSteps:
+    """The robot that is its reference: ``targets (E, T, 27)``, ``heights (E, T, 5)``."""
+    q = targets[..., layout.JOINT_POS]
+    joint_vel = torch.empty_like(q)
+    joint_vel[:, 1:] = (q[:, 1:] - q[:, :-1]) / dt
+    joint_vel[:, 0] = joint_vel[:, 1] if q.shape[1] > 1 else 0.0
+    default = torch.from_numpy(default_joint_pos()).float()
+    action = torch.zeros_like(q) if reference_offset else (q - default) / action_scale
+    return RobotSteps(targets.float(), action, joint_vel, heights)
+
+
+def stander(model: mujoco.MjModel, base_heights: torch.Tensor) -> RobotSteps:
+    """The robot that holds the default pose upright, its base at ``base_heights (E, T)``."""
+    e, t = base_heights.shape
+    default = torch.from_numpy(default_joint_pos()).double()
+    qpos = torch.zeros(1, model.nq, dtype=torch.float64)
+    qpos[0, 3] = 1.0  # identity quaternion, w first
+    qpos[0, 7:] = default
+    _, bodies = pose_heights(model, qpos)  # (1, 5) with the base at height 0
+    state = torch.zeros(e, t, layout.STATE_DIM)
+    state[..., layout.GRAVITY] = torch.tensor([0.0, 0.0, -1.0])
+    state[..., layout.JOINT_POS] = default.float()
+    zeros = torch.zeros(e, t, len(default))
+    return RobotSteps(state, zeros, zeros.clone(),
+                      (bodies.float()[None] + base_heights[..., None]).expand(e, t, -1))
+
+
+def legs_down(model: mujoco.MjModel, targets: torch.Tensor, dt: float, action_scale: float,
+              reference_offset: bool) -> RobotSteps:
+    """The robot that follows ``targets (E, T, 27)`` with its legs in the default pose and
+    its base still, on the floor."""
+    state = targets.float().clone()
+    state[..., layout.LIN_VEL] = 0.0
+    state[..., layout.ANG_VEL] = 0.0
+    default = torch.from_numpy(default_joint_pos()).float()
+    legs = [layout.JOINT_POS.start + i for i in layout.LEG_INDEX]
+    state[..., legs] = default[list(layout.LEG_INDEX)]
+    heights, _ = reference_heights(model, state, dt)
+    q = state[..., layout.JOINT_POS]
+    joint_vel = torch.zeros_like(q)
+    joint_vel[:, 1:] = (q[:, 1:] - q[:, :-1]) / dt
+    joint_vel[:, 0] = joint_vel[:, 1] if q.shape[1] > 1 else 0.0
+    action = (q - targets[..., layout.JOINT_POS].float()) / action_scale if reference_offset \
+        else (q - default) / action_scale
+    return RobotSteps(state, action, joint_vel, heights)
+
+
+def step_rewards(terms: list[RewardTerm], robot: RobotSteps, targets: torch.Tensor,
+                 target_heights: torch.Tensor, dt: float) -> torch.Tensor:
+    """Every term's weight x kernel at every step, ``(E, T, K)`` (not yet times ``dt``)."""
+    e, t, _ = targets.shape
+
+    def flat(x: torch.Tensor) -> torch.Tensor:
+        return x.reshape(e * t, *x.shape[2:]).float()
+
+    def previous(x: torch.Tensor, first: torch.Tensor) -> torch.Tensor:
+        return torch.cat([first[:, None], x[:, :-1]], dim=1)
+
+    data = StepData(flat(robot.state), flat(targets), flat(robot.action),
+                    flat(previous(robot.action, torch.zeros_like(robot.action[:, 0]))),
+                    flat(robot.joint_vel), flat(previous(robot.joint_vel,
+                                                         robot.joint_vel[:, 0])),
+                    torch.zeros(e * t, robot.action.shape[-1]), flat(robot.body_heights),
+                    flat(target_heights), dt)
+    values = [torch.nan_to_num(term(data), nan=0.0, posinf=0.0, neginf=0.0) for term in terms]
+    return torch.stack(values, dim=-1).view(e, t, len(terms))
+
+
+def causes(robot: RobotSteps, targets: torch.Tensor, target_heights: torch.Tensor,
+           cfg: EnvConfig, thresholds: HeightThresholds) -> dict[str, torch.Tensor]:
+    """Per cause of ``CAUSES``, ``(E, T)`` bool: whether it fires at each step (the
+    environment's termination terms; the tracking ones only where enabled)."""
+    e, t, _ = targets.shape
+    d = terminations.TerminationData(
+        torch.zeros(e * t, dtype=torch.bool), robot.state[..., layout.GRAVITY].reshape(e * t, 3),
+        targets[..., layout.GRAVITY].reshape(e * t, 3).float(),
+        robot.body_heights.reshape(e * t, -1), target_heights.reshape(e * t, -1))
+    term = cfg.termination
+    out = {"fall": (terminations.base_too_low(d, term.min_base_height)
+                    | terminations.tilted(d, term.max_tilt)).view(e, t)}
+    tracking = term.tracking.enabled
+    out["gravity_z"] = (terminations.gravity_z_error(d, term.tracking.gravity_z_error).view(e, t)
+                        if tracking else torch.zeros(e, t, dtype=torch.bool))
+    limit = thresholds.per_body()
+    for name, cols in BODY_GROUPS.items():
+        sub = terminations.TerminationData(d.base_contact, d.gravity, d.target_gravity,
+                                           d.body_heights[:, list(cols)],
+                                           d.target_body_heights[:, list(cols)])
+        fired = terminations.body_height_error(sub, limit[list(cols)])
+        out[f"{name}_height"] = (fired.view(e, t) if tracking
+                                 else torch.zeros(e, t, dtype=torch.bool))
+    return {k: out[k] for k in CAUSES}
+
+
+def first_step(fired: torch.Tensor) -> torch.Tensor:
+    """``(E,)`` index of the first True step of ``fired (E, T)``; T where none."""
+    t = fired.shape[1]
+    index = torch.where(fired, torch.arange(t), t)
+    return index.amin(dim=1)
+
+
+def episode_figures(rewards: torch.Tensor, fired: Mapping[str, torch.Tensor], dt: float,
+                    clip_at_zero: bool) -> dict[str, Any]:
+    """One robot's episodes under one threshold set: its return until its end, whether
+    and when (s) each cause and the first of them ends it. ``rewards (E, T, K)``."""
+    t = rewards.shape[1]
+    step = rewards.sum(-1)
+    if clip_at_zero:
+        step = step.clamp_min(0.0)
+    first = {name: first_step(f) for name, f in fired.items()}
+    end = torch.stack(list(first.values())).amin(dim=0)  # (E,) T: never ended
+    alive = torch.arange(t)[None] <= end[:, None]
+    returns = (step * alive).sum(1) * dt
+
+    def when(index: torch.Tensor) -> dict[str, Any]:
+        hit = index < t
+        return {"ended": float(hit.float().mean()),
+                "median_s": float(index[hit].float().median() * dt) if hit.any() else None}
+
+    ended_by = {name: float(((first[name] == end) & (end < t)).float().mean()) for name in first}
+    return {"return": float(returns.mean()), "return_per_episode": returns.tolist(),
+            "end": when(end), "causes": {name: when(first[name]) for name in first},
+            "ended_by": ended_by}
+
+
+def share(stand: Mapping[str, Any], follow: Mapping[str, Any]) -> dict[str, float | None]:
+    """The stander's return over the follower's, on the same references: of the mean
+    returns (``mean``) and the largest of any one episode (``max``); None where the
+    follower earns nothing."""
+    pairs = [(s / f if f > 0 else None) for s, f in zip(
+        stand["return_per_episode"], follow["return_per_episode"], strict=True)]
+    valid = [p for p in pairs if p is not None]
+    return {"mean": stand["return"] / follow["return"] if follow["return"] > 0 else None,
+            "max": max(valid) if valid else None}
+
+
+def stand_through(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
+                  cfg: EnvConfig, thresholds: Mapping[str, HeightThresholds],
+                  episodes_per_motion: int, steps: int, dt: float,
+                  motions: list[str] | None = None) -> dict[str, Any]:
+    """Per motion of the buffer (or ``motions``): each robot's per-step term means and,
+    per named threshold set, its ``episode_figures``; and, per robot other than the
+    follower and per threshold set, its return as a share of the follower's (``share``:
+    what it collects before it is ended, over what the follower collects in its
+    episode; the per-episode returns behind it are not kept)."""
+    if not thresholds:
+        raise BmiError("stand_through needs at least one set of height thresholds")
+    terms = build_terms(cfg.rewards)
+    names = motions or list(buffer.motion_names)
+    unknown = [m for m in names if m not in buffer.motion_names]
+    if unknown:
+        raise BmiError(f"the latent buffer holds no motion {', '.join(unknown)} (it has "
+                       f"{', '.join(buffer.motion_names)})")
+    out: dict[str, Any] = {}
+    for motion in names:
+        rows = torch.tensor(pick_rows(buffer, motion, episodes_per_motion))
+        start = LatentParams(*(p[rows] for p in buffer.params))
+        with torch.no_grad():
+            targets = decode_sequences(checkpoint, start, steps, dt).float().cpu()
+        heights, base = reference_heights(model, targets, dt)
+        robots = {"follow": follower(targets, heights, dt, cfg.action_scale,
+                                     cfg.action_offset == "reference"),
+                  "stand": stander(model, base),
+                  "legs_down": legs_down(model, targets, dt, cfg.action_scale,
+                                         cfg.action_offset == "reference")}
+        entry: dict[str, Any] = {"episodes": len(rows), "steps": steps, "robots": {}}
+        for name, robot in robots.items():
+            rewards = step_rewards(terms, robot, targets, heights, dt)
+            per_step = rewards.sum(-1)
+            if cfg.only_positive_rewards:
+                per_step = per_step.clamp_min(0.0)
+            entry["robots"][name] = {
+                "terms": {term.name: float(rewards[..., k].mean())
+                          for k, term in enumerate(terms)},
+                "total": float(per_step.mean()),
+                "thresholds": {label: episode_figures(
+                    rewards, causes(robot, targets, heights, cfg, limit), dt,
+                    cfg.only_positive_rewards) for label, limit in thresholds.items()}}
+        follow = entry["robots"]["follow"]["thresholds"]
+        entry["share"] = {robot: {label: share(entry["robots"][robot]["thresholds"][label],
+                                               follow[label]) for label in thresholds}
+                          for robot in ROBOTS[1:]}
+        for robot in entry["robots"].values():  # summarised by the shares: not kept
+            for figures in robot["thresholds"].values():
+                del figures["return_per_episode"]
+        out[motion] = entry
+    return out
