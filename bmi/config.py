@@ -472,27 +472,50 @@ class DomainRandConfig(Checked):
 
 
 @dataclass(frozen=True)
+class BodyHeightConfig(Checked):
+    """Body-height thresholds: ``|z - z ref|`` (m) above which a body ends an episode."""
+
+    base: float = param("|z - z ref| of the base above this ends an episode (m)", gt=0, le=2)
+    feet: float = param("|z - z ref| of either foot above this ends an episode (m)", gt=0, le=2)
+    hands: float = param("|z - z ref| of either hand above this ends an episode (m)", gt=0,
+                         le=2)
+
+
+@dataclass(frozen=True)
+class HeightCurriculumConfig(Checked):
+    """An optional schedule that starts every body-height threshold looser and tightens
+    it to ``height_error`` as episodes lengthen (``bmi.env.terminations.HeightCurriculum``)."""
+
+    enabled: bool = param("start looser and tighten; false: height_error from the start")
+    start: float = param("every body's threshold at the start (m)", gt=0, le=2)
+    length_from: float = param("mean episode length share where tightening starts",
+                               ge=0, le=1)
+    length_to: float = param("mean episode length share where it ends", ge=0, le=1)
+    length_ema: float = param("weight of each finished episode in that mean", gt=0, le=1)
+
+    def _check(self) -> None:
+        _require(self.length_from <= self.length_to, "length_from",
+                 "must be <= 'length_to'")
+
+
+@dataclass(frozen=True)
 class TrackingTerminationConfig(Checked):
     """Tracking terminations: the robot stopped following its reference (mjlab, ASAP).
 
-    The body-height threshold follows a curriculum over the mean episode length
-    (``bmi.env.terminations.HeightCurriculum``).
+    Each tracked body's height threshold is fixed from the start (``height_error``), or
+    follows the optional curriculum from a looser start (``curriculum``).
     """
 
     enabled: bool = param("end episodes whose robot stopped following its reference")
     gravity_z_error: float = param("|g_z - g_z ref| above this ends an episode", gt=0)
-    height_error_start: float = param("loosest |z - z ref| of base, feet or hands (m)", gt=0)
-    height_error_end: float = param("tightest |z - z ref| of base, feet or hands (m)", gt=0)
-    curriculum_from: float = param("mean episode length share where tightening starts",
-                                   ge=0, le=1)
-    curriculum_to: float = param("mean episode length share where it ends", ge=0, le=1)
-    length_ema: float = param("weight of each finished episode in that mean", gt=0, le=1)
+    height_error: BodyHeightConfig = param("per-body height thresholds (m)")
+    curriculum: HeightCurriculumConfig = param("optional looser start, tightened to them")
 
     def _check(self) -> None:
-        _require(self.height_error_start >= self.height_error_end, "height_error_start",
-                 "must be >= 'height_error_end'")
-        _require(self.curriculum_from <= self.curriculum_to, "curriculum_from",
-                 "must be <= 'curriculum_to'")
+        loosest = max(self.height_error.base, self.height_error.feet, self.height_error.hands)
+        _require(not self.curriculum.enabled or self.curriculum.start >= loosest,
+                 "curriculum.start", f"must be >= every height_error ({loosest:g} m) when "
+                 "the curriculum is enabled")
 
 
 @dataclass(frozen=True)
@@ -521,6 +544,8 @@ class SamplingConfig(Checked):
     uniform_floor: float = param("share of draws spread evenly over the cells", ge=0, le=1)
     motion_weights: dict[str, float] = param(
         "motion -> multiplier of its share of the draws (not named: 1)", ge=0)
+    failure_horizon_s: float = param(
+        "0: an early end is a failure (1); > 0: it is 1 - time alive / this, >= 0 (s)", ge=0)
 
 
 @dataclass(frozen=True)

@@ -144,17 +144,23 @@ env:
     tracking:                   # the robot stopped following its reference (mjlab, ASAP)
       enabled: true
       gravity_z_error: 0.8      # |g_z - g_z ref| above this ends an episode (mjlab's)
-      height_error_start: 0.5   # m: |z - z ref| of base, feet or hands, loosest ...
-      height_error_end: 0.25    # ... and tightest (0.25 from the start stalls training)
-      curriculum_from: 0.3      # tighten while the mean episode length goes from 30 % ...
-      curriculum_to: 0.8        # ... to 80 % of its maximum
-      length_ema: 0.01          # weight of each finished episode in that mean
+      height_error:             # m: |z - z ref| above this ends an episode, from the start
+        base: 0.25              # (mjlab's tracking task: 0.25 for anchor, feet and hands;
+        feet: 0.25              # 0.5 let a robot stand through a kick whose foot peaks at
+        hands: 0.25             # 0.39 m: docs/results.md, "Standing through a kick")
+      curriculum:               # optional: every threshold starts looser and tightens to them
+        enabled: false
+        start: 0.5              # m, every body, while the mean episode length is below ...
+        length_from: 0.3        # ... 30 % of its maximum; tightening ends at ...
+        length_to: 0.8          # ... 80 %
+        length_ema: 0.01        # weight of each finished episode in that mean
   sampling:                     # which references new episodes get (bmi/env/sampling.py)
     mode: adaptive              # failure-driven (motion, phase bin); uniform: the paper's
     phase_bins: 4
     failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
     uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
     motion_weights: {}          # motion -> multiplier of its share of the draws
+    failure_horizon_s: 0.0      # 0: an early end is a failure (1); > 0: 1 - time alive / this
   adaptive_tolerance:           # PBHC's adaptive tracking tolerances (off: the rewards' fixed ones)
     enabled: false
     ema: 0.001                  # per step

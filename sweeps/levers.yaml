@@ -15,8 +15,9 @@ arms:
   noise: [pretrain.policy.init_noise_std=0.5]
   kl_update: [pretrain.ppo.schedule=kl_per_update]
   entropy: [pretrain.ppo.entropy_coef=0.001]
-  curriculum: [env.termination.tracking.curriculum_from=0.05,
-               env.termination.tracking.curriculum_to=0.3]
+  curriculum: [env.termination.tracking.curriculum.enabled=true,
+               env.termination.tracking.curriculum.length_from=0.05,
+               env.termination.tracking.curriculum.length_to=0.3]
   heights: ["+env.rewards.track_body_height={weight: 1.0, params: {tolerance: 0.09}}",
             "+env.rewards.track_foot_height={weight: 1.0, params: {tolerance: 0.01}}"]
   share: [+env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0]

@@ -210,8 +210,15 @@ def test_load_section_reads_a_file(tmp_path, smoke_params: dict) -> None:
      r"'train_latent.model.target_frame' must be in \[0, window\)"),
     (("prepare", "min_base_height"), 2.0,
      r"'prepare.min_base_height' must be < 'max_base_height'"),
-    (("env", "termination", "tracking", "height_error_end"), 0.6,
-     r"'env.termination.tracking.height_error_start' must be >= 'height_error_end'"),
+    (("env", "termination", "tracking", "height_error", "feet"), 0.0,
+     r"'env.termination.tracking.height_error.feet' must be in \(0, 2\], got 0.0 "
+     r"\(\|z - z ref\| of either foot"),
+    (("env", "termination", "tracking", "height_error", "base"), 2.5,
+     r"'env.termination.tracking.height_error.base' must be in \(0, 2\], got 2.5"),
+    (("env", "termination", "tracking", "curriculum", "length_from"), 0.9,
+     r"'env.termination.tracking.curriculum.length_from' must be <= 'length_to'"),
+    (("env", "sampling", "failure_horizon_s"), -1.0,
+     r"'env.sampling.failure_horizon_s' must be >= 0, got -1.0"),
     (("env", "termination", "max_tilt"), 3.5,
      r"'env.termination.max_tilt' must be in \(0, 3.14159\], got 3.5"),
     (("env", "sampling", "uniform_floor"), -0.1,
@@ -225,6 +232,18 @@ def test_bounds_come_from_the_field_declarations(smoke_params: dict, path: tuple
         node = node[key]
     node[path[-1]] = value
     with pytest.raises(BmiError, match=message):
+        validate_params(smoke_params, "p")
+
+
+def test_a_curriculum_must_start_at_or_above_every_threshold(smoke_params: dict) -> None:
+    tracking = smoke_params["env"]["termination"]["tracking"]
+    tracking["height_error"]["hands"] = 0.6
+    tracking["curriculum"]["start"] = 0.5
+    validate_params(smoke_params, "p")  # a disabled curriculum's start is not used
+    tracking["curriculum"]["enabled"] = True
+    with pytest.raises(BmiError, match=r"^p: params key 'env.termination.tracking.curriculum.start' must "
+                                       r"be >= every height_error \(0.6 m\) when the "
+                                       r"curriculum is enabled$"):
         validate_params(smoke_params, "p")
 
 

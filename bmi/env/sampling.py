@@ -14,6 +14,13 @@ then a row of that motion uniformly, phases uniform per channel with the stronge
 channel's phase uniform within the cell's bin. Failure rates are kept in both modes, so
 that a uniform run logs them too.
 
+What counts as a failure (``failure_signal``): with ``failure_horizon_s`` 0, every
+episode that ended before its time limit (1) against one that timed out (0); when almost
+every episode ends early, as in a policy's first millions of steps, that saturates at 1
+for every cell and the draws are uniform. With ``failure_horizon_s`` h > 0 an early end
+after t s of life counts ``max(0, 1 - t / h)``: a motion the policy follows for longer
+fails less and gets fewer draws even before any episode times out.
+
 ``motion_weights`` (motion -> w, 1 for motions not named, not the paper's) multiply the
 draw probability of each motion's cells (adaptive) or rows (uniform), renormalised: a
 weight of 2 doubles a motion's share against the others. Names of motions the buffer
@@ -28,6 +35,16 @@ import torch
 from bmi.config import SamplingConfig
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
+
+
+def failure_signal(terminated: torch.Tensor, alive_s: torch.Tensor, horizon_s: float
+                   ) -> torch.Tensor:
+    """Finished episodes' failure in [0, 1], ``(k,)``: ``terminated (k,)`` bool (ended
+    before the time limit), ``alive_s (k,)`` their length (s); see the module docstring."""
+    ended = terminated.float()
+    if horizon_s <= 0:
+        return ended
+    return ended * (1.0 - alive_s.float() / horizon_s).clamp(0.0, 1.0)
 
 
 class ReferenceSampler:
@@ -110,7 +127,8 @@ class ReferenceSampler:
         return rows, phase
 
     def record(self, cells: torch.Tensor, failed: torch.Tensor) -> None:
-        """Finished episodes: their cells ``(k,)`` and whether each failed ``(k,)``."""
+        """Finished episodes: their cells ``(k,)`` and how much each failed ``(k,)``, bool
+        or in [0, 1] (``failure_signal``)."""
         alpha = self.cfg.failure_ema
         for c, f in zip(cells.tolist(), failed.float().tolist(), strict=True):
             self.failure_rate[c] += alpha * (f - self.failure_rate[c])

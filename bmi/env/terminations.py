@@ -5,8 +5,9 @@ Falls end an episode whatever the reference: the torso touching anything
 angle (``tilted``). Tracking terminations end it when the robot has stopped following
 its reference (mjlab's tracking task, ASAP, MimicKit): the z part of the projected
 gravity departs from the reference's by more than a threshold (``gravity_z_error``), or
-the height of the base, a foot or a hand departs from the reference's by more than a
-distance (``body_height_error``) that a curriculum tightens as episodes lengthen
+the height of the base, a foot or a hand departs from the reference's by more than that
+body's threshold (``body_height_error``), fixed from the start or, with the optional
+curriculum, tightened to it from a looser start as episodes lengthen
 (``HeightCurriculum``). The reference's body heights come from
 ``bmi.env.reference_bodies``.
 """
@@ -18,7 +19,8 @@ from dataclasses import dataclass
 
 import torch
 
-from bmi.config import TrackingTerminationConfig
+from bmi.config import BodyHeightConfig, TrackingTerminationConfig
+from bmi.errors import BmiError
 
 
 @dataclass(frozen=True)
@@ -59,8 +61,9 @@ def gravity_z_error(d: TerminationData, threshold: float) -> torch.Tensor:
     return (d.gravity[:, 2] - d.target_gravity[:, 2]).abs() > threshold
 
 
-def body_height_error(d: TerminationData, threshold: float) -> torch.Tensor:
-    """Some tracked body's ``|z - z_ref| > threshold`` m (mjlab's body position, z only)."""
+def body_height_error(d: TerminationData, threshold: float | torch.Tensor) -> torch.Tensor:
+    """Some tracked body's ``|z - z_ref| > threshold`` m (mjlab's body position, z only);
+    ``threshold`` one for every body or ``(B,)``, one per column of ``body_heights``."""
     return ((d.body_heights - d.target_body_heights).abs() > threshold).any(dim=1)
 
 
@@ -77,27 +80,46 @@ def termination_counts(fell: torch.Tensor, terminated: torch.Tensor, time_outs: 
             "time_out": int(time_outs.sum())}
 
 
-class HeightCurriculum:
-    """The ``body_height_error`` threshold, tightened as episodes lengthen.
+BODY_COLUMNS: dict[str, tuple[int, ...]] = {"base": (0,), "feet": (1, 2), "hands": (3, 4)}
+"""Columns of ``TRACKED_BODIES`` (base, left/right foot, left/right hand) per threshold."""
 
-    An exponential moving average of finished episodes' lengths (weight ``length_ema``
-    per episode, as a fraction of the longest episode) sets the threshold: ``start``
-    while it is below ``curriculum_from``, ``end`` from ``curriculum_to`` on, linear in
-    between. The threshold never loosens again: it is the smallest reached so far.
+
+def body_thresholds(cfg: BodyHeightConfig) -> torch.Tensor:
+    """``(B,)`` thresholds (m) in ``TRACKED_BODIES`` order from the per-body params."""
+    out = torch.empty(sum(len(c) for c in BODY_COLUMNS.values()))
+    for name, cols in BODY_COLUMNS.items():
+        out[list(cols)] = getattr(cfg, name)
+    return out
+
+
+class HeightCurriculum:
+    """The ``body_height_error`` thresholds ``(B,)``: fixed, or tightened as episodes
+    lengthen.
+
+    Without the curriculum (``curriculum.enabled: false``) each body's threshold is its
+    ``height_error`` from the start. With it, an exponential moving average of finished
+    episodes' lengths (weight ``length_ema`` per episode, as a fraction of the longest
+    episode) sets them: every body at ``start`` while it is below ``length_from``, each at
+    its own ``height_error`` from ``length_to`` on, linear in between. The thresholds
+    never loosen again: each is the smallest reached so far.
     """
 
     def __init__(self, cfg: TrackingTerminationConfig) -> None:
-        self.cfg = cfg
+        self.cfg = cfg.curriculum
+        self.final = body_thresholds(cfg.height_error)
         self.mean_length = 0.0
-        self.threshold = cfg.height_error_start
+        self.threshold = self.target(0.0)
         self.frozen = False
 
-    def target(self, length_fraction: float) -> float:
-        """The schedule: threshold for a mean episode length (fraction of the maximum)."""
+    def target(self, length_fraction: float) -> torch.Tensor:
+        """The schedule: thresholds ``(B,)`` for a mean episode length (fraction of the
+        maximum); the fixed ones without the curriculum."""
         c = self.cfg
-        span = max(c.curriculum_to - c.curriculum_from, 1e-9)
-        x = min(max((length_fraction - c.curriculum_from) / span, 0.0), 1.0)
-        return c.height_error_start + x * (c.height_error_end - c.height_error_start)
+        if not c.enabled:
+            return self.final.clone()
+        span = max(c.length_to - c.length_from, 1e-9)
+        x = min(max((length_fraction - c.length_from) / span, 0.0), 1.0)
+        return c.start + x * (self.final - c.start)
 
     def update(self, lengths: torch.Tensor) -> None:
         """Finished episodes' lengths as fractions of the maximum, shape ``(k,)``."""
@@ -105,15 +127,32 @@ class HeightCurriculum:
             return
         for value in lengths.tolist():
             self.mean_length += self.cfg.length_ema * (value - self.mean_length)
-        self.threshold = min(self.threshold, self.target(self.mean_length))
+        self.threshold = torch.minimum(self.threshold, self.target(self.mean_length))
 
     def freeze(self) -> None:
-        """Hold the mean length and the threshold fixed (evaluation)."""
+        """Hold the mean length and the thresholds fixed (evaluation)."""
         self.frozen = True
 
-    def state_dict(self) -> dict[str, float]:
-        return {"mean_length": self.mean_length, "threshold": self.threshold}
+    def by_group(self) -> dict[str, float]:
+        """The current thresholds (m) of the base, the feet and the hands."""
+        return {name: float(self.threshold[cols[0]]) for name, cols in BODY_COLUMNS.items()}
 
-    def load_state_dict(self, state: dict[str, float]) -> None:
-        self.mean_length = float(state["mean_length"])
-        self.threshold = float(state["threshold"])
+    def log(self) -> dict[str, float]:
+        """The thresholds per body group and the mean length, for the episode log."""
+        out = {f"Curriculum/height_error_{name}": v for name, v in self.by_group().items()}
+        return out | {"Curriculum/mean_length": self.mean_length}
+
+    def state_dict(self) -> dict[str, float | list[float]]:
+        return {"mean_length": self.mean_length, "threshold": self.threshold.tolist()}
+
+    def load_state_dict(self, state: dict[str, float | list[float]]) -> None:
+        """A saved state; a single threshold (checkpoints before per-body thresholds) is
+        every body's."""
+        self.mean_length = float(state["mean_length"])  # type: ignore[arg-type]
+        saved = torch.as_tensor(state["threshold"], dtype=torch.float32)
+        if saved.dim() == 0:
+            saved = saved.expand_as(self.final)
+        if saved.shape != self.final.shape:
+            raise BmiError(f"the saved height thresholds have shape {tuple(saved.shape)}, "
+                           f"this environment tracks {len(self.final)} bodies")
+        self.threshold = saved.clone()

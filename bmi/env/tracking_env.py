@@ -58,7 +58,7 @@ from bmi.env.observations import (
 from bmi.env.reference_bodies import ReferenceBodies
 from bmi.env.reset import reference_state
 from bmi.env.rewards import StepData, build_terms
-from bmi.env.sampling import ReferenceSampler
+from bmi.env.sampling import ReferenceSampler, failure_signal
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
@@ -414,7 +414,8 @@ class TrackingEnv(VecEnv):
         tracking = torch.zeros_like(fell)
         if term.tracking.enabled:
             tracking = (terminations.gravity_z_error(d, term.tracking.gravity_z_error)
-                        | terminations.body_height_error(d, self.curriculum.threshold))
+                        | terminations.body_height_error(
+                            d, self.curriculum.threshold.to(self.device)))
         return fell, tracking
 
     def _push(self) -> None:
@@ -455,7 +456,9 @@ class TrackingEnv(VecEnv):
             return
         lengths = self.episode_length_buf[done_ids].float() / self.max_episode_length
         self.curriculum.update(lengths)
-        self.sampler.record(self.cell[done_ids], terminated[done_ids])
+        self.sampler.record(self.cell[done_ids], failure_signal(
+            terminated[done_ids], self.episode_length_buf[done_ids] * self.dt,
+            self.cfg.sampling.failure_horizon_s))
 
     def _episode_log(self, done_ids: torch.Tensor, fell: torch.Tensor,
                      terminated: torch.Tensor, time_outs: torch.Tensor,
@@ -471,6 +474,4 @@ class TrackingEnv(VecEnv):
                 self.cfg.episode_length_s
         log |= {f"Episode_Termination/{cause}": float(count) for cause, count in
                 terminations.termination_counts(fell, terminated, time_outs, diverged).items()}
-        log["Curriculum/height_error"] = self.curriculum.threshold
-        log["Curriculum/mean_length"] = self.curriculum.mean_length
-        return log | self.tolerances.log() | self.sampler.motion_log()
+        return log | self.curriculum.log() | self.tolerances.log() | self.sampler.motion_log()

@@ -156,7 +156,8 @@ class MotionsEvaluation:
     ``data_state_mse``, their 27-d error against the motion's frames); ``nominal``: the
     nominal episodes; ``foot_heights``: their sole heights over time (one row per step);
     ``base_mass_kg``: the simulated base mass, nominal and robust; ``threshold``: the
-    tracking terminations' height threshold the policy was evaluated at.
+    tracking terminations' height thresholds the policy was evaluated at (m; base, feet,
+    hands).
     """
 
     per_motion: dict[str, dict[str, float]]
@@ -164,7 +165,7 @@ class MotionsEvaluation:
     nominal: list[Episode]
     foot_heights: pd.DataFrame
     base_mass_kg: dict[str, float]
-    threshold: float
+    threshold: dict[str, float]
 
     @property
     def motions(self) -> list[str]:
@@ -193,7 +194,7 @@ def evaluate_motions(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfi
     base_mass = {"nominal": float(env.sim.body_mass(BASE_BODY).mean())}  # as simulated
     robust = run_episodes(env, policy, rows, labels, cfg.added_base_mass)
     base_mass["robust"] = float(env.sim.body_mass(BASE_BODY).mean())
-    steps, dt, threshold = int(env.max_episode_length), env.dt, env.curriculum.threshold
+    steps, dt, threshold = int(env.max_episode_length), env.dt, env.curriculum.by_group()
     env.close()
 
     model = load_model()

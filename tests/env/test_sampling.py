@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from bmi.config import SamplingConfig
-from bmi.env.sampling import ReferenceSampler
+from bmi.env.sampling import ReferenceSampler, failure_signal
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.model import LatentParams
@@ -23,7 +23,8 @@ def _buffer() -> LatentBuffer:
 
 def _sampler(mode: str, bins: int = 2, alpha: float = 0.5, floor: float = 0.1,
              weights: dict[str, float] | None = None) -> ReferenceSampler:
-    return ReferenceSampler(SamplingConfig(mode, bins, alpha, floor, weights or {}), _buffer())
+    return ReferenceSampler(SamplingConfig(mode, bins, alpha, floor, weights or {}, 0.0),
+                            _buffer())
 
 
 def test_motion_weights_scale_a_motions_share_by_hand() -> None:
@@ -70,6 +71,20 @@ def test_weights_from_given_failures_by_hand() -> None:
     assert log["Sampling/weight_jog"] == pytest.approx(float(expected[2:].sum()))
     assert log["Sampling/failure_rate_run"] == pytest.approx(0.625)
     assert log["Sampling/failure_rate_jog"] == pytest.approx(0.875)
+
+
+def test_the_failure_signal_by_hand() -> None:
+    ended = torch.tensor([True, True, True, False])
+    alive = torch.tensor([1.0, 4.0, 9.0, 20.0])
+    assert failure_signal(ended, alive, 0.0).tolist() == [1.0, 1.0, 1.0, 0.0]
+    # horizon 5 s: 1 - 1/5, 1 - 4/5, past the horizon 0; a time-out never fails
+    assert failure_signal(ended, alive, 5.0).tolist() == pytest.approx([0.8, 0.2, 0.0, 0.0])
+
+
+def test_graded_failures_move_a_cells_rate_by_their_value() -> None:
+    s = _sampler("adaptive", alpha=0.5)
+    s.record(torch.tensor([0, 1]), torch.tensor([0.2, 1.0]))
+    assert s.failure_rate[:2].tolist() == pytest.approx([1.0 + 0.5 * (0.2 - 1.0), 1.0])
 
 
 def test_adaptive_draws_follow_the_weights_and_land_in_their_cells() -> None:

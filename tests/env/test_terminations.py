@@ -8,7 +8,8 @@ import math
 import pytest
 import torch
 
-from bmi.config import TrackingTerminationConfig
+from bmi.config import BodyHeightConfig, HeightCurriculumConfig, TrackingTerminationConfig
+from bmi.errors import BmiError
 from bmi.env import terminations
 from bmi.env.tracking_env import TrackingEnv
 from bmi.latent.buffer import LatentBuffer
@@ -59,33 +60,60 @@ def test_tracking_causes_by_hand() -> None:
     assert terminations.body_height_error(low, 0.25).tolist() == [False, True]
 
 
-def _tracking(**overrides: float) -> TrackingTerminationConfig:
-    base = {"enabled": True, "gravity_z_error": 0.8, "height_error_start": 0.5,
-            "height_error_end": 0.25, "curriculum_from": 0.3, "curriculum_to": 0.8,
-            "length_ema": 0.5}
-    return TrackingTerminationConfig(**(base | overrides))
+def _tracking(curriculum: bool = True, base: float = 0.25, feet: float = 0.25,
+              hands: float = 0.25, start: float = 0.5, enabled: bool = True
+              ) -> TrackingTerminationConfig:
+    return TrackingTerminationConfig(
+        enabled, 0.8, BodyHeightConfig(base, feet, hands),
+        HeightCurriculumConfig(curriculum, start, 0.3, 0.8, 0.5))
 
 
 def test_curriculum_schedule_by_hand_and_it_never_loosens() -> None:
-    cur = terminations.HeightCurriculum(_tracking())
-    # linear from 0.5 at 30 % to 0.25 at 80 %
-    assert cur.target(0.0) == 0.5 and cur.target(0.3) == 0.5
-    assert cur.target(0.55) == pytest.approx(0.375)
-    assert cur.target(0.8) == pytest.approx(0.25) and cur.target(1.0) == pytest.approx(0.25)
-    assert cur.threshold == 0.5
+    cur = terminations.HeightCurriculum(_tracking(feet=0.15))
+    # every body linear from 0.5 at 30 % to its own threshold at 80 %: base, feet x2, hands x2
+    assert cur.target(0.0).tolist() == [0.5] * 5 and cur.target(0.3).tolist() == [0.5] * 5
+    assert cur.target(0.55).tolist() == pytest.approx([0.375, 0.325, 0.325, 0.375, 0.375])
+    assert cur.target(1.0).tolist() == pytest.approx([0.25, 0.15, 0.15, 0.25, 0.25])
+    assert cur.threshold.tolist() == [0.5] * 5
     cur.update(torch.tensor([0.9, 0.9]))  # EMA 0.5: 0 -> 0.45 -> 0.675
     assert cur.mean_length == pytest.approx(0.675)
-    assert cur.threshold == pytest.approx(0.5 - 0.25 * (0.675 - 0.3) / 0.5)
-    tightened = cur.threshold
+    x = (0.675 - 0.3) / 0.5
+    assert cur.by_group() == pytest.approx({"base": 0.5 - 0.25 * x, "feet": 0.5 - 0.35 * x,
+                                            "hands": 0.5 - 0.25 * x})
+    tightened = cur.threshold.clone()
     cur.update(torch.tensor([0.0, 0.0, 0.0]))  # episodes shorten: mean 0.084
     assert cur.mean_length == pytest.approx(0.675 / 8)
-    assert cur.threshold == tightened  # never loosens
-    again = terminations.HeightCurriculum(_tracking())
+    assert torch.equal(cur.threshold, tightened)  # never loosens
+    again = terminations.HeightCurriculum(_tracking(feet=0.15))
     again.load_state_dict(cur.state_dict())
     assert again.state_dict() == cur.state_dict()
     again.freeze()  # evaluation: long episodes change nothing
     again.update(torch.tensor([1.0, 1.0, 1.0]))
     assert again.state_dict() == cur.state_dict()
+    assert again.log()["Curriculum/height_error_feet"] == pytest.approx(0.5 - 0.35 * x)
+
+
+def test_without_the_curriculum_each_body_has_its_threshold_from_the_start() -> None:
+    cur = terminations.HeightCurriculum(_tracking(curriculum=False, base=0.3, feet=0.2,
+                                                  hands=0.4))
+    assert cur.threshold.tolist() == pytest.approx([0.3, 0.2, 0.2, 0.4, 0.4])
+    cur.update(torch.tensor([1.0, 0.0]))
+    assert cur.threshold.tolist() == pytest.approx([0.3, 0.2, 0.2, 0.4, 0.4])
+    # a checkpoint from before per-body thresholds saved one number: every body's
+    cur.load_state_dict({"mean_length": 0.2, "threshold": 0.33})
+    assert cur.threshold.tolist() == pytest.approx([0.33] * 5)
+    with pytest.raises(BmiError, match="saved height thresholds have shape \\(3,\\)"):
+        cur.load_state_dict({"mean_length": 0.2, "threshold": [0.1, 0.2, 0.3]})
+
+
+def test_per_body_thresholds_end_only_the_body_past_its_own() -> None:
+    d = terminations.TerminationData(
+        torch.zeros(2, dtype=torch.bool), torch.zeros(2, 3), torch.zeros(2, 3),
+        torch.tensor([[0.7, 0.0, 0.0, 1.0, 1.0], [0.7, 0.0, 0.0, 1.0, 1.0]]),
+        torch.tensor([[0.7, 0.3, 0.0, 1.0, 1.0], [0.7, 0.0, 0.0, 1.3, 1.0]]))
+    limits = terminations.body_thresholds(BodyHeightConfig(0.25, 0.25, 0.4))
+    # robot 0's foot is 0.3 m off (feet 0.25: ended); robot 1's hand 0.3 m (hands 0.4: not)
+    assert terminations.body_height_error(d, limits).tolist() == [True, False]
 
 
 def _env(ckpt: LatentCheckpoint, buffer: LatentBuffer, end_on_tracking: bool) -> TrackingEnv:

@@ -165,7 +165,7 @@ def test_nan_and_huge_actions_keep_everything_finite(ckpt: LatentCheckpoint,
     env.step(bad)
     # NaN -> 0, +-inf and huge values -> +-action_clip; PD target = default + scale * action
     clip, scale = env.cfg.action_clip, env.cfg.action_scale
-    assert env.action[0, :4].tolist() == [0.0, clip, -clip, clip]
+    assert env.post_physics.action[0, :4].tolist() == [0.0, clip, -clip, clip]  # a restart
     np.testing.assert_allclose(env.post_physics.pd_target[0, :4].numpy(),
                                env.default_joint_pos[:4].numpy()
                                + scale * np.array([0.0, clip, -clip, clip]))
@@ -383,7 +383,7 @@ def test_finished_episodes_feed_the_curriculum_and_the_sampler(
         ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
     cfg = _no_tracking(_quiet(num_envs=3, episode_length_s=0.1))  # 5 steps, then time-outs
     env = TrackingEnv(cfg, ckpt, buffer, seed=8)
-    a_len, a_fail = cfg.termination.tracking.length_ema, cfg.sampling.failure_ema
+    a_len, a_fail = cfg.termination.tracking.curriculum.length_ema, cfg.sampling.failure_ema
     cells = env.cell.clone()
     for _ in range(4):
         env.step(torch.zeros(3, 18))

@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
+import pytest
 import torch
 
 from bmi.config import EvaluateConfig, PretrainConfig, from_dict
@@ -113,7 +114,7 @@ def test_evaluation_holds_the_trained_threshold_and_tolerances(tmp_path: Path) -
     trained = _eval_env(ckpt, buffer, adaptive_tolerance={"enabled": True, "ema": 0.5})
     alg = make_ppo(trained, pre, "cpu")
     state = trained.learning_state()
-    state["curriculum"] = {"mean_length": 0.1, "threshold": 0.33}
+    state["curriculum"] = {"mean_length": 0.1, "threshold": [0.33, 0.3, 0.3, 0.4, 0.4]}
     state["tolerances"]["tolerance"]["track_lin_vel"] = 2.5
     path = tmp_path / "policy.pt"
     ckpt_io.save_policy(path, alg, 1, [], "f" * 64, {}, state)
@@ -121,10 +122,11 @@ def test_evaluation_holds_the_trained_threshold_and_tolerances(tmp_path: Path) -
 
     env, policy = evaluation_env(cfg, _evaluate_cfg(), pre, ckpt, buffer,
                                  ckpt_io.load_policy(path), path, 4)
-    assert env.curriculum.threshold == 0.33
+    assert env.curriculum.by_group() == pytest.approx({"base": 0.33, "feet": 0.3, "hands": 0.4})
     assert env.tolerances.tolerance["track_lin_vel"] == 2.5
     run_episodes(env, policy, [0, 1, 2, 3], ["run"] * 4, 0.0)  # 4 full-length episodes end
-    assert env.curriculum.threshold == 0.33 and env.curriculum.mean_length == 0.1
+    assert env.curriculum.threshold.tolist() == pytest.approx([0.33, 0.3, 0.3, 0.4, 0.4])
+    assert env.curriculum.mean_length == 0.1
     assert env.tolerances.tolerance["track_lin_vel"] == 2.5
     assert not env.end_on_tracking
     env.close()

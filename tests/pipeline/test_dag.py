@@ -109,9 +109,10 @@ def test_full_dag_then_noop(repo: Path) -> None:
         assert len(metrics["motions"]) == 13 and "table1" in metrics
         assert metrics["unseen"] == {}  # the smoke profile retargets no clip
         trained = torch.load(repo / f"artifacts/{stage}/policy.pt", weights_only=True)
-        # evaluation holds the trained curriculum threshold fixed
-        assert metrics["tracking_height_threshold"] == \
-            trained["env_state"]["curriculum"]["threshold"]
+        # evaluation holds the trained thresholds fixed: base, feet, hands
+        saved = trained["env_state"]["curriculum"]["threshold"]
+        assert list(metrics["tracking_height_threshold"].values()) == pytest.approx(
+            [saved[0], saved[1], saved[3]])
         files = sorted((folder / "mcap").glob("*.mcap"))
         assert len(files) == 13
         for path in files:
