@@ -241,9 +241,9 @@ def test_a_curriculum_must_start_at_or_above_every_threshold(smoke_params: dict)
     tracking["curriculum"]["start"] = 0.5
     validate_params(smoke_params, "p")  # a disabled curriculum's start is not used
     tracking["curriculum"]["enabled"] = True
-    with pytest.raises(BmiError, match=r"^p: params key 'env.termination.tracking.curriculum.start' must "
-                                       r"be >= every height_error \(0.6 m\) when the "
-                                       r"curriculum is enabled$"):
+    with pytest.raises(BmiError, match=r"^p: params key 'env.termination.tracking.curriculum"
+                                       r".start' must be >= every height_error \(0.6 m\) "
+                                       r"when the curriculum is enabled$"):
         validate_params(smoke_params, "p")
 
 

@@ -9,9 +9,9 @@ terminations end each, at one or more sets of body-height thresholds.
     python tools/stand_through.py --rows /tmp/stand/stand_through.json --readme ...
     python tools/stand_through.py --check --readme docs/results.md
 
-A threshold set is ``LABEL=BASE,FEET,HANDS`` (m); without one, the params' own: the
-tracking curriculum's start and end (``env.termination.tracking``). The environment's
-reward terms, weights and fall limits come from ``--params``.
+A threshold set is ``LABEL=BASE,FEET,HANDS`` (m); without one, the params' own
+(``env.termination.tracking.height_error``, and the curriculum's start where enabled).
+The environment's reward terms, weights and fall limits come from ``--params``.
 """
 
 from __future__ import annotations
@@ -38,8 +38,8 @@ CAUSE_NAMES = {"gravity_z": "gravity", "base_height": "base", "feet_height": "fe
 
 
 def parse_thresholds(texts: list[str]) -> dict[str, Any]:
-    """``LABEL=BASE,FEET,HANDS`` -> ``{label: HeightThresholds}``."""
-    from bmi.eval.stand_through import HeightThresholds
+    """``LABEL=BASE,FEET,HANDS`` -> ``{label: BodyHeightConfig}``."""
+    from bmi.config import BodyHeightConfig, Invalid
 
     out = {}
     for text in texts:
@@ -52,14 +52,17 @@ def parse_thresholds(texts: list[str]) -> dict[str, Any]:
         except ValueError:
             raise BmiError(f"--thresholds '{text}': BASE, FEET and HANDS must be numbers "
                            "(m)") from None
-        out[label.strip()] = HeightThresholds(base, feet, hands)
+        try:
+            out[label.strip()] = BodyHeightConfig(base, feet, hands)
+        except Invalid as exc:
+            raise BmiError(f"--thresholds '{text}': {exc}") from None
     return out
 
 
 def measure(args: argparse.Namespace) -> dict[str, Any]:
     """Run ``bmi.eval.stand_through`` on the files and params the arguments name."""
-    from bmi.config import EnvConfig, EvaluateConfig, load_section
-    from bmi.eval.stand_through import HeightThresholds, stand_through
+    from bmi.config import BodyHeightConfig, EnvConfig, EvaluateConfig, load_section
+    from bmi.eval.stand_through import stand_through
     from bmi.latent.buffer import LatentBuffer
     from bmi.latent.checkpoint import load_latent_model
     from bmi.robot.kinematics import load_model
@@ -69,9 +72,12 @@ def measure(args: argparse.Namespace) -> dict[str, Any]:
     thresholds = parse_thresholds(args.thresholds)
     if not thresholds:
         tracking = env.termination.tracking
-        for key in ("height_error_start", "height_error_end"):
-            value = getattr(tracking, key)
-            thresholds[f"{value:g} m ({key})"] = HeightThresholds(value, value, value)
+        if tracking.curriculum.enabled:
+            start = tracking.curriculum.start
+            thresholds[f"{start:g} m (the curriculum's start)"] = BodyHeightConfig(
+                start, start, start)
+        h = tracking.height_error
+        thresholds[f"base {h.base:g}, feet {h.feet:g}, hands {h.hands:g} m (height_error)"] = h
     model = load_model()
     dt = model.opt.timestep * env.decimation
     steps = round((args.episode_length_s or evaluate.episode_length_s) / dt)

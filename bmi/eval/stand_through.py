@@ -37,14 +37,12 @@ step too).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import mujoco
-import numpy as np
 import torch
 
-from bmi.config import EnvConfig
+from bmi.config import BodyHeightConfig, EnvConfig
 from bmi.env import terminations
 from bmi.env.reference_bodies import ReferenceBodies
 from bmi.env.rewards import RewardTerm, StepData, build_terms
@@ -57,35 +55,10 @@ from bmi.motion import layout
 from bmi.robot.kinematics import TRACKED_BODIES, default_joint_pos, pose_heights
 
 ROBOTS = ("follow", "stand", "legs_down")
-BODY_GROUPS: dict[str, tuple[int, ...]] = {"base": (0,), "feet": (1, 2), "hands": (3, 4)}
-"""Columns of ``TRACKED_BODIES`` (base, left/right foot, left/right hand) per threshold."""
 CAUSES = ("gravity_z", "base_height", "feet_height", "hands_height", "fall")
 """Termination causes, in the order they are reported."""
 RESET_CLEARANCE = 0.002
 """m between the reference's lowest foot corner and the floor at its start (the env's)."""
-
-
-@dataclass(frozen=True)
-class HeightThresholds:
-    """``|z - z_ref|`` (m) above which the base, a foot or a hand ends an episode."""
-
-    base: float
-    feet: float
-    hands: float
-
-    def __post_init__(self) -> None:
-        for name in BODY_GROUPS:
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise BmiError(f"height threshold '{name}' must be a finite number > 0 m, "
-                               f"got {value}")
-
-    def per_body(self) -> torch.Tensor:
-        """``(len(TRACKED_BODIES),)`` thresholds in ``TRACKED_BODIES`` order."""
-        out = torch.empty(len(TRACKED_BODIES))
-        for name, cols in BODY_GROUPS.items():
-            out[list(cols)] = getattr(self, name)
-        return out
 
 
 class RobotSteps(NamedTuple):
@@ -185,7 +158,7 @@ def step_rewards(terms: list[RewardTerm], robot: RobotSteps, targets: torch.Tens
 
 
 def causes(robot: RobotSteps, targets: torch.Tensor, target_heights: torch.Tensor,
-           cfg: EnvConfig, thresholds: HeightThresholds) -> dict[str, torch.Tensor]:
+           cfg: EnvConfig, thresholds: BodyHeightConfig) -> dict[str, torch.Tensor]:
     """Per cause of ``CAUSES``, ``(E, T)`` bool: whether it fires at each step (the
     environment's termination terms; the tracking ones only where enabled)."""
     e, t, _ = targets.shape
@@ -199,8 +172,8 @@ def causes(robot: RobotSteps, targets: torch.Tensor, target_heights: torch.Tenso
     tracking = term.tracking.enabled
     out["gravity_z"] = (terminations.gravity_z_error(d, term.tracking.gravity_z_error).view(e, t)
                         if tracking else torch.zeros(e, t, dtype=torch.bool))
-    limit = thresholds.per_body()
-    for name, cols in BODY_GROUPS.items():
+    limit = terminations.body_thresholds(thresholds)
+    for name, cols in terminations.BODY_COLUMNS.items():
         sub = terminations.TerminationData(d.base_contact, d.gravity, d.target_gravity,
                                            d.body_heights[:, list(cols)],
                                            d.target_body_heights[:, list(cols)])
@@ -253,7 +226,7 @@ def share(stand: Mapping[str, Any], follow: Mapping[str, Any]) -> dict[str, floa
 
 
 def stand_through(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
-                  cfg: EnvConfig, thresholds: Mapping[str, HeightThresholds],
+                  cfg: EnvConfig, thresholds: Mapping[str, BodyHeightConfig],
                   episodes_per_motion: int, steps: int, dt: float,
                   motions: list[str] | None = None) -> dict[str, Any]:
     """Per motion of the buffer (or ``motions``): each robot's per-step term means and,

@@ -9,9 +9,9 @@ import pytest
 import torch
 
 from bmi.config import BodyHeightConfig, HeightCurriculumConfig, TrackingTerminationConfig
-from bmi.errors import BmiError
 from bmi.env import terminations
 from bmi.env.tracking_env import TrackingEnv
+from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from tests.env.conftest import env_config

@@ -12,12 +12,12 @@ from pathlib import Path
 import pytest
 import torch
 
+from bmi.config import BodyHeightConfig, Invalid
 from bmi.env.rewards import build_terms
 from bmi.errors import BmiError
 from bmi.eval.stand_through import (
     CAUSES,
     RESET_CLEARANCE,
-    HeightThresholds,
     RobotSteps,
     causes,
     episode_figures,
@@ -46,12 +46,12 @@ def _upright(e: int, t: int) -> torch.Tensor:
 
 
 def test_thresholds_per_body_follow_the_tracked_bodies_and_refuse_bad_values() -> None:
-    assert HeightThresholds(0.1, 0.2, 0.3).per_body().tolist() == pytest.approx(
+    from bmi.env.terminations import body_thresholds
+
+    assert body_thresholds(BodyHeightConfig(0.1, 0.2, 0.3)).tolist() == pytest.approx(
         [0.1, 0.2, 0.2, 0.3, 0.3])
-    with pytest.raises(BmiError, match="height threshold 'feet' must be a finite number > 0"):
-        HeightThresholds(0.25, 0.0, 0.25)
-    with pytest.raises(BmiError, match="'hands'"):
-        HeightThresholds(0.25, 0.25, math.nan)
+    with pytest.raises(Invalid, match=r"'feet' must be in \(0, 2\], got 0.0"):
+        BodyHeightConfig(0.25, 0.0, 0.25)
 
 
 def test_first_step_is_the_first_true_or_the_length() -> None:
@@ -141,8 +141,8 @@ def test_a_raised_foot_ends_the_stander_only_past_its_threshold() -> None:
     target_heights = stand_heights.clone()
     target_heights[0, 3:, 1] += 0.4  # the reference lifts its left foot 0.4 m at step 3
     robot = RobotSteps(targets, torch.zeros(1, 6, 18), torch.zeros(1, 6, 18), stand_heights)
-    loose = causes(robot, targets, target_heights, cfg, HeightThresholds(0.5, 0.5, 0.5))
-    tight = causes(robot, targets, target_heights, cfg, HeightThresholds(0.5, 0.25, 0.5))
+    loose = causes(robot, targets, target_heights, cfg, BodyHeightConfig(0.5, 0.5, 0.5))
+    tight = causes(robot, targets, target_heights, cfg, BodyHeightConfig(0.5, 0.25, 0.5))
     assert not any(v.any() for v in loose.values())
     assert first_step(tight["feet_height"]).tolist() == [3]
     assert not tight["base_height"].any() and not tight["hands_height"].any()
@@ -151,7 +151,7 @@ def test_a_raised_foot_ends_the_stander_only_past_its_threshold() -> None:
 def test_stand_through_on_the_tiny_model(tmp_path: Path) -> None:
     ckpt = tiny_checkpoint()
     out = stand_through(load_model(), ckpt, tiny_buffer(ckpt), env_config(),
-                        {"0.5": HeightThresholds(0.5, 0.5, 0.5)}, 3, 20, DT)
+                        {"0.5": BodyHeightConfig(0.5, 0.5, 0.5)}, 3, 20, DT)
     assert set(out) == {"run", "jog"}
     run = out["run"]
     assert run["episodes"] == 3 and run["steps"] == 20
@@ -163,7 +163,7 @@ def test_stand_through_on_the_tiny_model(tmp_path: Path) -> None:
     assert "return_per_episode" not in follow["thresholds"]["0.5"]
     with pytest.raises(BmiError, match="holds no motion kick"):
         stand_through(load_model(), ckpt, tiny_buffer(ckpt), env_config(),
-                      {"0.5": HeightThresholds(0.5, 0.5, 0.5)}, 3, 20, DT, motions=["kick"])
+                      {"0.5": BodyHeightConfig(0.5, 0.5, 0.5)}, 3, 20, DT, motions=["kick"])
 
 
 def test_the_tool_writes_json_and_a_block_that_checks(tmp_path: Path) -> None:

@@ -60,7 +60,8 @@ def test_unseen_references_are_observed_with_the_trained_buffers_statistics(
         evaluation_env(env_config(), ev, pre, ckpt, unseen, data, path, 3)
     env, _ = evaluation_env(env_config(), ev, pre, ckpt, unseen, data, path, 3,
                             trained_buffer=trained)
-    assert env.curriculum.threshold.tolist() == pytest.approx([0.31] * 5)  # the rest of the learning state is the policy's
+    # the rest of the learning state is the policy's
+    assert env.curriculum.threshold.tolist() == pytest.approx([0.31] * 5)
     assert env.sampler.motion_names == ["mocap_a", "mocap_b", "mocap_c"]
     rows = torch.tensor([0, 4, 11])
     env.restart(torch.arange(3), rows, unseen.params.phase[rows])
