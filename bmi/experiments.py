@@ -107,6 +107,7 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "jump % (episode)": (EVALUATE, "table1.jump_time_episode_pct", "2"),
     "decoded jump %": (EVALUATE, "table1_decoded.jump_time_pct", "1"),
     "kick survival": (EVALUATE, "table1.kick_survival", "2"),
+    "jump survival": (EVALUATE, "table1.jump_survival", "2"),
     "joint RMSE vs reference (rad)": (EVALUATE, "mean.ref_joint_rmse", "3"),
 }
 """Column -> (metrics file, dotted key, format: decimals or ``e``)."""
