@@ -144,12 +144,12 @@ env:
     tracking:                   # the robot stopped following its reference (mjlab, ASAP)
       enabled: true
       gravity_z_error: 0.8      # |g_z - g_z ref| above this ends an episode (mjlab's)
-      height_error:             # m: |z - z ref| above this ends an episode, from the start
-        base: 0.25              # (mjlab's tracking task: 0.25 for anchor, feet and hands;
-        feet: 0.25              # 0.5 let a robot stand through a kick whose foot peaks at
-        hands: 0.25             # 0.39 m: docs/results.md, "Standing through a kick")
-      curriculum:               # optional: every threshold starts looser and tightens to them
-        enabled: false
+      height_error:             # m: |z - z ref| above this ends an episode (mjlab's tracking
+        base: 0.25              # task: 0.25 for anchor, feet and hands, from the start)
+        feet: 0.25
+        hands: 0.25
+      curriculum:               # every threshold starts looser and tightens to height_error
+        enabled: true           # false: height_error from the start (sweeps/terminations.yaml)
         start: 0.5              # m, every body, while the mean episode length is below ...
         length_from: 0.3        # ... 30 % of its maximum; tightening ends at ...
         length_to: 0.8          # ... 80 %

@@ -2,10 +2,10 @@
 # one SCAE pretraining of 700 PPO iterations (4.3M environment steps) per arm and seed, from
 # the DAG's SCAE model and buffer, then its evaluation, on three settings: the 13 motions
 # (all13_*), the kick alone (kick_*) and the jump alone (jump_*: every other motion's draw
-# weight 0). Each arm changes what its name says against params.yaml (0.25 m for the base,
-# feet and hands from the start; failures counted 1 at any early end):
-#   today      the curriculum of the profile before: 0.5 m tightened to 0.25 m
-#   t025       params.yaml itself (mjlab's 0.25 m from the start)
+# weight 0). Each arm changes what its name says against params.yaml (every height threshold
+# 0.5 m, tightened to 0.25 m by the curriculum; failures counted 1 at any early end):
+#   today      params.yaml itself
+#   t025       0.25 m for the base, feet and hands from the start (mjlab's; no curriculum)
 #   feet015    the feet at 0.15 m: the legs-down robot is ended on every jump episode
 #   horizon5   the sampler's failure signal graded by time alive (5 s)
 #   dyn3       kick, spinkick and jump drawn 3x as often
@@ -16,26 +16,33 @@ target: evaluate@scae
 seed_key: pretrain.seed
 set: [pretrain.iterations=700]
 arms:
-  all13_today: [env.termination.tracking.curriculum.enabled=true]
-  all13_t025: []
-  all13_feet015: [env.termination.tracking.height_error.feet=0.15]
-  all13_horizon5: [env.sampling.failure_horizon_s=5.0]
-  all13_dyn3: [+env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0,
+  all13_today: []
+  all13_t025: [env.termination.tracking.curriculum.enabled=false]
+  all13_feet015: [env.termination.tracking.curriculum.enabled=false,
+                  env.termination.tracking.height_error.feet=0.15]
+  all13_horizon5: [env.termination.tracking.curriculum.enabled=false,
+                   env.sampling.failure_horizon_s=5.0]
+  all13_dyn3: [env.termination.tracking.curriculum.enabled=false,
+               +env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0,
                +env.sampling.motion_weights.spinkick=3.0]
-  all13_feet015_horizon5: [env.termination.tracking.height_error.feet=0.15,
+  all13_feet015_horizon5: [env.termination.tracking.curriculum.enabled=false,
+                           env.termination.tracking.height_error.feet=0.15,
                            env.sampling.failure_horizon_s=5.0]
-  all13_feet015_horizon5_dyn3: [env.termination.tracking.height_error.feet=0.15,
+  all13_feet015_horizon5_dyn3: [env.termination.tracking.curriculum.enabled=false,
+                                env.termination.tracking.height_error.feet=0.15,
                                 env.sampling.failure_horizon_s=5.0,
                                 +env.sampling.motion_weights.kick=3.0,
                                 +env.sampling.motion_weights.jump=3.0,
                                 +env.sampling.motion_weights.spinkick=3.0]
-  kick_today: [env.termination.tracking.curriculum.enabled=true,
-               "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
-  kick_t025: ["env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
-  kick_feet015: [env.termination.tracking.height_error.feet=0.15,
+  kick_today: ["env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
+  kick_t025: [env.termination.tracking.curriculum.enabled=false,
+              "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
+  kick_feet015: [env.termination.tracking.curriculum.enabled=false,
+                 env.termination.tracking.height_error.feet=0.15,
                  "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
-  jump_today: [env.termination.tracking.curriculum.enabled=true,
-               "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
-  jump_t025: ["env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
-  jump_feet015: [env.termination.tracking.height_error.feet=0.15,
+  jump_today: ["env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
+  jump_t025: [env.termination.tracking.curriculum.enabled=false,
+              "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
+  jump_feet015: [env.termination.tracking.curriculum.enabled=false,
+                 env.termination.tracking.height_error.feet=0.15,
                  "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]

@@ -239,6 +239,7 @@ def test_a_curriculum_must_start_at_or_above_every_threshold(smoke_params: dict)
     tracking = smoke_params["env"]["termination"]["tracking"]
     tracking["height_error"]["hands"] = 0.6
     tracking["curriculum"]["start"] = 0.5
+    tracking["curriculum"]["enabled"] = False
     validate_params(smoke_params, "p")  # a disabled curriculum's start is not used
     tracking["curriculum"]["enabled"] = True
     with pytest.raises(BmiError, match=r"^p: params key 'env.termination.tracking.curriculum"

@@ -85,8 +85,9 @@ BODY_COLUMNS: dict[str, tuple[int, ...]] = {"base": (0,), "feet": (1, 2), "hands
 
 
 def body_thresholds(cfg: BodyHeightConfig) -> torch.Tensor:
-    """``(B,)`` thresholds (m) in ``TRACKED_BODIES`` order from the per-body params."""
-    out = torch.empty(sum(len(c) for c in BODY_COLUMNS.values()))
+    """``(B,)`` thresholds (m, float64) in ``TRACKED_BODIES`` order from the per-body
+    params."""
+    out = torch.empty(sum(len(c) for c in BODY_COLUMNS.values()), dtype=torch.float64)
     for name, cols in BODY_COLUMNS.items():
         out[list(cols)] = getattr(cfg, name)
     return out
@@ -101,7 +102,8 @@ class HeightCurriculum:
     episodes' lengths (weight ``length_ema`` per episode, as a fraction of the longest
     episode) sets them: every body at ``start`` while it is below ``length_from``, each at
     its own ``height_error`` from ``length_to`` on, linear in between. The thresholds
-    never loosen again: each is the smallest reached so far.
+    never loosen again: each is the smallest reached so far. They are kept in float64 and
+    compared in float32 (``compared``), as a single Python float threshold was.
     """
 
     def __init__(self, cfg: TrackingTerminationConfig) -> None:
@@ -129,6 +131,10 @@ class HeightCurriculum:
             self.mean_length += self.cfg.length_ema * (value - self.mean_length)
         self.threshold = torch.minimum(self.threshold, self.target(self.mean_length))
 
+    def compared(self, device: torch.device | str) -> torch.Tensor:
+        """``(B,)`` float32 thresholds on ``device``, for ``body_height_error``."""
+        return self.threshold.to(device, torch.float32)
+
     def freeze(self) -> None:
         """Hold the mean length and the thresholds fixed (evaluation)."""
         self.frozen = True
@@ -149,7 +155,7 @@ class HeightCurriculum:
         """A saved state; a single threshold (checkpoints before per-body thresholds) is
         every body's."""
         self.mean_length = float(state["mean_length"])  # type: ignore[arg-type]
-        saved = torch.as_tensor(state["threshold"], dtype=torch.float32)
+        saved = torch.as_tensor(state["threshold"], dtype=torch.float64)
         if saved.dim() == 0:
             saved = saved.expand_as(self.final)
         if saved.shape != self.final.shape:

@@ -415,7 +415,7 @@ class TrackingEnv(VecEnv):
         if term.tracking.enabled:
             tracking = (terminations.gravity_z_error(d, term.tracking.gravity_z_error)
                         | terminations.body_height_error(
-                            d, self.curriculum.threshold.to(self.device)))
+                            d, self.curriculum.compared(self.device)))
         return fell, tracking
 
     def _push(self) -> None:
