@@ -118,7 +118,7 @@ def test_cells_rounded_from_the_artifacts(tmp_path: Path) -> None:
     # (1: NaN skipped -> mean of 1 = 1.0; 4: mean(1..3) = 2.0; 12: mean(1..11) = 6.0)
     assert "| finetune@bmi reward | 1.0 | 2.0 | 3.0 | 4.0 | 5.0 | 6.0 |" in block
     assert "| pretrain@fld episode length | 5.0 | 15.0 | 25.0 | 35.0 | 45.0 | 55.0 |" in block
-    assert ("| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.44 / 0.25 / 0.30 | 0.333 | 0.500 | 0.450 |"
+    assert ("| `bmi` | 0.54 | 0.10 | 13.2 | 0.25 | 0.436 / 0.250 / 0.300 | 0.333 | 0.500 | 0.450 |"
             in block)
     # Table 1: the report's own rendering (no kick: a blank cell), its note above it
     assert "The note.\n\n| policy | kick_time_pct | kick_height_m |" in block

@@ -170,7 +170,7 @@ def evaluation_table(artifacts: Path) -> str:
         rows.append([f"`{p}`", fmt(mean["survival_rate"], 2),
                      fmt(mean["robust_survival_rate"], 2), fmt(mean["mean_time_alive_s"], 1),
                      fmt(mean["tracking_failure_rate"], 2),
-                     " / ".join(fmt(v, 2) for v in m["tracking_height_threshold"].values()),
+                     " / ".join(fmt(v, 3) for v in m["tracking_height_threshold"].values()),
                      fmt(mean["ref_state_mse"]),
                      fmt(mean["data_state_mse"]), fmt(mean["data_joint_rmse"])])
     return table(["policy", "survival", "survival, +5 kg", "time alive (s)",
