@@ -88,13 +88,20 @@ def reference_heights(model: mujoco.MjModel, targets: torch.Tensor, dt: float
     return heights, base
 
 
+def joint_velocity(q: torch.Tensor, dt: float) -> torch.Tensor:
+    """Joint velocities ``(E, T, J)`` of joint positions ``q (E, T, J)`` by backward
+    differences; step 0 takes step 1's."""
+    joint_vel = torch.zeros_like(q)
+    joint_vel[:, 1:] = (q[:, 1:] - q[:, :-1]) / dt
+    joint_vel[:, 0] = joint_vel[:, 1] if q.shape[1] > 1 else 0.0
+    return joint_vel
+
+
 def follower(targets: torch.Tensor, heights: torch.Tensor, dt: float, action_scale: float,
              reference_offset: bool) -> RobotSteps:
     """The robot that is its reference: ``targets (E, T, 27)``, ``heights (E, T, 5)``."""
     q = targets[..., layout.JOINT_POS]
-    joint_vel = torch.empty_like(q)
-    joint_vel[:, 1:] = (q[:, 1:] - q[:, :-1]) / dt
-    joint_vel[:, 0] = joint_vel[:, 1] if q.shape[1] > 1 else 0.0
+    joint_vel = joint_velocity(q, dt)
     default = torch.from_numpy(default_joint_pos()).float()
     action = torch.zeros_like(q) if reference_offset else (q - default) / action_scale
     return RobotSteps(targets.float(), action, joint_vel, heights)
@@ -128,9 +135,7 @@ def legs_down(model: mujoco.MjModel, targets: torch.Tensor, dt: float, action_sc
     state[..., legs] = default[list(layout.LEG_INDEX)]
     heights, _ = reference_heights(model, state, dt)
     q = state[..., layout.JOINT_POS]
-    joint_vel = torch.zeros_like(q)
-    joint_vel[:, 1:] = (q[:, 1:] - q[:, :-1]) / dt
-    joint_vel[:, 0] = joint_vel[:, 1] if q.shape[1] > 1 else 0.0
+    joint_vel = joint_velocity(q, dt)
     action = (q - targets[..., layout.JOINT_POS].float()) / action_scale if reference_offset \
         else (q - default) / action_scale
     return RobotSteps(state, action, joint_vel, heights)
