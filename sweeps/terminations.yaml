@@ -34,15 +34,33 @@ arms:
                                 +env.sampling.motion_weights.kick=3.0,
                                 +env.sampling.motion_weights.jump=3.0,
                                 +env.sampling.motion_weights.spinkick=3.0]
-  kick_today: ["env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
+  kick_today: [+env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
+              +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
+              +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
+              +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
   kick_t025: [env.termination.tracking.curriculum.enabled=false,
-              "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
+              +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
+              +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
+              +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
+              +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
   kick_feet015: [env.termination.tracking.curriculum.enabled=false,
                  env.termination.tracking.height_error.feet=0.15,
-                 "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 0, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 1, stride: 0, step: 0}"]
-  jump_today: ["env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
+                 +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
+                 +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
+                 +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
+                 +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
+  jump_today: [+env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
+              +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
+              +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
+              +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
   jump_t025: [env.termination.tracking.curriculum.enabled=false,
-              "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
+              +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
+              +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
+              +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
+              +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
   jump_feet015: [env.termination.tracking.curriculum.enabled=false,
                  env.termination.tracking.height_error.feet=0.15,
-                 "env.sampling.motion_weights={run: 0, jog: 0, step_fast: 0, jump: 1, spinkick: 0, back: 0, side_left: 0, jog_slow: 0, side_right: 0, crossover: 0, kick: 0, stride: 0, step: 0}"]
+                 +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
+                 +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
+                 +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
+                 +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
