@@ -20,6 +20,7 @@ seeds of the ``COLUMNS`` figures.
 
 from __future__ import annotations
 
+import copy
 import math
 import re
 import statistics
@@ -29,6 +30,7 @@ from typing import Any
 
 import yaml
 
+from bmi.config import validate_params
 from bmi.errors import BmiError
 
 NAME = re.compile(r"(?P<arm>[A-Za-z0-9_.]+)-s(?P<seed>\d+)")
@@ -75,6 +77,76 @@ def merge_overrides(common: tuple[str, ...], arm: tuple[str, ...]) -> list[str]:
     """``common`` then ``arm``, an arm's override replacing a common one of the same key."""
     mine = {_override_key(o) for o in arm}
     return [o for o in common if _override_key(o) not in mine] + list(arm)
+
+
+def apply_overrides(params: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """A copy of ``params`` with ``dvc exp run -S`` overrides applied as DVC (Hydra) applies
+    them: ``key=value`` replaces a key that exists, ``+key=value`` adds one that does not,
+    ``++key=value`` sets either way, ``~key`` removes one; values are YAML.
+
+    A key that the override's form does not allow is one ``BmiError`` with DVC's reason, so a
+    sweep is refused here, not half-way through its queue."""
+    out = copy.deepcopy(params)
+    for override in overrides:
+        key, sep, raw = override.partition("=")
+        mode = "++" if key.startswith("++") else key[0] if key[:1] in "+~" else ""
+        path = key[len(mode):].split(".")
+        node: Any = out
+        for i, part in enumerate(path[:-1]):
+            if not isinstance(node, dict) or part not in node:
+                raise BmiError(f"override {override!r}: no key "
+                               f"'{'.'.join(path[:i + 1])}' in params")
+            node = node[part]
+        leaf = path[-1]
+        if not isinstance(node, dict):
+            raise BmiError(f"override {override!r}: '{'.'.join(path[:-1])}' is no mapping")
+        if mode == "~":
+            if leaf not in node:
+                raise BmiError(f"override {override!r}: no key '{key[1:]}' to remove")
+            del node[leaf]
+            continue
+        if not sep:
+            raise BmiError(f"override {override!r} is not key=value")
+        if mode == "" and leaf not in node:
+            raise BmiError(f"override {override!r}: no key '{key}' in params; "
+                           f"add it with '+{key}=...'")
+        if mode == "+" and leaf in node:
+            raise BmiError(f"override {override!r}: key '{key[1:]}' is already in params; "
+                           f"set it with '{key[1:]}=...'")
+        try:
+            value = yaml.safe_load(raw) if raw else ""
+        except yaml.YAMLError as exc:
+            raise BmiError(f"override {override!r}: its value is not YAML ({exc})") from None
+        if mode == "" and isinstance(value, dict) and isinstance(node[leaf], dict):
+            value = _merge_struct(node[leaf], value, key, override)
+        node[leaf] = value
+    return out
+
+
+def _merge_struct(old: dict[str, Any], new: dict[str, Any], key: str,
+                  override: str) -> dict[str, Any]:
+    """A mapping set over a mapping merges into it and may not add keys (Hydra's struct
+    mode): ``motion_weights={kick: 1}`` over ``motion_weights: {}`` is refused."""
+    out = dict(old)
+    for k, v in new.items():
+        if k not in old:
+            raise BmiError(f"override {override!r}: key '{key}.{k}' is not in params; add "
+                           f"it with '+{key}.{k}=...'")
+        out[k] = (_merge_struct(old[k], v, f"{key}.{k}", override)
+                  if isinstance(v, dict) and isinstance(old[k], dict) else v)
+    return out
+
+
+def check_sweep(sweep: Sweep, params: dict[str, Any], source: str) -> None:
+    """Every arm's overrides (the common ones, its own and a seed) apply to ``params`` and
+    give params that ``bmi.config.validate_params`` accepts; the first arm that does not is
+    one ``BmiError`` naming it."""
+    for arm, own in sweep.arms.items():
+        overrides = [*merge_overrides(sweep.common, own), f"{sweep.seed_key}=0"]
+        try:
+            validate_params(apply_overrides(params, overrides), source)
+        except BmiError as exc:
+            raise BmiError(f"arm {arm!r}: {exc}") from None
 
 
 def queue_commands(sweep: Sweep, seeds: list[int],

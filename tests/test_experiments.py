@@ -13,11 +13,14 @@ from pathlib import Path
 import pytest
 import yaml
 
+from bmi.config import read_params
 from bmi.errors import BmiError
 from bmi.experiments import (
     COLUMNS,
     aggregate,
+    apply_overrides,
     cell,
+    check_sweep,
     collect,
     load_sweep,
     merge_overrides,
@@ -170,3 +173,53 @@ def test_the_table_goes_into_its_block_from_a_saved_listing(tmp_path: Path) -> N
     assert "| `base` | 0, 1 | 40.0 | - | - | - | 0.60 [0.50, 0.70] | 2.00 [1.00, 3.00] |" in text
     (tmp_path / "none.json").write_text(json.dumps([{"rev": "x", "experiments": None}]))
     assert tool.main(["table", str(sweep), "--show-json", str(tmp_path / "none.json")]) == 1
+
+
+PARAMS = {"pretrain": {"seed": 0, "iterations": 700},
+          "env": {"sampling": {"motion_weights": {}, "failure_horizon_s": 0.0},
+                  "action_offset": "default"}}
+
+
+def test_overrides_apply_as_dvc_applies_them() -> None:
+    out = apply_overrides(PARAMS, ["pretrain.iterations=300", "+env.sampling.motion_weights.kick=3",
+                                   "env.action_offset=reference", "~pretrain.seed",
+                                   "env.sampling={failure_horizon_s: 5.0}"])
+    assert out == {"pretrain": {"iterations": 300},
+                   "env": {"sampling": {"motion_weights": {"kick": 3},
+                                        "failure_horizon_s": 5.0},
+                           "action_offset": "reference"}}
+    assert PARAMS["pretrain"] == {"seed": 0, "iterations": 700}  # the input is untouched
+    assert apply_overrides(PARAMS, ["++pretrain.extra=1"])["pretrain"]["extra"] == 1
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("pretrain.iteration=300", "no key 'pretrain.iteration' in params; add it with "
+                               "'\\+pretrain.iteration=...'"),
+    ("+pretrain.seed=1", "key 'pretrain.seed' is already in params; set it with 'pretrain.seed"),
+    ("env.sampling.motion_weights={kick: 1, jump: 0}",
+     "key 'env.sampling.motion_weights.kick' is not in params; add it with "
+     "'\\+env.sampling.motion_weights.kick=...'"),
+    ("pretrain.seed.x=1", "'pretrain.seed' is no mapping"),
+    ("ppo.seed=1", "no key 'ppo' in params"),
+    ("~pretrain.rate", "no key 'pretrain.rate' to remove"),
+    ("pretrain.seed", "is not key=value"),
+])
+def test_an_override_dvc_would_refuse_is_one_error(override: str, message: str) -> None:
+    with pytest.raises(BmiError, match=message):
+        apply_overrides(PARAMS, [override])
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "sweeps").glob("*.yaml")))
+def test_every_committed_sweep_applies_to_params_yaml(name: str) -> None:
+    check_sweep(load_sweep(ROOT / "sweeps" / name), read_params(ROOT / "params.yaml"), name)
+
+
+def test_a_sweep_whose_arm_gives_invalid_params_names_the_arm(tmp_path: Path) -> None:
+    params = read_params(ROOT / "params.yaml")
+    bad = dict(SWEEP, arms={"base": [], "far": ["env.termination.tracking.height_error.feet=3"]})
+    with pytest.raises(BmiError, match="arm 'far': s.yaml: .*height_error.feet' must be in "
+                                       r"\(0, 2\]"):
+        check_sweep(load_sweep(_write(tmp_path, bad)), params, "s.yaml")
+    with pytest.raises(BmiError, match="arm 'typo': override 'pretrain.iteration=1'"):
+        check_sweep(load_sweep(_write(tmp_path, dict(SWEEP, arms={
+            "typo": ["pretrain.iteration=1"]}))), params, "s.yaml")

@@ -20,8 +20,16 @@ import subprocess
 import sys
 from pathlib import Path
 
+from bmi.config import read_params
 from bmi.errors import BmiError
-from bmi.experiments import COLUMNS, collect, load_sweep, queue_commands, table_rows
+from bmi.experiments import (
+    COLUMNS,
+    check_sweep,
+    collect,
+    load_sweep,
+    queue_commands,
+    table_rows,
+)
 from bmi.markdown import table
 
 
@@ -55,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     q.add_argument("--seeds", default="0", help="comma-separated seeds")
     q.add_argument("--arms", default="", help="comma-separated arms (default: all)")
     q.add_argument("--dry-run", action="store_true", help="print the commands only")
+    q.add_argument("--params", type=Path, default=Path("params.yaml"),
+                   help="the params every arm's overrides must apply to (checked first)")
     t = sub.add_parser("table", help="the sweep's results as a Markdown table")
     t.add_argument("sweep", type=Path)
     t.add_argument("--show-json", type=Path, help="a saved `dvc exp show --json` output")
@@ -67,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "queue":
             seeds = [int(s) for s in args.seeds.split(",")]
             arms = [a for a in args.arms.split(",") if a] or None
+            check_sweep(sweep, read_params(args.params), f"{args.sweep} on {args.params}")
             for command in queue_commands(sweep, seeds, arms):
                 print(shlex.join(command), flush=True)
                 if not args.dry_run:
