@@ -155,6 +155,8 @@ def _view(args: argparse.Namespace) -> int:
         qpos = r.qpos
         skeleton = skeleton_beside(r.human, r.qpos, character)
         label = f"retarget_{clip.stem.removeprefix('humanoid3d_')}"
+    elif args.what == "policy":
+        qpos, skeleton, label, fps = _policy_rollout(args)
     else:
         import torch
 
@@ -181,6 +183,37 @@ def _view(args: argparse.Namespace) -> int:
     _, message = show.headless(qpos, fps, out, args.every, skeleton)
     print(message)
     return 0
+
+
+def _policy_rollout(args: argparse.Namespace) -> tuple:
+    """``bmi view policy``: the robot's poses, its reference as a stick figure beside it,
+    a file label and the frame rate."""
+    from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
+    from bmi.latent.buffer import LatentBuffer
+    from bmi.latent.checkpoint import load_latent_model
+    from bmi.rl import checkpoint as ckpt_io
+    from bmi.robot.kinematics import load_model
+    from bmi.view.beside import body_skeleton, policy_rollout
+
+    policy, model, buffer_path = _export_inputs(args)
+    params = params_file(args.params, "env and evaluate sections")
+    cfg = load_section(EvaluateConfig, params, "evaluate")
+    if not 0 <= args.episode < cfg.episodes_per_motion:
+        raise BmiError(f"--episode must be in [0, {cfg.episodes_per_motion}) "
+                       "(evaluate.episodes_per_motion)")
+    buffer = LatentBuffer.load(buffer_path)
+    motion = args.motion or buffer.motion_names[0]
+    if motion not in buffer.motion_names:
+        raise BmiError(f"{buffer_path}: no motion {motion!r} (it has "
+                       f"{', '.join(buffer.motion_names)})")
+    r = policy_rollout(load_section(EnvConfig, params, "env"), cfg,
+                       load_section(PretrainConfig, params, "pretrain"),
+                       load_latent_model(model), buffer, ckpt_io.load_policy(policy), policy,
+                       motion, args.episode)
+    print(f"{policy}: {motion}, buffer row {r.row}, {len(r.qpos)} steps "
+          f"({len(r.qpos) * r.dt:.1f} s), {'fell' if r.fell else 'to the time limit'}")
+    label = f"policy_{Path(args.policy_dir).name}_{motion}_ep{args.episode}"
+    return r.qpos, body_skeleton(load_model(), r.reference, r.qpos), label, 1.0 / r.dt
 
 
 def _buffers(args: argparse.Namespace) -> dict:
@@ -311,7 +344,22 @@ def build_parser() -> argparse.ArgumentParser:
                        "character_humanoid3d.txt beside the clip)")
         p.add_argument("--params", default=None, help="its retarget section (default: "
                        "./params.yaml, else the packaged default profile)")
-    for p in (vm, vl, vr):
+    vp = view_sub.add_parser("policy", help="a policy's evaluation rollout beside the "
+                             "reference it tracked (a stick figure to its left)")
+    vp.add_argument("policy_dir", help="a pretrain or finetune output folder "
+                                       "(artifacts/pretrain/scae, artifacts/finetune/bmi)")
+    vp.add_argument("--motion", help="the motion (default: the buffer's first)")
+    vp.add_argument("--episode", type=int, default=0,
+                    help="which of the motion's evaluation episodes (0: evaluate's first, "
+                         "the one in its MCAP file)")
+    vp.add_argument("--params", help="its env, pretrain and evaluate sections (default: "
+                                     "./params.yaml)")
+    vp.add_argument("--artifacts", default="artifacts", help="where the latent models are")
+    vp.add_argument("--model", help="the latent model.pt (default: the folder's own, else "
+                                    "train_latent/<variant>/model.pt)")
+    vp.add_argument("--buffer", help="the latent buffer.pt (default: "
+                                     "build_buffer/<variant>/buffer.pt)")
+    for p in (vm, vl, vr, vp):
         p.add_argument("--headless", action="store_true", help="write files even with a display")
         p.add_argument("--out", help="GIF path (default artifacts/view/<name>.gif); a PNG "
                        "strip is written beside it")
