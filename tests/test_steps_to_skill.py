@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import subprocess
 import sys
@@ -13,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from bmi.eval.skill_curve import first_reaching, skill_row
+from bmi.eval.skill_curve import ROW_KEYS, first_reaching, skill_row
 from bmi.latent.buffer import LatentBuffer
 from tests.conftest import ROOT, profile
 from tests.env.conftest import write_latent_files, write_prepared_files
@@ -31,12 +32,46 @@ def test_first_reaching_and_the_row_by_hand() -> None:
     per_motion = {"kick": {"kick_time_episode_pct": 3.0, "survival_rate": 0.5,
                            "mean_time_alive_s": 10.0},
                   "jump": {"jump_time_episode_pct": 1.0, "survival_rate": 1.0,
-                           "mean_time_alive_s": 20.0}}
+                           "mean_time_alive_s": 20.0},
+                  "spinkick": {"kick_time_episode_pct": 2.0, "jump_time_episode_pct": 9.0,
+                               "survival_rate": 0.25, "mean_time_alive_s": 6.0}}
     row = skill_row(7, 43008, per_motion, {"kick": {"kick_time_pct": 52.0},
-                                          "jump": {"jump_time_pct": 14.0}})
-    assert row["survival"] == 0.75 and row["mean_time_alive_s"] == 15.0
+                                          "jump": {"jump_time_pct": 14.0},
+                                          "spinkick": {"kick_time_pct": 30.0}})
+    assert row["survival"] == pytest.approx(1.75 / 3) and row["mean_time_alive_s"] == 12.0
     assert (row["kick_episode_pct"], row["decoded_kick_pct"]) == (3.0, 52.0)
     assert (row["jump_episode_pct"], row["decoded_jump_pct"]) == (1.0, 14.0)
+    # the spin kick is timed by its kicking foot, not by its flight
+    assert (row["spinkick_episode_pct"], row["decoded_spinkick_pct"]) == (2.0, 30.0)
+    assert (row["kick_survival"], row["jump_survival"], row["spinkick_survival"]) == (
+        0.5, 1.0, 0.25)
+    assert set(row) == set(ROW_KEYS)
+    alone = skill_row(7, 43008, {"kick": per_motion["kick"]}, {"kick": {"kick_time_pct": 52.0}})
+    assert math.isnan(alone["jump_episode_pct"]) and math.isnan(alone["decoded_spinkick_pct"])
+
+
+def test_each_skill_gets_its_half_way_sentence(tmp_path: Path) -> None:
+    rows = [_row(100, 10.0, 50.0) | {"jump_episode_pct": 1.0, "decoded_jump_pct": 14.0,
+                                     "spinkick_episode_pct": 16.0, "decoded_spinkick_pct": 30.0},
+            _row(200, 30.0, 50.0) | {"jump_episode_pct": 6.9, "decoded_jump_pct": 14.0,
+                                     "spinkick_episode_pct": float("nan"),
+                                     "decoded_spinkick_pct": 30.0}]
+    for r in rows:
+        r |= {"survival": 0.5, "mean_time_alive_s": 9.0, "kick_survival": 0.9}
+    (tmp_path / "rows.json").write_text(json.dumps({"rows": rows}))
+    proc = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--rows",
+                           "rows.json", "--out", "out"], cwd=tmp_path, capture_output=True,
+                          text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    said = proc.stdout.strip().splitlines()[-1]
+    assert said == (
+        "The kick first reached 50% of its decoded reference's whole-episode kick time at "
+        "1.2M environment steps (iteration 200). The jump had not reached 50% of its "
+        "decoded reference's whole-episode jump time by the end of the run (1.2M steps: "
+        "6.9 % against 14.0 %). The spin kick first reached 50% of its decoded reference's "
+        "whole-episode kick time at 0.6M environment steps (iteration 100).")
+    assert "| 1.2 | 200 | 0.50 | 9.0 | 30.0 / 50.0 | 6.9 / 14.0 | - | 0.90 | - | - |" in (
+        proc.stdout)
 
 
 @pytest.mark.slow

@@ -1,6 +1,6 @@
 """Steps to skill: evaluate every kept checkpoint of a pretraining (``bmi.eval.skill_curve``)
-and write its table, its curve and the step count at which the kick reached half of its
-decoded reference's whole-episode kick time.
+and write its table, its curve and the step counts at which the kick, the jump and the
+spin kick first reached half of their decoded references' whole-episode time.
 
     python pipeline/pretrain.py --params P --variant scae --model M --buffer B \\
         --out /tmp/long/out --checkpoints /tmp/long/ckpt --keep-every 500
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -42,27 +43,52 @@ def _evaluate(args: argparse.Namespace) -> list[dict[str, float]]:
                                 PreparedDataset.load(args.prepared))
 
 
-def render(rows: list[dict[str, Any]]) -> str:
-    """The Markdown table and the sentence on the kick's half-way point."""
+NAMES = {"kick": "kick", "jump": "jump", "spinkick": "spin kick"}
+
+
+def _pair(row: dict[str, Any], skill: str) -> str:
+    mine, ref = row.get(f"{skill}_episode_pct"), row.get(f"decoded_{skill}_pct")
+    if mine is None or ref is None or not (math.isfinite(mine) and math.isfinite(ref)):
+        return "-"
+    return f"{mine:.1f} / {ref:.1f}"
+
+
+def _value(row: dict[str, Any], key: str) -> str:
+    v = row.get(key)
+    return "-" if v is None or not math.isfinite(v) else f"{v:.2f}"
+
+
+def half_way(rows: list[dict[str, Any]], skill: str) -> str | None:
+    """The sentence on where ``skill`` first reached ``SHARE`` of its decoded reference's
+    whole-episode time; None when no row measured it (a run older than the skill)."""
     from bmi.eval.skill_curve import first_reaching
 
+    mine, ref = f"{skill}_episode_pct", f"decoded_{skill}_pct"
+    measured = [r for r in rows if math.isfinite(r.get(mine, math.nan))
+                and math.isfinite(r.get(ref, math.nan))]
+    if not measured:
+        return None
+    name, hit, last = NAMES[skill], first_reaching(measured, mine, ref, SHARE), measured[-1]
+    time = "jump" if skill == "jump" else "kick"
+    if hit:
+        return (f"The {name} first reached {SHARE:.0%} of its decoded reference's "
+                f"whole-episode {time} time at {hit['env_steps'] / 1e6:.1f}M environment "
+                f"steps (iteration {hit['iteration']:.0f}).")
+    return (f"The {name} had not reached {SHARE:.0%} of its decoded reference's whole-episode "
+            f"{time} time by the end of the run ({last['env_steps'] / 1e6:.1f}M steps: "
+            f"{last[mine]:.1f} % against {last[ref]:.1f} %).")
+
+
+def render(rows: list[dict[str, Any]]) -> str:
+    """The Markdown table and, per skill, the sentence on its half-way point."""
     body = [[f"{r['env_steps'] / 1e6:.1f}", f"{r['iteration']:.0f}", f"{r['survival']:.2f}",
-             f"{r['mean_time_alive_s']:.1f}",
-             f"{r['kick_episode_pct']:.1f} / {r['decoded_kick_pct']:.1f}",
-             f"{r['jump_episode_pct']:.1f} / {r['decoded_jump_pct']:.1f}",
-             f"{r['kick_survival']:.2f}", f"{r['jump_survival']:.2f}"] for r in rows]
+             f"{r['mean_time_alive_s']:.1f}", *(_pair(r, s) for s in NAMES),
+             *(_value(r, f"{s}_survival") for s in NAMES)] for r in rows]
     text = table(["env steps (M)", "iteration", "survival, 13 motions", "time alive (s)",
-                  "kick % of episode: policy / decoded", "jump % of episode: policy / decoded",
-                  "kick survival", "jump survival"], body)
-    hit = first_reaching(rows, "kick_episode_pct", "decoded_kick_pct", SHARE)
-    last = rows[-1]
-    said = (f"The kick first reached {SHARE:.0%} of its decoded reference's whole-episode kick "
-            f"time at {hit['env_steps'] / 1e6:.1f}M environment steps (iteration "
-            f"{hit['iteration']:.0f})." if hit else
-            f"The kick had not reached {SHARE:.0%} of its decoded reference's whole-episode "
-            f"kick time by the end of the run ({last['env_steps'] / 1e6:.1f}M steps: "
-            f"{last['kick_episode_pct']:.1f} % against {last['decoded_kick_pct']:.1f} %).")
-    return f"{text}\n\n{said}"
+                  *(f"{n} % of episode: policy / decoded" for n in NAMES.values()),
+                  *(f"{n} survival" for n in NAMES.values())], body)
+    said = [s for s in (half_way(rows, skill) for skill in NAMES) if s]
+    return "\n\n".join([text, " ".join(said)])
 
 
 def plot(rows: list[dict[str, Any]], path: Path) -> None:
@@ -75,15 +101,21 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
 
     steps = [r["env_steps"] / 1e6 for r in rows]
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.6))
-    for key, ref, label in (("kick_episode_pct", "decoded_kick_pct", "kick"),
-                            ("jump_episode_pct", "decoded_jump_pct", "jump")):
-        line, = left.plot(steps, [r[key] for r in rows], marker="o", label=f"{label}: policy")
-        left.plot(steps, [r[ref] for r in rows], ls="--", color=line.get_color(),
-                  label=f"{label}: decoded reference")
+    for skill, label in NAMES.items():
+        key, ref = f"{skill}_episode_pct", f"decoded_{skill}_pct"
+        if not any(math.isfinite(r.get(key, math.nan)) for r in rows):
+            continue
+        line, = left.plot(steps, [r.get(key, math.nan) for r in rows], marker="o",
+                          label=f"{label}: policy")
+        left.plot(steps, [r.get(ref, math.nan) for r in rows], ls="--",
+                  color=line.get_color(), label=f"{label}: decoded reference")
     left.set(xlabel="environment steps (M)", ylabel="% of the whole episode")
     left.legend(fontsize=8)
-    right.plot(steps, [r["survival"] for r in rows], marker="o", label="13 motions")
-    right.plot(steps, [r["kick_survival"] for r in rows], marker="o", label="kick")
+    right.plot(steps, [r["survival"] for r in rows], marker="o", label="every motion")
+    for skill, label in NAMES.items():
+        if any(math.isfinite(r.get(f"{skill}_survival", math.nan)) for r in rows):
+            right.plot(steps, [r.get(f"{skill}_survival", math.nan) for r in rows],
+                       marker="o", label=label)
     right.set(xlabel="environment steps (M)", ylabel="survival", ylim=(0, 1.05))
     right.legend(fontsize=8)
     fig.tight_layout()

@@ -3,10 +3,10 @@
 Each checkpoint (``iter_<k>.pt`` of a pretraining kept with ``--keep-every``) is
 evaluated as the evaluate stage evaluates a policy (``evaluate_motions``: every trained
 motion, the evaluation's episodes, falls end episodes); its row holds the environment
-steps it had taken, the survival over the motions, and the kick and jump over whole
-episodes beside their decoded references' (which do not fall: their whole-episode time is
-their time). ``first_reaching`` says at which row a figure first reached a share of its
-reference's.
+steps it had taken, the survival over the motions, and the kick, the jump and the spin
+kick (``SKILLS``) over whole episodes beside their decoded references' (which do not fall:
+their whole-episode time is their time). ``first_reaching`` says at which row a figure
+first reached a share of its reference's.
 """
 
 from __future__ import annotations
@@ -23,9 +23,15 @@ from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.rl import checkpoint as ckpt_io
 
-ROW_KEYS = ("iteration", "env_steps", "survival", "kick_episode_pct", "decoded_kick_pct",
-            "jump_episode_pct", "decoded_jump_pct", "kick_survival", "jump_survival",
-            "mean_time_alive_s")
+SKILLS: dict[str, tuple[str, str]] = {"kick": ("kick", "kick_time"),
+                                      "jump": ("jump", "jump_time"),
+                                      "spinkick": ("spinkick", "kick_time")}
+"""Skill -> (the motion it is measured on, the time metric: ``kick_time`` its kicking foot
+above ``evaluate.kick_height``, ``jump_time`` both feet above ``evaluate.jump_height``)."""
+
+ROW_KEYS = ("iteration", "env_steps", "survival", "mean_time_alive_s",
+            *(f"{k}{skill}{v}" for skill in SKILLS
+              for k, v in (("", "_episode_pct"), ("decoded_", "_pct"), ("", "_survival"))))
 
 
 def checkpoints(folder: Path) -> list[tuple[int, Path]]:
@@ -42,17 +48,18 @@ def checkpoints(folder: Path) -> list[tuple[int, Path]]:
 
 def skill_row(iteration: int, env_steps: int, per_motion: dict[str, dict[str, float]],
               decoded: dict[str, dict[str, float]]) -> dict[str, float]:
-    """One checkpoint's row (``ROW_KEYS``) from its evaluation's per-motion figures."""
-    kick, jump = per_motion.get("kick", {}), per_motion.get("jump", {})
-    return {"iteration": float(iteration), "env_steps": float(env_steps),
-            "survival": overall(per_motion)["survival_rate"],
-            "kick_episode_pct": kick.get("kick_time_episode_pct", float("nan")),
-            "decoded_kick_pct": decoded.get("kick", {}).get("kick_time_pct", float("nan")),
-            "jump_episode_pct": jump.get("jump_time_episode_pct", float("nan")),
-            "decoded_jump_pct": decoded.get("jump", {}).get("jump_time_pct", float("nan")),
-            "kick_survival": kick.get("survival_rate", float("nan")),
-            "jump_survival": jump.get("survival_rate", float("nan")),
-            "mean_time_alive_s": overall(per_motion)["mean_time_alive_s"]}
+    """One checkpoint's row (``ROW_KEYS``) from its evaluation's per-motion figures; a
+    skill whose motion was not evaluated is NaN."""
+    nan = float("nan")
+    row = {"iteration": float(iteration), "env_steps": float(env_steps),
+           "survival": overall(per_motion)["survival_rate"],
+           "mean_time_alive_s": overall(per_motion)["mean_time_alive_s"]}
+    for skill, (motion, metric) in SKILLS.items():
+        mine = per_motion.get(motion, {})
+        row[f"{skill}_episode_pct"] = mine.get(f"{metric}_episode_pct", nan)
+        row[f"decoded_{skill}_pct"] = decoded.get(motion, {}).get(f"{metric}_pct", nan)
+        row[f"{skill}_survival"] = mine.get("survival_rate", nan)
+    return row
 
 
 def evaluate_checkpoints(folder: Path, env_cfg: EnvConfig, cfg: EvaluateConfig,
