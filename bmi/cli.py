@@ -213,7 +213,9 @@ def _policy_rollout(args: argparse.Namespace) -> tuple:
     print(f"{policy}: {motion}, buffer row {r.row}, {len(r.qpos)} steps "
           f"({len(r.qpos) * r.dt:.1f} s), {'fell' if r.fell else 'to the time limit'}")
     label = f"policy_{Path(args.policy_dir).name}_{motion}_ep{args.episode}"
-    return r.qpos, body_skeleton(load_model(), r.reference, r.qpos), label, 1.0 / r.dt
+    shown = len(r.qpos) if args.seconds is None else max(1, round(args.seconds / r.dt))
+    qpos, reference = r.qpos[:shown], r.reference[:shown]
+    return qpos, body_skeleton(load_model(), reference, qpos), label, 1.0 / r.dt
 
 
 def _buffers(args: argparse.Namespace) -> dict:
@@ -352,6 +354,8 @@ def build_parser() -> argparse.ArgumentParser:
     vp.add_argument("--episode", type=int, default=0,
                     help="which of the motion's evaluation episodes (0: evaluate's first, "
                          "the one in its MCAP file)")
+    vp.add_argument("--seconds", type=float, help="draw the episode's first seconds only "
+                    "(default: all of it, up to evaluate.episode_length_s)")
     vp.add_argument("--params", help="its env, pretrain and evaluate sections (default: "
                                      "./params.yaml)")
     vp.add_argument("--artifacts", default="artifacts", help="where the latent models are")

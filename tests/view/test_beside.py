@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
+from PIL import Image
 
 from bmi.cli import main
 from bmi.config import EvaluateConfig, PretrainConfig, from_dict
@@ -107,6 +108,13 @@ def test_cli_view_policy_writes_the_rollout_and_refuses_bad_choices(
     said = capsys.readouterr().out
     assert f"{folder / 'policy.pt'}: jog, buffer row " in said
     assert f"wrote {out}" in said or "skipped: no OpenGL" in said
+    first = tmp_path / "first.gif"
+    with pytest.raises(SystemExit) as done:  # 0.06 s of the 0.2-s episode: 3 frames
+        main([*common, "--motion", "run", "--every", "1", "--seconds", "0.06", "--out",
+              str(first)])
+    assert done.value.code == 0
+    if f"wrote {first}" in capsys.readouterr().out:
+        assert Image.open(first).n_frames == 3
     with pytest.raises(SystemExit) as done:
         main([*common, "--motion", "kick"])
     assert done.value.code == 2
