@@ -148,7 +148,8 @@ def run_lever(name: str, params: dict[str, Any], args: argparse.Namespace) -> di
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--params", type=Path, default=Path("params.yaml"))
     p.add_argument("--model", type=Path, required=True, help="a train_latent model.pt")
     p.add_argument("--buffer", type=Path, required=True, help="its build_buffer buffer.pt")

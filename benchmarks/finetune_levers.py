@@ -231,7 +231,8 @@ def tables(out: Path, levers: list[str], seeds: list[int]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--params", type=Path, default=Path("params.yaml"))
     p.add_argument("--policy", type=Path, help="pretrain@scae's policy.pt")
     p.add_argument("--model", type=Path, help="train_latent@scae's model.pt")

@@ -93,6 +93,30 @@ def test_every_script_has_a_smoke_run() -> None:
         assert f"def {name}(" in (ROOT / file).read_text(), node
 
 
+PY_SCRIPTS = sorted(str(p.relative_to(ROOT)) for folder in ("benchmarks", "tools", "pipeline")
+                    for p in (ROOT / folder).glob("*.py"))
+
+
+def _description(help_text: str) -> str:
+    """The first paragraph after argparse's usage lines."""
+    paragraphs = help_text.split("\n\n")
+    return " ".join(paragraphs[1].split()) if len(paragraphs) > 1 else ""
+
+
+@pytest.mark.parametrize("script", PY_SCRIPTS)
+def test_help_shows_help_and_does_nothing_else(script: str, tmp_path: Path) -> None:
+    """``--help`` prints usage and a description whose first paragraph is whole sentences,
+    exits 0, and neither runs the script nor writes a file."""
+    proc = subprocess.run([sys.executable, str(ROOT / script), "--help"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.startswith("usage: "), proc.stdout[:200]
+    first = _description(proc.stdout)
+    assert first and first[-1] in ".:)", f"{script}: description ends mid-sentence: {first!r}"
+    assert not any(tmp_path.iterdir())
+
+
 def test_env_benchmark() -> None:
     out = _json(_run(["benchmarks/env.py", "--smoke", "--json"]).stdout)
     assert out["num_envs"] == 4 and out["pretrain_iterations"] == 1

@@ -56,7 +56,8 @@ def _replace_block(path: Path, name: str, body: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     q = sub.add_parser("queue", help="queue the sweep's experiments")
     q.add_argument("sweep", type=Path)

@@ -40,7 +40,8 @@ def block(artifacts: Path) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--artifacts", type=Path, default=Path("artifacts"))
     p.add_argument("--readme", type=Path, default=Path("docs/results.md"),
                    help="the Markdown file holding the block")

@@ -50,7 +50,8 @@ def _cm(metres: float) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("clips", nargs="+", type=Path, help="humanoid3d_*.txt clip files")
     p.add_argument("--character", type=Path,
                    help="the character file (default: character_humanoid3d.txt beside each)")

@@ -17,6 +17,7 @@ the lower foot 1 mm above the floor and is simulated for 5 s:
 
 from __future__ import annotations
 
+import argparse
 import json
 
 import mujoco
@@ -91,7 +92,10 @@ def _static_torque() -> dict[str, dict[str, float]]:
             "sag_at_kp30_rad": {k: round(abs(v) / 30, 3) for k, v in torque.items()}}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    argparse.ArgumentParser(description=__doc__, epilog="It takes no options.",
+                            formatter_class=argparse.RawDescriptionHelpFormatter
+                            ).parse_args(argv)
     out: dict[str, object] = {"seconds": SECONDS, "start_height": None, "free": {},
                               "welded": {}}
     for kp in (30, 60, 120, 240, 500):

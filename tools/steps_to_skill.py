@@ -147,7 +147,8 @@ def _block_is_current(path: Path, body: str) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--checkpoints", type=Path, help="a pretraining's kept iter_<k>.pt")
     p.add_argument("--params", type=Path, default=Path("params.yaml"))
     p.add_argument("--model", type=Path, help="its latent model")

@@ -12,7 +12,7 @@ MuJoCo's ``euler`` (default sequence) reproduces it exactly.
 
 from __future__ import annotations
 
-import sys
+import argparse
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -123,5 +123,16 @@ def main(urdf: str, out: str = "bmi/robot/mit_humanoid.xml") -> None:
     print(f"wrote {out}")
 
 
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("urdf", help="FLD's humanoid_R_sf.urdf (e.g. "
+                                "../shared/robots/mit_humanoid/urdf/humanoid_R_sf.urdf)")
+    p.add_argument("out", nargs="?", default="bmi/robot/mit_humanoid.xml",
+                   help="the MJCF to write (default: %(default)s)")
+    return p
+
+
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    args = _parser().parse_args()
+    main(args.urdf, args.out)
