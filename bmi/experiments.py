@@ -24,6 +24,7 @@ import copy
 import math
 import re
 import statistics
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -194,26 +195,56 @@ def _get(data: dict[str, Any], dotted: str) -> float | None:
         else None
 
 
-def collect(show: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float | None]]]:
-    """Arm -> seed -> column -> value of every finished ``<arm>-s<seed>`` experiment in a
-    ``dvc exp show --json`` listing (any baseline commit; queued, running and failed ones
-    are left out; a name seen twice keeps the newest, which ``dvc exp show`` lists first)."""
-    out: dict[str, dict[int, dict[str, float | None]]] = {}
+def _finished(show: list[dict[str, Any]]) -> Iterator[tuple[str, dict[str, Any],
+                                                          re.Match[str]]]:
+    """``(baseline commit, rev entry, name match)`` of every finished ``<arm>-s<seed>``
+    experiment of a ``dvc exp show --json`` listing, in its order."""
     for commit in show:
         for exp in commit.get("experiments") or []:
             if ((exp.get("executor") or {}).get("state") or "success") != "success":
                 continue
             for rev in exp.get("revs") or []:
                 match = NAME.fullmatch(str(rev.get("name") or ""))
-                data = rev.get("data") or {}
-                if match is None or data.get("status", "Success") != "Success":
+                if match is None or (rev.get("data") or {}).get("status",
+                                                               "Success") != "Success":
                     continue
-                metrics = data.get("metrics") or {}
-                values = {col: _get((metrics.get(path) or {}).get("data") or {}, key)
-                          for col, (path, key, _) in COLUMNS.items()}
-                seeds = out.setdefault(match["arm"], {})
-                seeds.setdefault(int(match["seed"]), values)
+                yield str(commit.get("rev") or ""), rev, match
+
+
+def collect(show: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float | None]]]:
+    """Arm -> seed -> column -> value of every finished ``<arm>-s<seed>`` experiment in a
+    ``dvc exp show --json`` listing (any baseline commit; queued, running and failed ones
+    are left out; a name seen twice keeps the newest, which ``dvc exp show`` lists first)."""
+    out: dict[str, dict[int, dict[str, float | None]]] = {}
+    for _, rev, match in _finished(show):
+        metrics = (rev.get("data") or {}).get("metrics") or {}
+        values = {col: _get((metrics.get(path) or {}).get("data") or {}, key)
+                  for col, (path, key, _) in COLUMNS.items()}
+        out.setdefault(match["arm"], {}).setdefault(int(match["seed"]), values)
     return out
+
+
+def experiment_revs(show: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, str]]]:
+    """Arm -> seed -> ``{"experiment": its commit, "baseline": the commit it ran on}``, for
+    the experiments ``collect`` keeps."""
+    out: dict[str, dict[int, dict[str, str]]] = {}
+    for baseline, rev, match in _finished(show):
+        out.setdefault(match["arm"], {}).setdefault(
+            int(match["seed"]), {"experiment": str(rev.get("rev") or ""), "baseline": baseline})
+    return out
+
+
+def saved_results(data: dict[str, Any], source: str
+                  ) -> dict[str, dict[int, dict[str, float | None]]]:
+    """The ``results`` of a file written by ``tools/experiments.py table --save`` (seeds
+    are JSON strings there); a malformed one is one ``BmiError`` naming ``source``."""
+    try:
+        return {arm: {int(seed): {col: (None if v is None else float(v))
+                                  for col, v in values.items()}
+                      for seed, values in seeds.items()}
+                for arm, seeds in data["results"].items()}
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise BmiError(f"{source}: not a saved sweep table ({exc!r})") from None
 
 
 def aggregate(values: list[float | None]) -> tuple[float, float, float] | None:

@@ -71,7 +71,7 @@ def test_malformed_sweep_files_are_one_error(tmp_path: Path, data: object, messa
 
 
 def _rev(name: str, survival: float, kick: float, status: str = "Success") -> dict:
-    return {"name": name, "data": {"status": status, "metrics": {
+    return {"name": name, "rev": f"rev-{name}", "data": {"status": status, "metrics": {
         "artifacts/evaluate/scae/metrics.json": {"data": {
             "mean": {"survival_rate": survival},
             "table1": {"kick_time_episode_pct": kick}}},
@@ -173,6 +173,24 @@ def test_the_table_goes_into_its_block_from_a_saved_listing(tmp_path: Path) -> N
     assert "| `base` | 0, 1 | 40.0 | - | - | - | 0.60 [0.50, 0.70] | 2.00 [1.00, 3.00] |" in text
     (tmp_path / "none.json").write_text(json.dumps([{"rev": "x", "experiments": None}]))
     assert tool.main(["table", str(sweep), "--show-json", str(tmp_path / "none.json")]) == 1
+
+    # saved with each experiment's commit, re-rendered from the file, and checked
+    data = tmp_path / "data" / "levers.json"
+    data.parent.mkdir()
+    assert tool.main(["table", str(sweep), "--show-json", str(tmp_path / "show.json"),
+                      "--markdown", str(doc), "--save", str(data)]) == 0
+    saved = json.loads(data.read_text())
+    assert saved["experiments"]["base"]["1"] == {"experiment": "rev-base-s1", "baseline": "abc"}
+    assert saved["results"]["base"]["0"]["survival, 13 motions"] == 0.5
+    assert "<!-- levers data: data/levers.json -->" in doc.read_text()
+    check = ["table", str(sweep), "--results", str(data), "--markdown", str(doc), "--check"]
+    assert tool.main(check) == 0
+    doc.write_text(doc.read_text().replace("0.60 [0.50, 0.70]", "0.61 [0.50, 0.70]"))
+    assert tool.main(check) == 1
+    assert tool.main(["table", str(sweep), "--results", str(data), "--markdown",
+                      str(doc)]) == 0 and tool.main(check) == 0
+    data.write_text(json.dumps({"results": {"base": {"zero": {}}}}))
+    assert tool.main(check) == 1
 
 
 PARAMS = {"pretrain": {"seed": 0, "iterations": 700},
