@@ -9,6 +9,7 @@
 #   feet015    the feet at 0.15 m: the legs-down robot is ended on every jump episode
 #   horizon5   the sampler's failure signal graded by time alive (5 s)
 #   dyn3       kick, spinkick and jump drawn 3x as often
+#   *_curr     the curriculum kept (every body from 0.5 m), tightening to the arm's thresholds
 #   python tools/experiments.py queue sweeps/terminations.yaml --seeds 0,1
 #   dvc queue start -j 1              # one experiment at a time (2 cores)
 #   python tools/experiments.py table sweeps/terminations.yaml
@@ -34,6 +35,11 @@ arms:
                                 +env.sampling.motion_weights.kick=3.0,
                                 +env.sampling.motion_weights.jump=3.0,
                                 +env.sampling.motion_weights.spinkick=3.0]
+  all13_feet015_curr: [env.termination.tracking.height_error.feet=0.15]
+  all13_feet015_curr_dyn3: [env.termination.tracking.height_error.feet=0.15,
+                            +env.sampling.motion_weights.kick=3.0,
+                            +env.sampling.motion_weights.jump=3.0,
+                            +env.sampling.motion_weights.spinkick=3.0]
   kick_today: [+env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
               +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
               +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
