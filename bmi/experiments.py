@@ -174,6 +174,8 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "episode length, it 300": (PRETRAIN, "episode_length_at.300", "1"),
     "episode length, it 700": (PRETRAIN, "episode_length_at.700", "1"),
     "rate, median": (PRETRAIN, "learning_rate_median", "e"),
+    "KL per update, median": (PRETRAIN, "kl_update_median", "3"),
+    "action std, last": (PRETRAIN, "action_std_last", "2"),
     "survival, 13 motions": (EVALUATE, "mean.survival_rate", "2"),
     "kick % (episode)": (EVALUATE, "table1.kick_time_episode_pct", "2"),
     "decoded kick %": (EVALUATE, "table1_decoded.kick_time_pct", "1"),

@@ -170,7 +170,8 @@ def test_the_table_goes_into_its_block_from_a_saved_listing(tmp_path: Path) -> N
                       "--markdown", str(doc)]) == 0
     text = doc.read_text()
     assert "old" not in text and text.startswith("a\n") and text.endswith("-->\nb\n")
-    assert "| `base` | 0, 1 | 40.0 | - | - | - | 0.60 [0.50, 0.70] | 2.00 [1.00, 3.00] |" in text
+    assert ("| `base` | 0, 1 | 40.0 | - | - | - | - | - | 0.60 [0.50, 0.70] | "
+            "2.00 [1.00, 3.00] |") in text
     (tmp_path / "none.json").write_text(json.dumps([{"rev": "x", "experiments": None}]))
     assert tool.main(["table", str(sweep), "--show-json", str(tmp_path / "none.json")]) == 1
 
