@@ -242,3 +242,14 @@ def test_a_sweep_whose_arm_gives_invalid_params_names_the_arm(tmp_path: Path) ->
     with pytest.raises(BmiError, match="arm 'typo': override 'pretrain.iteration=1'"):
         check_sweep(load_sweep(_write(tmp_path, dict(SWEEP, arms={
             "typo": ["pretrain.iteration=1"]}))), params, "s.yaml")
+
+
+@pytest.mark.parametrize(("block", "data"), [("terminations", "results-terminations.json")])
+def test_the_committed_sweep_block_renders_its_data(block: str, data: str) -> None:
+    proc = subprocess.run([sys.executable, str(ROOT / "tools/experiments.py"), "table",
+                           str(ROOT / f"sweeps/{block}.yaml"), "--results",
+                           str(ROOT / "docs/data" / data), "--markdown",
+                           str(ROOT / "docs/results.md"), "--block", block, "--check"],
+                          capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
