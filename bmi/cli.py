@@ -189,11 +189,11 @@ def _policy_rollout(args: argparse.Namespace) -> tuple:
     """``bmi view policy``: the robot's poses, its reference as a stick figure beside it,
     a file label and the frame rate."""
     from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
+    from bmi.eval.beside import body_skeleton, policy_rollout
     from bmi.latent.buffer import LatentBuffer
     from bmi.latent.checkpoint import load_latent_model
     from bmi.rl import checkpoint as ckpt_io
     from bmi.robot.kinematics import load_model
-    from bmi.view.beside import body_skeleton, policy_rollout
 
     policy, model, buffer_path = _export_inputs(args)
     params = params_file(args.params, "env and evaluate sections")

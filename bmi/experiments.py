@@ -24,14 +24,13 @@ import copy
 import math
 import re
 import statistics
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from bmi.config import validate_params
 from bmi.errors import BmiError
 
 NAME = re.compile(r"(?P<arm>[A-Za-z0-9_.]+)-s(?P<seed>\d+)")
@@ -138,14 +137,15 @@ def _merge_struct(old: dict[str, Any], new: dict[str, Any], key: str,
     return out
 
 
-def check_sweep(sweep: Sweep, params: dict[str, Any], source: str) -> None:
+def check_sweep(sweep: Sweep, params: dict[str, Any],
+                validate: Callable[[dict[str, Any]], object]) -> None:
     """Every arm's overrides (the common ones, its own and a seed) apply to ``params`` and
-    give params that ``bmi.config.validate_params`` accepts; the first arm that does not is
-    one ``BmiError`` naming it."""
+    give params that ``validate`` accepts (``bmi.config.validate_params``: this module sits
+    below the config); the first arm that does not is one ``BmiError`` naming it."""
     for arm, own in sweep.arms.items():
         overrides = [*merge_overrides(sweep.common, own), f"{sweep.seed_key}=0"]
         try:
-            validate_params(apply_overrides(params, overrides), source)
+            validate(apply_overrides(params, overrides))
         except BmiError as exc:
             raise BmiError(f"arm {arm!r}: {exc}") from None
 

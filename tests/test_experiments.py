@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from bmi.config import read_params
+from bmi.config import read_params, validate_params
 from bmi.errors import BmiError
 from bmi.experiments import (
     COLUMNS,
@@ -230,7 +230,12 @@ def test_an_override_dvc_would_refuse_is_one_error(override: str, message: str) 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in (ROOT / "sweeps").glob("*.yaml")))
 def test_every_committed_sweep_applies_to_params_yaml(name: str) -> None:
-    check_sweep(load_sweep(ROOT / "sweeps" / name), read_params(ROOT / "params.yaml"), name)
+    check_sweep(load_sweep(ROOT / "sweeps" / name), read_params(ROOT / "params.yaml"),
+                lambda p: validate_params(p, name))
+
+
+def _validate(params: dict) -> object:
+    return validate_params(params, "s.yaml")
 
 
 def test_a_sweep_whose_arm_gives_invalid_params_names_the_arm(tmp_path: Path) -> None:
@@ -238,10 +243,10 @@ def test_a_sweep_whose_arm_gives_invalid_params_names_the_arm(tmp_path: Path) ->
     bad = dict(SWEEP, arms={"base": [], "far": ["env.termination.tracking.height_error.feet=3"]})
     with pytest.raises(BmiError, match="arm 'far': s.yaml: .*height_error.feet' must be in "
                                        r"\(0, 2\]"):
-        check_sweep(load_sweep(_write(tmp_path, bad)), params, "s.yaml")
+        check_sweep(load_sweep(_write(tmp_path, bad)), params, _validate)
     with pytest.raises(BmiError, match="arm 'typo': override 'pretrain.iteration=1'"):
         check_sweep(load_sweep(_write(tmp_path, dict(SWEEP, arms={
-            "typo": ["pretrain.iteration=1"]}))), params, "s.yaml")
+            "typo": ["pretrain.iteration=1"]}))), params, _validate)
 
 
 @pytest.mark.parametrize(("block", "data"), [("terminations", "results-terminations.json")])

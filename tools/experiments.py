@@ -23,7 +23,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from bmi.config import read_params
+from bmi.config import read_params, validate_params
 from bmi.errors import BmiError
 from bmi.experiments import (
     COLUMNS,
@@ -117,7 +117,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "queue":
             seeds = [int(s) for s in args.seeds.split(",")]
             arms = [a for a in args.arms.split(",") if a] or None
-            check_sweep(sweep, read_params(args.params), f"{args.sweep} on {args.params}")
+            source = f"{args.sweep} on {args.params}"
+            check_sweep(sweep, read_params(args.params),
+                        lambda params: validate_params(params, source))
             for command in queue_commands(sweep, seeds, arms):
                 print(shlex.join(command), flush=True)
                 if not args.dry_run:

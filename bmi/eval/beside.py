@@ -26,8 +26,11 @@ from bmi.eval.rollout import run_episodes
 from bmi.latent.buffer import LatentBuffer, pick_rows
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.motion.replay import replay
-from bmi.retarget.view import BESIDE
 from bmi.robot.kinematics import load_model
+
+BESIDE = np.array([0.0, 1.0, 0.0])
+"""m: where the reference stands relative to the robot's base (to its left, as the human
+stands beside the robot in ``bmi view retarget``)."""
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from PIL import Image
 
 from bmi.cli import main
 from bmi.config import EvaluateConfig, PretrainConfig, from_dict
+from bmi.eval.beside import body_skeleton, policy_rollout
 from bmi.eval.evaluation import evaluation_env
 from bmi.eval.rollout import run_episodes
 from bmi.latent.buffer import pick_rows
@@ -20,7 +21,6 @@ from bmi.motion import layout
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
 from bmi.robot.kinematics import default_joint_pos, load_model
-from bmi.view.beside import body_skeleton, policy_rollout
 from tests.conftest import profile
 from tests.env.conftest import env_config, tiny_buffer, tiny_checkpoint, write_latent_files
 
