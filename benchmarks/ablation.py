@@ -1,4 +1,5 @@
-"""Same-seed A/B of the policy-learning levers on a short budget (the README's ablation).
+"""Same-seed A/B of the policy-learning levers on a short budget (docs/results.md,
+"Ablation: the policy levers, one at a time").
 
 Each lever is a set of params overrides on top of ``--params`` (the cpu profile by
 default, whose policy settings came from this ablation). For each, in order: ``pretrain``

@@ -9,6 +9,10 @@
 #   bash benchmarks/gpu_wheels.sh
 #   DRY_RUN=1 bash benchmarks/gpu_wheels.sh   # print the pins as JSON, download nothing
 set -euo pipefail
+case "${1:-}" in  # settings come from the environment, not arguments
+  "") ;; -h|--help) echo "usage: [PART_MB=60] [DRY_RUN=1] bash benchmarks/gpu_wheels.sh"; echo; sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
+  *) echo "$0: unknown argument '$1' (settings come from the environment: see --help)" >&2; exit 2 ;;
+esac
 cd "$(dirname "$0")/.."
 PART_MB=${PART_MB:-60}
 pins=$(python3 - <<'EOF'

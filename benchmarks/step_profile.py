@@ -11,7 +11,7 @@ pieces). The physics-only rate of the same batch (``benchmarks/env.py``'s baseli
 measured in the same process for the ratio.
 
     python benchmarks/step_profile.py --num-envs 256,512,1024 --json
-    python benchmarks/step_profile.py --num-envs 256 --markdown   # the README's table
+    python benchmarks/step_profile.py --num-envs 256 --markdown   # docs/speed.md's table
     python benchmarks/step_profile.py --smoke --json               # 4 robots: does it run
 """
 

@@ -22,6 +22,7 @@ import yaml
 
 from tests.conftest import ROOT, profile
 from tests.env.conftest import write_latent_files
+from tests.help_text import HELP_SECONDS, dangling_references, run_help
 from tests.test_results_tables import _artifacts
 
 _spec = importlib.util.spec_from_file_location("speed_tables", ROOT / "tools/speed_tables.py")
@@ -93,8 +94,8 @@ def test_every_script_has_a_smoke_run() -> None:
         assert f"def {name}(" in (ROOT / file).read_text(), node
 
 
-PY_SCRIPTS = sorted(str(p.relative_to(ROOT)) for folder in ("benchmarks", "tools", "pipeline")
-                    for p in (ROOT / folder).glob("*.py"))
+SCRIPTS = sorted(str(p.relative_to(ROOT)) for folder in ("benchmarks", "tools", "pipeline")
+                 for p in (ROOT / folder).iterdir() if p.suffix in (".py", ".sh"))
 
 
 def _description(help_text: str) -> str:
@@ -103,18 +104,24 @@ def _description(help_text: str) -> str:
     return " ".join(paragraphs[1].split()) if len(paragraphs) > 1 else ""
 
 
-@pytest.mark.parametrize("script", PY_SCRIPTS)
+@pytest.mark.parametrize("script", SCRIPTS)
 def test_help_shows_help_and_does_nothing_else(script: str, tmp_path: Path) -> None:
     """``--help`` prints usage and a description whose first paragraph is whole sentences,
-    exits 0, and neither runs the script nor writes a file."""
-    proc = subprocess.run([sys.executable, str(ROOT / script), "--help"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert proc.stdout.startswith("usage: "), proc.stdout[:200]
-    first = _description(proc.stdout)
+    exits 0 (within 10 s, but for the stage scripts, which import what they run first),
+    names only files and sections that exist, and neither runs the script nor writes a file."""
+    runner = "bash" if script.endswith(".sh") else sys.executable
+    limit = None if script.startswith("pipeline/") else HELP_SECONDS
+    first = _description(run_help([runner, str(ROOT / script)], tmp_path, limit))
     assert first and first[-1] in ".:)", f"{script}: description ends mid-sentence: {first!r}"
-    assert not any(tmp_path.iterdir())
+
+
+def test_help_check_finds_a_missing_file_and_a_missing_section() -> None:
+    text = 'see docs/results.md,\n"Steps to skill" and tools/steps_to_skill.py'
+    assert dangling_references(text) == []
+    assert dangling_references("the table (docs/resluts.md)") == ["docs/resluts.md"]
+    typo = 'docs/results.md "Steps to skil"'
+    assert dangling_references(typo) == [typo]
+    assert dangling_references("writes artifacts/x.md and foo/docs/a.md") == []
 
 
 def test_env_benchmark() -> None:

@@ -14,7 +14,7 @@ last column is each run's own end.
     python tools/learning_curves.py before=... after=... --readme docs/results.md \\
         --png docs/learning_curves.png                     # rewrite the block, draw them
     python tools/learning_curves.py "cpu scae"=artifacts/pretrain/scae --keep "long scae" \\
-        --span longest --readme README.md    # a new run beside a kept one, same time axis
+        --span longest --readme docs/long.md  # a new run beside a kept one, same time axis
     python tools/learning_curves.py --check --readme docs/results.md
 
 The block in the Markdown file keeps the figures it shows as JSON (``--check`` fails on a
