@@ -36,9 +36,13 @@ def _profile(args: argparse.Namespace) -> int:
             print(f"{key:{width}s}  {doc}" + (f" [{bounds}]" if bounds else ""))
         return 0
     if args.action == "list":
+        import textwrap
+
+        from bmi.profiles import description
+
         for path in sorted(folder.glob("*.yaml")):
-            first = path.read_text().splitlines()[0].lstrip("# ")
-            print(f"{path.stem:8s} {first}")
+            print(textwrap.fill(description(path), width=92, initial_indent=f"{path.stem:8s} ",
+                                subsequent_indent=" " * 9))
         return 0
     source = folder / f"{args.name}.yaml"
     if not source.is_file():
@@ -294,11 +298,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="bmi", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
-    prof = sub.add_parser("profile", help="list, apply or describe parameter profiles")
-    prof.add_argument("action", choices=["list", "apply", "describe"])
-    prof.add_argument("name", nargs="?")
-    prof.add_argument("--profiles", default="profiles")
-    prof.add_argument("--params", default="params.yaml")
+    prof = sub.add_parser(
+        "profile", help="list, apply or describe parameter profiles",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="A profile is a file profiles/NAME.yaml holding only what differs from "
+                    "the\ncomplete default (bmi/default_params.yaml, the cpu profile).\n\n"
+                    "actions:\n"
+                    "  list      each profile with its whole description\n"
+                    "  apply     write params.yaml: the default with profile NAME's "
+                    "overrides, validated\n"
+                    "  describe  every params key with its valid range and meaning")
+    prof.add_argument("action", choices=["list", "apply", "describe"], help="what to do")
+    prof.add_argument("name", nargs="?", help="the profile to apply (cpu, long, paper, smoke)")
+    prof.add_argument("--profiles", default="profiles", help="folder of the profiles")
+    prof.add_argument("--params", default="params.yaml", help="the file apply writes")
     prof.set_defaults(func=_profile)
     data = sub.add_parser("data", help="check motion files")
     data_sub = data.add_subparsers(dest="data_command", required=True)

@@ -231,6 +231,19 @@ def _get(data: dict[str, Any], path: tuple[str, ...]) -> Any:
     return data
 
 
+def description(profile: Path) -> str:
+    """The first paragraph of ``profile``'s leading comment block, as one line.
+
+    The paragraph ends at the first bare ``#`` line, a blank line or the first key.
+    """
+    words: list[str] = []
+    for line in profile.read_text().splitlines():
+        if not line.startswith("#") or not line.lstrip("#").strip():
+            break
+        words.append(line.lstrip("#").strip())
+    return " ".join(words)
+
+
 def profile_params(profile: Path, default: Path = DEFAULT_PARAMS) -> dict[str, Any]:
     """The params mapping that ``profile`` gives (validated)."""
     return yaml.safe_load(apply_text(default.read_text(), profile))

@@ -1,17 +1,21 @@
 from __future__ import annotations
 
+import argparse
 import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import torch
 import yaml
 
+from bmi.cli import build_parser
 from bmi.data.synthetic import write_synthetic_dataset
-from bmi.profiles import DEFAULT_PARAMS
+from bmi.profiles import DEFAULT_PARAMS, description
 from tests.conftest import ROOT, profile_text
+from tests.help_text import run_help
 
 
 def _bmi(cwd: Path, *args: str) -> subprocess.CompletedProcess:
@@ -34,7 +38,8 @@ def test_profile_apply_writes_the_default_with_the_overrides(tmp_path: Path) -> 
     assert _bmi(tmp_path, "profile", "apply", "cpu").returncode == 0
     assert (tmp_path / "params.yaml").read_bytes() == DEFAULT_PARAMS.read_bytes()
     listing = _bmi(tmp_path, "profile", "list").stdout
-    assert {line.split()[0] for line in listing.splitlines()} == {"cpu", "long", "paper", "smoke"}
+    names = {line.split()[0] for line in listing.splitlines() if not line.startswith(" ")}
+    assert names == {"cpu", "long", "paper", "smoke"}
 
 
 def test_profile_describe_lists_every_key_with_bounds_and_description(tmp_path: Path) -> None:
@@ -100,3 +105,44 @@ def test_data_check_outside_a_checkout_uses_the_packaged_default(tmp_path: Path)
     (tmp_path / "params.yaml").write_text(profile_text("smoke"))
     proc = _bmi(tmp_path, "data", "check", "mine/motion_data_run.pt")
     assert proc.returncode == 0 and proc.stdout == "1 of 1 motion files passed\n"
+
+
+def _subcommands(parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()
+                 ) -> list[tuple[str, ...]]:
+    """Every command path of ``parser``: (), ("profile",), ("view", "policy"), ..."""
+    paths = [prefix]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                paths += _subcommands(sub, (*prefix, name))
+    return paths
+
+
+BMI_COMMANDS = _subcommands(build_parser())
+
+
+def test_the_command_list_is_every_subcommand() -> None:
+    assert {("view", "policy"), ("data", "check"), ("profile",), ("play",)} <= set(BMI_COMMANDS)
+    assert len(BMI_COMMANDS) == 14  # bmi, 5 commands, data check, view and its 6 kinds
+
+
+@pytest.mark.parametrize("command", BMI_COMMANDS, ids=lambda c: " ".join(("bmi", *c)))
+def test_every_bmi_command_answers_help(command: tuple[str, ...], tmp_path: Path) -> None:
+    """Usage within 10 s, nothing written, no file or section named that is not there."""
+    text = run_help([sys.executable, "-m", "bmi.cli", *command], tmp_path)
+    assert text.startswith(f"usage: bmi {' '.join(command)}".rstrip())
+
+
+def test_profile_list_prints_whole_descriptions(tmp_path: Path) -> None:
+    shutil.copytree(ROOT / "profiles", tmp_path / "profiles")
+    (tmp_path / "profiles/mine.yaml").write_text(
+        "# Profile \"mine\": first line,\n# second line.\n#\n# Not this.\ntrain_latent:\n"
+        "  iterations: 3\n")
+    listing = _bmi(tmp_path, "profile", "list").stdout
+    assert "mine     Profile \"mine\": first line, second line.\n" in listing
+    assert "Not this" not in listing
+    long = listing[listing.index("long "):listing.index("mine ")]
+    assert " ".join(long.split()).endswith("2x the evaluation episodes.")
+    assert description(ROOT / "profiles/paper.yaml") == (
+        'Profile "paper": the paper\'s appendix tables verbatim (SCAE training table). '
+        "Needs a GPU.")
