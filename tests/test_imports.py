@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "markdown", "robot"),
-    ("io", "motion", "stage", "writer", "experiments", "perf"),
+    ("io", "motion", "stage", "writer", "experiments", "perf", "doc_figures"),
     ("config", "doc_block"),
     ("data", "sim", "profiles"),
     ("latent",),
