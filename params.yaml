@@ -1,5 +1,5 @@
 # Profile "cpu" (the default, copied to params.yaml): sized for a 2-core laptop CPU, the
-# whole DAG within an hour; shows the paper's trends, not its numbers.
+# whole DAG in about 70 minutes (67 measured); shows the paper's trends, not its numbers.
 fetch:
   dataset: fld_mit_humanoid     # or "synthetic": 13 small generated motions, no download
   upstream_ref: main            # git ref of mit-biomimetics/fld; files are SHA-256 pinned
@@ -14,7 +14,7 @@ fetch_mocap:                    # the DeepMimic humanoid3d clips (bmi/retarget/f
   upstream_ref: master          # git ref of xbpeng/DeepMimic; files are SHA-256 pinned
   timeout_s: 60
 
-retarget:                       # human MoCap onto the robot (bmi/retarget/, README "Retargeting")
+retarget:                       # human MoCap onto the robot (bmi/retarget/, docs/retargeting.md)
   clips: [run, jog, jump, kick, spinkick, backflip, cartwheel]
   motion_prefix: mocap_         # mocap_run, ... in every later stage (beside the dataset's run)
   trajectories: 10              # the dataset's shape: 10 x 240 frames at 50 Hz
@@ -23,12 +23,12 @@ retarget:                       # human MoCap onto the robot (bmi/retarget/, REA
   close_s: 0.3                  # kick (Loop "none") returns to its first pose over 0.3 s
   warmup_s: 1.0                 # solved and dropped: the solver starts from the default pose
   torso_blend: 0.0              # base orientation: the pelvis (0) .. the chest (1); 0.5 and 1
-                                # put kick and jump further from FLD (README, Retargeting)
+                                # put kick and jump further from FLD (docs/retargeting.md)
   stance:                       # contact clean-up (bmi/retarget/contacts.py)
     height: 0.03                # human sole below 3 cm ...
     speed: 1.0                  # ... moving slower than 1 m/s = standing
     release: 1.0                # > 1: standing goes on while below release x both (hysteresis;
-                                # 1.5 measured no better on 14 clips: README, Retargeting)
+                                # 1.5 measured no better on 14 clips: docs/retargeting.md)
     min_frames: 3
     blend_frames: 2
   ik:                           # mink, costs per m and per rad (bmi/retarget/solver.py)
@@ -45,7 +45,7 @@ retarget:                       # human MoCap onto the robot (bmi/retarget/, REA
     hand_cost: 0.5
     joint_ranges:               # human-like: elbows only flex, hips turn and spread as
       elbow: [-3.0, 0.0]        # far as FLD's motions do and a bit more (the robot's +-3 rad
-      hip_yaw: [-1.5, 1.5]      # let the IK twist a leg through itself: README, Retargeting)
+      hip_yaw: [-1.5, 1.5]      # let the IK twist a leg through itself: docs/retargeting.md)
       hip_abad: [-0.6, 1.6]
   validate:                     # clip -> FLD's motion made from it by hand
     run: run

@@ -1,2 +1,2 @@
 # Profile "cpu" (the default, copied to params.yaml): sized for a 2-core laptop CPU, the
-# whole DAG within an hour; shows the paper's trends, not its numbers.
+# whole DAG in about 70 minutes (67 measured); shows the paper's trends, not its numbers.
