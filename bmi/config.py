@@ -154,8 +154,9 @@ class Invalid(ValueError):
 def param(doc: str, *, gt: float | None = None, ge: float | None = None,
           lt: float | None = None, le: float | None = None, odd: bool = False,
           min_items: int | None = None) -> Any:
-    """A config field: its one-line description and bounds (numbers, or each item of a list;
-    ``min_items`` for lists and mappings). No default: params.yaml holds every value."""
+    """A config field: its one-line description and bounds (numbers, or each item of a list
+    or value of a mapping; ``min_items`` for lists and mappings). No default: params.yaml
+    holds every value."""
     return dataclasses.field(metadata={"doc": doc, "gt": gt, "ge": ge, "lt": lt, "le": le,
                                        "odd": odd, "min_items": min_items})
 
@@ -201,14 +202,15 @@ class Checked:
             if isinstance(value, tuple | types.MappingProxyType | dict):
                 if meta["min_items"] and len(value) < meta["min_items"]:
                     raise Invalid(f.name, f"must have {_items_text(meta)} ({meta['doc']})")
-                items = value if isinstance(value, tuple) else ()
+                items = (tuple((f.name, x) for x in value) if isinstance(value, tuple)
+                         else tuple((f"{f.name}.{k}", x) for k, x in value.items()))
             else:
-                items = (value,)
-            for x in items:
+                items = ((f.name, value),)
+            for name, x in items:
                 if isinstance(x, int | float) and not isinstance(x, bool) \
                         and not _in_bounds(x, meta):
-                    raise Invalid(f.name, f"must be {bounds_text(meta)}, got {x!r} "
-                                          f"({meta['doc']})")
+                    raise Invalid(name, f"must be {bounds_text(meta)}, got {x!r} "
+                                        f"({meta['doc']})")
         self._check()
 
     def _check(self) -> None:

@@ -122,6 +122,11 @@ def test_a_motion_or_clip_name_that_does_not_exist_is_one_line(
      "motions: run, jog, "),
     (("pretrain", "ppo", "min_learning_rate"), 0.1,
      "'pretrain.ppo.min_learning_rate' must be <= 'max_learning_rate'"),
+    (("env", "sampling", "motion_weights"), {"kick": 3.0, "jump": -1.0},
+     "'env.sampling.motion_weights.jump' must be >= 0, got -1.0 (motion -> multiplier of its "
+     "share of the draws (not named: 1))"),
+    (("env", "termination", "tracking", "height_error", "feet"), 0.0,
+     "'env.termination.tracking.height_error.feet' must be in (0, 2], got 0.0"),
 ])
 def test_a_lever_with_an_unknown_value_is_one_line(path: tuple[str, ...], value: object,
                                                    expected: str) -> None:
