@@ -243,6 +243,63 @@ def test_batch_norm_modes_of_the_decoder_update(mode: str) -> None:
     assert not ckpt.model.training
 
 
+def _group(ckpt: LatentCheckpoint, n: int, amplitude: float, seed: int) -> list[torch.Tensor]:
+    """``n`` latent samples of one "motion": its own amplitude and frequency range."""
+    g = torch.Generator().manual_seed(seed)
+    c = ckpt.model.latent_channels
+    return [torch.rand(n, c, generator=g) - 0.5, amplitude + torch.rand(n, c, generator=g),
+            amplitude * (0.5 + torch.rand(n, c, generator=g)), torch.zeros(n, c)]
+
+
+@pytest.mark.parametrize("mode", ["train", "frozen"])
+def test_one_motions_batches_move_every_motions_decodings_through_the_batch_norms(
+        mode: str) -> None:
+    """The drift mechanism of issue 39, without a single weight update: with Adam at rate 0
+    the decoder's weights stay bit-identical, yet in ``train`` mode (the official update)
+    100 minibatches drawn from one motion set the batch norms' running statistics to that
+    motion's own (an EMA with momentum 0.1 keeps 0.9^100 of the rest), and another motion's
+    decodings move, far more than when the same update sees both motions; ``frozen``
+    leaves every decoding as it was."""
+    base = tiny_checkpoint()
+    kick, jump = _group(base, 64, 0.5, 1), _group(base, 64, 2.0, 2)
+
+    def after_update(samples: list[torch.Tensor]) -> LatentCheckpoint:
+        ckpt = tiny_checkpoint()
+        freeze_all_but_decoder(ckpt.model)
+        with torch.no_grad():
+            state = ckpt.denormalize(ckpt.model.decode_target(*samples))
+        pairs = PairBuffer(*([x] for x in samples), [state])
+        weights = [p.clone() for p in decoder_parameters(ckpt.model)]
+        opt = decoder_optimizer(ckpt.model, 0.0, 5e-4)
+        update_decoder(ckpt, opt, pairs, 50, 2, 1.0, torch.Generator().manual_seed(0),
+                       batch_norm=mode)
+        assert all(torch.equal(a, b) for a, b in zip(weights, decoder_parameters(ckpt.model),
+                                                     strict=True))
+        return ckpt
+
+    def moved(ckpt: LatentCheckpoint, samples: list[torch.Tensor]) -> float:
+        with torch.no_grad():
+            a = base.denormalize(base.model.decode_target(*samples))
+            b = ckpt.denormalize(ckpt.model.decode_target(*samples))
+        return float((a - b).square().sum(-1).mean())
+
+    on_kick = after_update(kick)
+    mixed = after_update([torch.cat(pair) for pair in zip(kick, jump, strict=True)])
+    if mode == "frozen":
+        assert moved(on_kick, jump) == 0.0 and moved(mixed, jump) == 0.0
+        return
+    norm = on_kick.model.decoder_norms[0]
+    seen = []
+    hook = base.model.decoder_norms[0].register_forward_hook(
+        lambda _m, args, _out: seen.append(args[0]))
+    with torch.no_grad():  # the time-major path runs the batch-norm module itself
+        base.model._decode(base.model._signal(*kick))
+    hook.remove()
+    kick_mean = seen[0].mean(0)  # (H B, C): the kick's own activations entering the norm
+    assert torch.allclose(norm.running_mean, kick_mean, atol=0.05 * float(seen[0].std()))
+    assert moved(on_kick, jump) > 10 * moved(mixed, jump) > 0
+
+
 def test_weight_decay_reaches_the_optimiser() -> None:
     ckpt = tiny_checkpoint()
     opt = decoder_optimizer(ckpt.model, 1e-5, 5e-4)
