@@ -39,6 +39,8 @@ SMOKE_RUNS = {
     "benchmarks/gpu_wheels.sh": "tests/test_scripts_smoke.py::test_gpu_wheels_dry_run",
     "benchmarks/latent.py": "tests/test_scripts_smoke.py::test_latent_benchmark",
     "benchmarks/step_profile.py": "tests/test_scripts_smoke.py::test_step_profile",
+    "tools/batch_norm_drift.py":
+        "tests/eval/test_batch_norm_drift.py::test_the_tool_prints_a_table_and_json",
     "tools/doc_figures.py":
         "tests/test_doc_figures.py::test_the_committed_docs_pass_and_a_hand_edit_fails",
     "tools/experiments.py":
