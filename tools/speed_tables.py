@@ -43,7 +43,6 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from benchmarks.step_profile import markdown as profile_markdown
 from bmi.doc_block import DataBlock
 from bmi.io import atomic_path
 from bmi.markdown import table
@@ -147,6 +146,8 @@ def render(data: dict[str, Any]) -> str:
         [f"{env['num_envs']} robots", f"{env['physics_steps_per_s']:,.0f}",
          f"{env['env_steps_per_s']:,.0f}", f"{env.get('pretrain_steps_per_s', 0):,.0f}",
          f"{env['ratio']:.2f}", f"{env.get('pretrain_ratio', float('nan')):.2f}"]])
+    from benchmarks.step_profile import markdown as profile_markdown  # torch: not for --help
+
     profile = profile_markdown(data["profile"]["sizes"])
     return f"{head}\n\n{latent}\n{rates}\n\n{profile}"
 
