@@ -588,6 +588,7 @@ stages:
       - bmi/errors.py
       - bmi/eval/__init__.py
       - bmi/eval/dataset_metrics.py
+      - bmi/eval/figures.py
       - bmi/eval/report.py
       - bmi/eval/results.py
       - bmi/eval/tables.py
@@ -628,6 +629,7 @@ stages:
       - artifacts/pretrain/scae/live/plots
       - artifacts/pretrain/fld/summary.json
       - artifacts/pretrain/scae/summary.json
+      - artifacts/pretrain/scae/config.yaml
       - artifacts/train_latent/fld/metrics.json
       - artifacts/train_latent/scae/metrics.json
       - artifacts/train_latent/fld/live/plots

@@ -59,7 +59,8 @@ def write_evaluation(out: Path, model: mujoco.MjModel, cfg: EvaluateConfig,
                      unseen: MotionsEvaluation | None, result: dict[str, Any]) -> None:
     """An evaluation's outputs in ``out``, each folder written whole under a temporary
     name first: ``mcap/`` (``mcap/unseen/``), ``video/``, ``csv/`` (``per_motion.csv``,
-    ``foot_heights.csv``, ``unseen.csv``), then ``metrics.json`` (``result``)."""
+    ``foot_heights.csv``, ``reference_foot_heights.csv``: each motion's first decoded
+    reference, ``unseen.csv``), then ``metrics.json`` (``result``)."""
     with atomic_dir(out / "mcap") as folder:
         digest = sha256(policy_path)
         write_mcaps(folder, model, trained.motions, trained.nominal, policy, digest)
@@ -73,6 +74,8 @@ def write_evaluation(out: Path, model: mujoco.MjModel, cfg: EvaluateConfig,
                                                     float_format="%.6g")
         trained.foot_heights.to_csv(folder / "foot_heights.csv", index=False,
                                     float_format="%.5g")
+        trained.reference_heights.to_csv(folder / "reference_foot_heights.csv", index=False,
+                                         float_format="%.5g")
         per_motion_table(unseen.per_motion if unseen else {}).to_csv(
             folder / "unseen.csv", float_format="%.6g")
     write_json(out / "metrics.json", finite_json(result))

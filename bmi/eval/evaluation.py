@@ -155,6 +155,8 @@ class MotionsEvaluation:
     motion -> the decoded references' figures (``bmi.latent.fidelity.FIDELITY_KEYS`` and
     ``data_state_mse``, their 27-d error against the motion's frames); ``nominal``: the
     nominal episodes; ``foot_heights``: their sole heights over time (one row per step);
+    ``reference_heights``: the same of each motion's first episode's decoded reference,
+    replayed kinematically, over the whole episode length (columns as ``foot_heights``'s);
     ``base_mass_kg``: the simulated base mass, nominal and robust; ``threshold``: the
     tracking terminations' height thresholds the policy was evaluated at (m; base, feet,
     hands).
@@ -164,6 +166,7 @@ class MotionsEvaluation:
     decoded: dict[str, dict[str, float]]
     nominal: list[Episode]
     foot_heights: pd.DataFrame
+    reference_heights: pd.DataFrame
     base_mass_kg: dict[str, float]
     threshold: dict[str, float]
 
@@ -204,9 +207,10 @@ def evaluate_motions(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfi
     def targets(row: int) -> np.ndarray:
         return dataset_targets(data, buffer, row, target_frame, steps)
 
+    replayed: dict[str, np.ndarray] = {}
     decoded = decoded_metrics(model, latent, buffer, {m: feet[m] for m in motions},
                               cfg.episodes_per_motion, steps, dt, cfg.kick_height,
-                              cfg.jump_height, targets)
+                              cfg.jump_height, targets, replayed)
     per_motion: dict[str, dict[str, float]] = {}
     curves = []
     for motion in motions:
@@ -221,8 +225,20 @@ def evaluate_motions(env_cfg: EnvConfig, cfg: EvaluateConfig, pre: PretrainConfi
                                         "right_foot": heights[:, 1]}))
         per_motion[motion] = motion_summary(rows_m, [e for e in robust if e.motion == motion])
         per_motion[motion]["kicking_foot"] = float(feet[motion])
-    return MotionsEvaluation(per_motion, decoded, nominal, pd.concat(curves), base_mass,
-                             threshold)
+    return MotionsEvaluation(per_motion, decoded, nominal, pd.concat(curves),
+                             _first_references(replayed, dt), base_mass, threshold)
+
+
+def _first_references(replayed: dict[str, np.ndarray], dt: float) -> pd.DataFrame:
+    """Each motion's first replayed reference ``(T, 2)`` of ``replayed`` as rows."""
+    if not replayed:
+        return pd.DataFrame(columns=["motion", "episode", "time_s", "left_foot", "right_foot"])
+    return pd.DataFrame({
+        "motion": np.repeat(list(replayed), [len(h[0]) for h in replayed.values()]),
+        "episode": 0,
+        "time_s": np.concatenate([(np.arange(len(h[0])) + 1) * dt for h in replayed.values()]),
+        "left_foot": np.concatenate([h[0][:, 0] for h in replayed.values()]),
+        "right_foot": np.concatenate([h[0][:, 1] for h in replayed.values()])})
 
 
 def overall(per_motion: dict[str, dict[str, float]]) -> dict[str, float]:

@@ -13,16 +13,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
+import yaml
 
 from bmi.config import EvaluateConfig
 from bmi.data.prepared_dataset import PreparedDataset
 from bmi.eval.dataset_metrics import dataset_qpos, reference_metrics
+from bmi.eval.figures import (
+    kick_reference_figure,
+    paper_kick_figure,
+    survival_figure,
+    training_figure,
+)
 from bmi.eval.results import results_block
 from bmi.eval.tables import (
     POLICIES,
@@ -43,53 +45,10 @@ TITLES = {"table1": "Table 1: kick and jump", "motions": "Survival and tracking 
           "fidelity": "Reference fidelity per motion", "unseen": "Unseen motions"}
 
 
-def _save(fig: plt.Figure, legend: plt.Axes, path: Path) -> None:
-    """The legend on ``legend``, then ``fig`` saved to ``path`` and closed."""
-    legend.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def kick_figure(path: Path, curves: dict[str, pd.DataFrame], feet: dict[str, int],
-                reference: np.ndarray, dt: float, seconds: float = 4.0) -> None:
-    """``reference``: ``(T, 2)`` sole heights of the dataset's first kick trajectory."""
-    foot = feet["kick"]
-    names = ("left_foot", "right_foot")
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharex=True)
-    time = (np.arange(len(reference)) + 1) * dt
-    keep = time <= seconds
-    for ax, col in zip(axes, (foot, 1 - foot), strict=True):
-        ax.plot(time[keep], reference[keep, col], color="black", lw=1.5, label="reference")
-    for color, (name, df) in zip(("tab:gray", "tab:blue", "tab:orange", "tab:green", "tab:red"),
-                                 curves.items(),
-                                 strict=False):
-        kick = df[(df["motion"] == "kick") & (df["time_s"] <= seconds)]
-        for k, (_, ep) in enumerate(kick.groupby("episode")):
-            for ax, col in zip(axes, (names[foot], names[1 - foot]), strict=True):
-                ax.plot(ep["time_s"], ep[col], color=color, alpha=0.5, lw=1,
-                        label=name if k == 0 else None)
-    axes[0].set_title("kicking foot height when kicking")
-    axes[1].set_title("standing foot height when kicking")
-    for ax in axes:
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("sole height (m)")
-        ax.grid(alpha=0.3)
-    _save(fig, axes[0], path)
-
-
-def training_figure(path: Path, pretrain: Path) -> None:
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for name in ("fld", "scae"):
-        for ax, metric in zip(axes, ("mean_reward", "mean_episode_length"), strict=True):
-            tsv = pretrain / name / "live/plots/metrics" / f"{metric}.tsv"
-            if tsv.is_file():
-                df = pd.read_csv(tsv, sep="\t")
-                ax.plot(df["step"], df[metric], label=name)
-            ax.set_title(metric.replace("_", " "))
-            ax.set_xlabel("iteration")
-            ax.grid(alpha=0.3)
-    _save(fig, axes[0], path)
+def steps_per_iteration(run: Path) -> int:
+    """Environment steps per PPO iteration of a policy run, from its resolved config."""
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    return int(config["env"]["num_envs"]) * int(config["pretrain"]["num_steps_per_env"])
 
 
 def notes(cfg: EvaluateConfig) -> dict[str, str]:
@@ -136,7 +95,9 @@ def notes(cfg: EvaluateConfig) -> dict[str, str]:
 def write_report(out: Path, cfg: EvaluateConfig, artifacts: Path, prepared: Path,
                  unseen_motions: Path) -> str:
     """Every table as ``<name>.csv``, ``<name>.json`` (``table_data``: what the docs
-    splice) and ``<name>.md``, ``reference_metrics.json``, the two figures and
+    splice) and ``<name>.md``, ``reference_metrics.json``, the figures
+    (``kick_foot_heights.png``, ``kick_beside_reference.png``, ``survival.png``,
+    ``training_curves.png``) and
     ``results.md`` (``bmi.eval.results``: every table of the run, for docs/results.md) in
     ``out`` (written whole under a temporary name, then renamed), from the stages' outputs
     under ``artifacts`` (``evaluate/``, ``pretrain/``, ...). Returns Table 1 as Markdown."""
@@ -147,6 +108,8 @@ def write_report(out: Path, cfg: EvaluateConfig, artifacts: Path, prepared: Path
     reference, feet = reference_metrics(model, data, cfg.kick_height, cfg.jump_height)
     curves = {name: pd.read_csv(evaluations / name / "csv/foot_heights.csv")
               for name in POLICIES}
+    decoded = {name: pd.read_csv(evaluations / name / "csv/reference_foot_heights.csv")
+               for name in POLICIES}
     replayed = replayed_dataset(model, data, feet, cfg.kick_height, cfg.jump_height)
     clips, _ = reference_metrics(model, PreparedDataset.load(unseen_motions), cfg.kick_height,
                                  cfg.jump_height)
@@ -163,7 +126,12 @@ def write_report(out: Path, cfg: EvaluateConfig, artifacts: Path, prepared: Path
         write_json(folder / "reference_metrics.json", reference)
         first = ((data.frames["motion"] == "kick") & (data.frames["trajectory"] == 0)).to_numpy()
         heights = foot_heights(model, dataset_qpos(data)[first])
-        kick_figure(folder / "kick_foot_heights.png", curves, feet, heights, data.dt)
-        training_figure(folder / "training_curves.png", pretrain)
+        paper_kick_figure(folder / "kick_foot_heights.png", curves, feet, heights, data.dt)
+        kick_reference_figure(folder / "kick_beside_reference.png", curves, decoded, heights,
+                              feet["kick"], data.dt)
+        survival_figure(folder / "survival.png", results)
+        training_figure(folder / "training_curves.png", pretrain, artifacts / "finetune",
+                        steps_per_iteration(pretrain / "scae"),
+                        {"bmi": "scae", "control": "scae"})
         (folder / "results.md").write_text(results_block(artifacts, folder))
     return table_markdown(shown["table1"])

@@ -34,9 +34,12 @@ def _mean(values: list[float]) -> float:
 
 
 def sequence_fidelity(model: mujoco.MjModel, states: np.ndarray, foot: int, dt: float,
-                      kick_height: float, jump_height: float) -> dict[str, float]:
-    """``FIDELITY_KEYS`` of latent-state sequences ``(E, T, 27)``, averaged over E."""
-    heights = replay(model, states, dt).sole_heights
+                      kick_height: float, jump_height: float,
+                      heights: np.ndarray | None = None) -> dict[str, float]:
+    """``FIDELITY_KEYS`` of latent-state sequences ``(E, T, 27)``, averaged over E.
+    ``heights``: their replayed sole heights ``(E, T, 2)`` where already known."""
+    if heights is None:
+        heights = replay(model, states, dt).sole_heights
     rows = [motion_metrics(h, foot, kick_height, jump_height)
             | {"leg_amplitude": leg_amplitude(s)} for h, s in zip(heights, states,
                                                                    strict=True)]
@@ -46,9 +49,14 @@ def sequence_fidelity(model: mujoco.MjModel, states: np.ndarray, foot: int, dt: 
 def decoded_metrics(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
                     feet: dict[str, int], episodes_per_motion: int, steps: int, dt: float,
                     kick_height: float, jump_height: float,
-                    data_targets: Callable[[int], np.ndarray] | None = None
+                    data_targets: Callable[[int], np.ndarray] | None = None,
+                    sole_heights: dict[str, np.ndarray] | None = None
                     ) -> dict[str, dict[str, float]]:
     """Per motion of the buffer: ``FIDELITY_KEYS`` of its evaluation references.
+
+    With ``sole_heights`` (a dict), its entry per motion is set to those references'
+    replayed sole heights ``(E, T, 2)`` (left, right), in ``pick_rows`` order: the k-th is
+    the reference of that motion's k-th evaluation episode.
 
     With ``data_targets`` (buffer row -> the motion's own frames ``(<= steps, 27)`` from
     that reference's start, ``bmi.eval.rollout.dataset_targets``), also ``data_state_mse``:
@@ -63,8 +71,11 @@ def decoded_metrics(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer:
         rows = torch.tensor(picked)
         start = LatentParams(*(p[rows] for p in buffer.params))
         states = decode_sequences(checkpoint, start, steps, dt).cpu().numpy()
+        heights = replay(model, states, dt).sole_heights
         out[motion] = sequence_fidelity(model, states, feet[motion], dt, kick_height,
-                                        jump_height)
+                                        jump_height, heights)
+        if sole_heights is not None:
+            sole_heights[motion] = heights
         if data_targets is not None:
             errors = []
             for row, decoded in zip(picked, states, strict=True):

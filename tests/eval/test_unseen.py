@@ -21,8 +21,10 @@ from bmi.latent.buffer import LatentBuffer, build_buffer, pick_rows
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
 from bmi.motion.metrics import tracking_errors
+from bmi.motion.replay import replay
 from bmi.rl import checkpoint as ckpt_io
 from bmi.rl.ppo import make_ppo
+from bmi.robot.kinematics import load_model
 from tests.conftest import profile
 from tests.env.conftest import env_config, tiny_buffer, tiny_checkpoint
 
@@ -108,6 +110,14 @@ def test_unseen_motions_are_evaluated_against_their_own_frames(tmp_path: Path,
         np.testing.assert_array_equal(frames, unseen_data.latent[first:first + len(frames)])
         errors.append(np.mean((decoded[k, :len(frames)] - frames) ** 2))
     assert result.decoded["mocap_hop"]["data_state_mse"] == pytest.approx(np.mean(errors))
+    # the first episode's decoded reference, replayed, over the whole episode
+    ref = result.reference_heights
+    assert list(ref.columns) == ["motion", "episode", "time_s", "left_foot", "right_foot"]
+    assert set(ref["motion"]) == {"mocap_hop"} and set(ref["episode"]) == {0}
+    np.testing.assert_allclose(ref["time_s"], (np.arange(10) + 1) * 0.02)
+    replayed = replay(load_model(), decoded[:1], 0.02).sole_heights[0]
+    np.testing.assert_allclose(ref[["left_foot", "right_foot"]].to_numpy(), replayed,
+                               rtol=1e-5, atol=1e-6)
     # the robot against the same frames
     e = result.nominal[0]
     frames = dataset_targets(unseen_data, unseen, e.row, ckpt.model.target_frame, 10)
