@@ -493,6 +493,7 @@ stages:
         - bmi/env/tracking_env.py
         - bmi/errors.py
         - bmi/eval/__init__.py
+        - bmi/eval/beside.py
         - bmi/eval/dataset_metrics.py
         - bmi/eval/episode_files.py
         - bmi/eval/evaluation.py

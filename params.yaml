@@ -237,3 +237,5 @@ evaluate:                       # every motion, deterministic policy (bmi/motion
   jump_height: 0.05             # m: both soles above this = airborne (step: 0 %, jump: 32 %)
   saturation: 0.99              # |torque| >= this fraction of the limit = saturated
   video: false                  # a GIF per motion per policy (needs EGL or OSMesa)
+  beside_motions: [kick]        # their first episode beside its reference: video/<m>_beside.*
+  beside_seconds: 4.0           # s of it drawn (the README's strip; skipped without GL)

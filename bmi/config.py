@@ -692,6 +692,9 @@ class EvaluateConfig(Checked):
     jump_height: float = param("both soles above this = airborne (m)", gt=0)
     saturation: float = param("|torque| at this share of its limit = saturated", gt=0, le=1)
     video: bool = param("a GIF per motion per policy (needs EGL or OSMesa)")
+    beside_motions: list[str] = param(
+        "motions whose first episode is drawn beside its reference (GIF and PNG strip)")
+    beside_seconds: float = param("the first seconds of those episodes drawn (s)", gt=0)
 
 
 SECTIONS: dict[str, type] = {
@@ -746,9 +749,9 @@ def validate_params(data: dict[str, Any], source: str) -> dict[str, Any]:
 
 
 def _check_across_sections(configs: dict[str, Any]) -> None:
-    """Keys of one section that another's values bound: ``build_buffer``'s figure motions
-    and the sampler's motion weights name trained motions; the observed reference frames
-    lie in the latent model's window."""
+    """Keys of one section that another's values bound: ``build_buffer``'s figure motions,
+    the sampler's motion weights and the evaluation's beside motions name trained motions;
+    the observed reference frames lie in the latent model's window."""
     prepare, retarget = configs["prepare"], configs["retarget"]
     trained = [*prepare.motions, *(s.name for s in prepare.extra_sources)]
     if prepare.retargeted == "train" and configs["fetch_mocap"].mocap != "none":
@@ -757,10 +760,13 @@ def _check_across_sections(configs: dict[str, Any]) -> None:
         if name not in trained:
             raise BmiError(f"params key 'build_buffer.phase_figure_motions' entry {name!r} is "
                            f"no trained motion; the trained motions: {', '.join(trained)}")
-    for name in configs["env"].sampling.motion_weights:
-        if name not in trained:
-            raise BmiError(f"params key 'env.sampling.motion_weights' entry {name!r} is no "
-                           f"trained motion; the trained motions: {', '.join(trained)}")
+    named = {"env.sampling.motion_weights": configs["env"].sampling.motion_weights,
+             "evaluate.beside_motions": configs["evaluate"].beside_motions}
+    for key, names in named.items():
+        for name in names:
+            if name not in trained:
+                raise BmiError(f"params key '{key}' entry {name!r} is no trained motion; the "
+                               f"trained motions: {', '.join(trained)}")
     model, frames = configs["train_latent"].model, configs["env"].observation.reference_frames
     if frames and model.target_frame + max(frames) >= model.window:
         raise BmiError(f"params key 'env.observation.reference_frames' entry {max(frames)} "

@@ -54,3 +54,4 @@ finetune:
 evaluate:
   episodes_per_motion: 2
   episode_length_s: 0.4
+  beside_seconds: 0.2            # 10 steps, 5 frames drawn

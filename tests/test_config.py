@@ -122,6 +122,9 @@ def test_a_motion_or_clip_name_that_does_not_exist_is_one_line(
      "motions: run, jog, "),
     (("pretrain", "ppo", "min_learning_rate"), 0.1,
      "'pretrain.ppo.min_learning_rate' must be <= 'max_learning_rate'"),
+    (("evaluate", "beside_motions"), ["kick", "moonwalk"],
+     "'evaluate.beside_motions' entry 'moonwalk' is no trained motion; the trained motions: "
+     "run, jog, "),
     (("env", "sampling", "motion_weights"), {"kick": 3.0, "jump": -1.0},
      "'env.sampling.motion_weights.jump' must be >= 0, got -1.0 (motion -> multiplier of its "
      "share of the draws (not named: 1))"),

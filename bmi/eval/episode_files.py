@@ -1,5 +1,6 @@
-"""An evaluation as files: one MCAP rollout and, optionally, one GIF per motion, the
-per-motion tables and ``metrics.json``."""
+"""An evaluation as files: one MCAP rollout per motion, the beside strips of
+``evaluate.beside_motions`` and, optionally, one GIF per motion, the per-motion tables and
+``metrics.json``."""
 
 from __future__ import annotations
 
@@ -26,6 +27,31 @@ def write_mcaps(folder: Path, model: mujoco.MjModel, motions: list[str],
             "policy": policy, "motion": motion, "buffer_row": str(first.row),
             "steps": str(len(first.arrays.qpos)), "fell": str(first.fell),
             "policy_sha256": policy_sha256})
+
+
+def write_beside(folder: Path, cfg: EvaluateConfig, model: mujoco.MjModel,
+                 motions: list[str], episodes: list[Episode]) -> bool:
+    """The first ``evaluate.beside_seconds`` of the first episode of each of
+    ``evaluate.beside_motions`` (those evaluated here) beside the reference it tracked:
+    ``<motion>_beside.gif`` and its PNG strip (``bmi.eval.beside``'s stick figure). Where no
+    headless GL is found, ``SKIPPED.txt`` says why and False is returned."""
+    from bmi.eval.beside import body_skeleton
+    from bmi.motion.replay import replay
+    from bmi.view.show import headless
+
+    for motion in (m for m in cfg.beside_motions if m in motions):
+        first = next(e for e in episodes if e.motion == motion)
+        steps = max(1, round(cfg.beside_seconds / first.arrays.dt))
+        qpos = first.arrays.qpos[:steps]
+        reference = replay(model, first.arrays.target[:steps], first.arrays.dt).qpos
+        written, message = headless(qpos, 1.0 / first.arrays.dt,
+                                    folder / f"{motion}_beside.gif", every=2,
+                                    skeleton=body_skeleton(model, reference, qpos))
+        print(message)
+        if not written:
+            (folder / "SKIPPED.txt").write_text(message + "\n")
+            return False
+    return True
 
 
 def write_videos(folder: Path, cfg: EvaluateConfig, motions: list[str],
@@ -68,7 +94,8 @@ def write_evaluation(out: Path, model: mujoco.MjModel, cfg: EvaluateConfig,
             write_mcaps(folder / "unseen", model, unseen.motions, unseen.nominal, policy,
                         digest)
     with atomic_dir(out / "video") as folder:
-        write_videos(folder, cfg, trained.motions, trained.nominal)
+        if write_beside(folder, cfg, model, trained.motions, trained.nominal):
+            write_videos(folder, cfg, trained.motions, trained.nominal)
     with atomic_dir(out / "csv") as folder:
         per_motion_table(trained.per_motion).to_csv(folder / "per_motion.csv",
                                                     float_format="%.6g")

@@ -154,6 +154,29 @@ def test_video_switch_writes_a_gif_per_motion_or_says_why(tmp_path: Path) -> Non
                                                                           "kick.gif"]
 
 
+def test_the_beside_strip_draws_the_first_seconds_of_the_named_motions(tmp_path: Path) -> None:
+    from PIL import Image
+
+    from bmi.config import EvaluateConfig, from_dict
+    from bmi.eval.episode_files import write_beside
+    from bmi.eval.rollout import Episode
+    from bmi.robot.kinematics import load_model
+    from tests.conftest import profile
+
+    cfg = from_dict(EvaluateConfig, profile("smoke")["evaluate"]
+                    | {"beside_motions": ["kick"], "beside_seconds": 0.06}, "evaluate")
+    episodes = [Episode("kick", 0, _episode(8), False, np.zeros(8, bool)),
+                Episode("jump", 1, _episode(8), True, np.zeros(8, bool))]
+    written = write_beside(tmp_path, cfg, load_model(), ["kick", "jump"], episodes)
+    skipped = tmp_path / "SKIPPED.txt"
+    if skipped.exists():  # no GL library here: the reason is recorded
+        assert not written and "no OpenGL backend" in skipped.read_text()
+        return
+    assert written and sorted(p.name for p in tmp_path.iterdir()) == ["kick_beside.gif",
+                                                                     "kick_beside.png"]
+    assert Image.open(tmp_path / "kick_beside.gif").n_frames == 2  # 3 steps, every 2nd
+
+
 def test_live_replay_sends_every_message_unchanged_and_paced(
         written: tuple[Path, EpisodeArrays], tmp_path: Path) -> None:
     """``bmi view live``'s replay, recorded by an MCAP sink instead of the WebSocket
