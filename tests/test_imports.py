@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "markdown", "robot"),
     ("io", "motion", "stage", "writer", "experiments", "perf", "doc_figures"),
-    ("config", "doc_block"),
+    ("config", "doc_block", "doc_pictures"),
     ("data", "sim", "profiles"),
     ("latent",),
     ("env", "retarget", "view"),

@@ -50,6 +50,8 @@ SMOKE_RUNS = {
     "tools/planted_bugs.py": "tests/test_scripts_smoke.py::test_planted_bugs_one_bug",
     "tools/profile_tables.py":
         "tests/test_profile_tables.py::test_block_rewrite_check_and_hand_edit",
+    "tools/readme_pictures.py":
+        "tests/test_doc_pictures.py::test_the_committed_pictures_are_the_committed_runs_and_the_readme_shows_them",
     "tools/report_blocks.py":
         "tests/test_report_blocks.py::test_block_splices_the_report_output_and_checks_it",
     "tools/results_tables.py": "tests/test_scripts_smoke.py::test_results_tables_command",
