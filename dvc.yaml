@@ -83,6 +83,7 @@ stages:
       - bmi/robot/mit_humanoid.xml
       - bmi/stage.py
       - data/raw/mocap
+      - data/raw/clips
       - data/raw/fld_mit_humanoid
     params:
       - retarget

@@ -53,11 +53,15 @@ retarget:                       # human MoCap onto the robot (bmi/retarget/, doc
     jump: jump
     kick: kick
     spinkick: spinkick
+  extra_clips: []               # your own clips (docs/own_motions.md): - {name: hop, file:
+                                # data/raw/clips/humanoid3d_hop.txt, character:
+                                # data/raw/clips/character_humanoid3d.txt}
 
 prepare:
   motions: [run, jog, step_fast, jump, spinkick, back, side_left, jog_slow, side_right,
             crossover, kick, stride, step]
-  extra_sources: []             # your own motions: - {name: my_walk, path: data/raw/extra/x.pt}
+  extra_sources: []             # your own motion files (docs/own_motions.md): - {name: my_walk,
+                                # path: data/raw/extra/x.pt, use: train}  (or use: unseen)
   retargeted: unseen            # the retarget stage's motions: unseen (evaluated only, never
                                 # trained on), train (trained on beside these) or none
   dt: 0.02                      # frame time of the motion files (s)

@@ -222,6 +222,20 @@ def _require(ok: bool, field: str, text: str) -> None:
         raise Invalid(field, text)
 
 
+EXTRA_DIR = "data/raw/extra"
+"""Your own motion files (``prepare.extra_sources``): the prepare stage's DVC dependency."""
+CLIPS_DIR = "data/raw/clips"
+"""Your own DeepMimic-format clips (``retarget.extra_clips``): the retarget stage's."""
+
+
+def _under(path: str, folder: str) -> bool:
+    """Whether the relative path ``path`` names a file inside ``folder`` (no ``..``)."""
+    parts = Path(path).parts
+    return (not Path(path).is_absolute() and ".." not in parts
+            and Path(*parts[:len(Path(folder).parts)]) == Path(folder)
+            and len(parts) > len(Path(folder).parts))
+
+
 # --------------------------------------------------------------------------- sections
 @dataclass(frozen=True)
 class SyntheticConfig(Checked):
@@ -248,7 +262,32 @@ class SourceConfig(Checked):
     """A user motion file in the dataset's format, added to the prepared dataset."""
 
     name: str = param("the motion's name in every later stage")
-    path: str = param("the file, [trajectories, steps, 52] in the dataset's format")
+    path: str = param(f"the file under {EXTRA_DIR}/, [trajectories, steps, 52] in the "
+                      "dataset's format")
+    use: Literal["train", "unseen"] = param(
+        "train (trained on, like the dataset's motions) or unseen (only evaluated)")
+
+    def _check(self) -> None:
+        _require(_under(self.path, EXTRA_DIR), "path",
+                 f"{self.path!r} must lie under {EXTRA_DIR}/ (the prepare stage's DVC "
+                 "dependency: a file elsewhere would not rerun it when it changes)")
+
+
+@dataclass(frozen=True)
+class ExtraClipConfig(Checked):
+    """A DeepMimic-format clip of your own and its character file, retargeted like the
+    pinned clips (``prepare.retargeted`` decides whether it trains)."""
+
+    name: str = param("the clip's name: its motion is retarget.motion_prefix + this")
+    file: str = param(f"the clip (humanoid3d format) under {CLIPS_DIR}/")
+    character: str = param(f"its character file under {CLIPS_DIR}/ (humanoid3d joints)")
+
+    def _check(self) -> None:
+        for key in ("file", "character"):
+            value = getattr(self, key)
+            _require(_under(value, CLIPS_DIR), key,
+                     f"{value!r} must lie under {CLIPS_DIR}/ (the retarget stage's DVC "
+                     "dependency: a file elsewhere would not rerun it when it changes)")
 
 
 @dataclass(frozen=True)
@@ -347,9 +386,15 @@ class RetargetConfig(Checked):
     stance: StanceConfig = param("contact clean-up")
     ik: IkConfig = param("inverse kinematics")
     validate: dict[str, str] = param("clip -> the dataset motion made from it (validation)")
+    extra_clips: list[ExtraClipConfig] = param("your own DeepMimic-format clips")
 
     def _check(self) -> None:
         _require(len(set(self.clips)) == len(self.clips), "clips", "has duplicate names")
+        names = [c.name for c in self.extra_clips]
+        for name in names:
+            _require(name not in self.clips and names.count(name) == 1, "extra_clips",
+                     f"entry {name!r} is used twice (names must differ from each other "
+                     "and from 'clips')")
         for clip in self.clips:
             _require(clip in DEEPMIMIC_CLIPS, "clips",
                      f"entry {clip!r} is no pinned DeepMimic clip; the clips: "
@@ -753,9 +798,11 @@ def _check_across_sections(configs: dict[str, Any]) -> None:
     the sampler's motion weights and the evaluation's beside motions name trained motions;
     the observed reference frames lie in the latent model's window."""
     prepare, retarget = configs["prepare"], configs["retarget"]
-    trained = [*prepare.motions, *(s.name for s in prepare.extra_sources)]
-    if prepare.retargeted == "train" and configs["fetch_mocap"].mocap != "none":
-        trained += [retarget.motion_prefix + clip for clip in retarget.clips]
+    trained = [*prepare.motions, *(s.name for s in prepare.extra_sources if s.use == "train")]
+    if prepare.retargeted == "train":
+        fetched = retarget.clips if configs["fetch_mocap"].mocap != "none" else []
+        trained += [retarget.motion_prefix + clip
+                    for clip in [*fetched, *(c.name for c in retarget.extra_clips)]]
     for name in configs["build_buffer"].phase_figure_motions:
         if name not in trained:
             raise BmiError(f"params key 'build_buffer.phase_figure_motions' entry {name!r} is "

@@ -294,7 +294,10 @@ def test_every_key_has_a_one_line_description(smoke_params: dict) -> None:
     rows = describe()
     described = {key for key, _, _ in rows}
     cpu = profile("cpu")
-    cpu["prepare"]["extra_sources"] = [{"name": "x", "path": "y"}]
+    cpu["prepare"]["extra_sources"] = [{"name": "x", "path": "data/raw/extra/y.pt",
+                                        "use": "train"}]
+    cpu["retarget"]["extra_clips"] = [{"name": "hop", "file": "data/raw/clips/h.txt",
+                                       "character": "data/raw/clips/c.txt"}]
     used = set().union(*(_leaf_keys(cpu[s], s, cls) for s, cls in SECTIONS.items()))
     assert used <= described
     assert len(rows) == len(described)

@@ -37,21 +37,25 @@ def retargeted_sources(retargeted_dir: Path) -> list[tuple[str, Path]]:
 def split_sources(cfg: PrepareConfig, dataset_dir: Path, retargeted_dir: Path | None = None
                   ) -> tuple[list[tuple[str, Path]], list[tuple[str, Path]]]:
     """``(train, unseen)`` motions as ``(name, file)``: the dataset's, the user's extra
-    sources, then the retarget stage's (if ``retargeted_dir``), which join the training
-    motions (``cfg.retargeted``: ``train``), are only evaluated (``unseen``) or are left
-    out (``none``). Names must be unique: a clash is an error naming both files."""
+    sources (each where its ``use`` puts it), then the retarget stage's (if
+    ``retargeted_dir``), which join the training motions (``cfg.retargeted``: ``train``),
+    are only evaluated (``unseen``) or are left out (``none``). Names must be unique: a
+    clash is an error naming both files."""
     own = [*((m, dataset_dir / motion_filename(m)) for m in cfg.motions),
-           *((s.name, Path(s.path)) for s in cfg.extra_sources)]
+           *((s.name, Path(s.path)) for s in cfg.extra_sources if s.use == "train")]
+    own_unseen = [(s.name, Path(s.path)) for s in cfg.extra_sources if s.use == "unseen"]
     clips = (retargeted_sources(retargeted_dir)
              if retargeted_dir is not None and cfg.retargeted != "none" else [])
     seen: dict[str, Path] = {}
-    for name, path in own + clips:
+    for name, path in own + own_unseen + clips:
         if name in seen:
             raise BmiError(f"motion name {name!r} is used twice, by {seen[name]} and {path} "
                            "(prepare.motions, prepare.extra_sources and the retargeted "
                            "motions must not share names: see retarget.motion_prefix)")
         seen[name] = path
-    return (own + clips, []) if cfg.retargeted == "train" else (own, clips)
+    if cfg.retargeted == "train":
+        return own + clips, own_unseen
+    return own, own_unseen + clips
 
 
 class PreparedSplits(NamedTuple):

@@ -1,7 +1,9 @@
-"""The retarget stage's work: every clip of ``retarget.clips``, then the validation report."""
+"""The retarget stage's work: every clip of ``retarget.clips`` and ``retarget.extra_clips``,
+then the validation report."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -11,7 +13,7 @@ from bmi.data.fetch import motion_filename
 from bmi.errors import BmiError
 from bmi.io import load_tensors
 from bmi.retarget import validation
-from bmi.retarget.character import REQUIRED_JOINTS, load_character
+from bmi.retarget.character import REQUIRED_JOINTS, Character, load_character
 from bmi.retarget.clip import load_clip
 from bmi.retarget.fetch import CHARACTER_FILE, clip_filename
 from bmi.retarget.plots import joint_figure
@@ -19,20 +21,39 @@ from bmi.retarget.retarget import Retargeted, retarget_clip
 from bmi.robot.kinematics import joint_qpos_index, load_model
 
 
-def retarget_all(cfg: RetargetConfig, mocap_dir: Path) -> dict[str, Retargeted]:
-    """Retarget every clip of ``cfg.clips`` found in ``mocap_dir``; ``{clip: result}``."""
-    if not cfg.clips:
-        return {}
-    character = load_character(mocap_dir / CHARACTER_FILE)
-    for name in REQUIRED_JOINTS:
-        character.index(name)  # one clear error before any work
+def _character(path: Path, what: str) -> Character:
+    """The character file at ``path`` with every joint the retargeting reads; an error
+    names the file (``what``: which params key it came from)."""
+    character = load_character(path)
+    missing = [name for name in REQUIRED_JOINTS if name not in character.names]
+    if missing:
+        raise BmiError(f"{path}: not a humanoid3d character ({what}): it lacks the joints "
+                       f"{', '.join(missing)} that the retargeting reads")
+    return character
+
+
+def retarget_all(cfg: RetargetConfig, mocap_dir: Path, root: Path = Path(".")
+                 ) -> dict[str, Retargeted]:
+    """Retarget every clip of ``cfg.clips`` found in ``mocap_dir`` (with its character
+    file), then each of ``cfg.extra_clips`` (paths relative to ``root``, the repository)
+    with its own; ``{clip name: result}``, in that order. A missing or malformed clip or
+    character is one ``BmiError`` naming the file, before anything is written."""
+    out: dict[str, Retargeted] = {}
     model = load_model()
-    out = {}
-    for clip in cfg.clips:
-        path = mocap_dir / clip_filename(clip)
+    if cfg.clips:
+        character = _character(mocap_dir / CHARACTER_FILE, "fetch_mocap")
+        for clip in cfg.clips:
+            path = mocap_dir / clip_filename(clip)
+            if not path.is_file():
+                raise BmiError(f"{path}: clip {clip!r} (retarget.clips) not found")
+            out[clip] = retarget_clip(cfg, load_clip(path, character), character, model)
+    for extra in cfg.extra_clips:
+        character = _character(root / extra.character, "retarget.extra_clips")
+        path = root / extra.file
         if not path.is_file():
-            raise BmiError(f"{path}: clip {clip!r} (retarget.clips) not found")
-        out[clip] = retarget_clip(cfg, load_clip(path, character), character, model)
+            raise BmiError(f"{path}: clip {extra.name!r} (retarget.extra_clips) not found")
+        clip = dataclasses.replace(load_clip(path, character), name=extra.name)
+        out[extra.name] = retarget_clip(cfg, clip, character, model)
     return out
 
 

@@ -45,19 +45,37 @@ def test_prepare_labels_converts_and_normalises(tmp_path: Path, synthetic_dir: P
 
 
 def test_extra_sources_are_checked_and_added(tmp_path: Path, synthetic_dir: Path,
-                                             smoke_params: dict) -> None:
-    extra = tmp_path / "mine.pt"
+                                             smoke_params: dict,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)  # the stage runs in the repository: paths are relative
+    extra = Path("data/raw/extra/mine.pt")
+    extra.parent.mkdir(parents=True)
     torch.save(synthetic_motion(3, 1, 70, 0.02, torch.Generator().manual_seed(2)), extra)
     cfg = from_dict(PrepareConfig, smoke_params["prepare"], "prepare")
-    cfg = dataclasses.replace(cfg, extra_sources=(SourceConfig("my_walk", str(extra)),))
+    cfg = dataclasses.replace(cfg, extra_sources=(SourceConfig("my_walk", str(extra),
+                                                               "train"),))
     data = prepare(cfg, synthetic_dir).train
     assert data.motion_names[-1] == "my_walk"
     assert (data.frames.motion == "my_walk").sum() == 70
+    unseen = dataclasses.replace(cfg, extra_sources=(SourceConfig("my_walk", str(extra),
+                                                                  "unseen"),))
+    splits = prepare(unseen, synthetic_dir)
+    assert "my_walk" not in splits.train.motion_names
+    assert splits.unseen.motion_names == ["my_walk"]
     bad = synthetic_motion(3, 1, 70, 0.02, torch.Generator().manual_seed(2))
     bad[0, 10, 30] = float("inf")
     torch.save(bad, extra)
     with pytest.raises(BmiError, match=rf"{extra}: non-finite value"):
         prepare(cfg, synthetic_dir)
+
+
+def test_an_extra_source_outside_its_folder_is_one_line() -> None:
+    with pytest.raises(ValueError, match="'path' '/tmp/mine.pt' must lie under "
+                                         "data/raw/extra/"):
+        SourceConfig("mine", "/tmp/mine.pt", "train")
+    with pytest.raises(ValueError, match="must lie under data/raw/extra/"):
+        SourceConfig("mine", "data/raw/extra/../mine.pt", "train")
+    SourceConfig("mine", "data/raw/extra/sub/mine.pt", "unseen")
 
 
 def test_missing_motion_file(synthetic_dir: Path, smoke_params: dict) -> None:

@@ -139,14 +139,25 @@ def test_stage_on_the_shared_clips(tmp_path: Path, shared_mocap: Path,
                                    real_dataset: Path) -> None:
     """The acceptance's plausibility on every frame of every shared clip; the output
     passes prepare's checks; validation.json holds the distances to FLD's versions."""
+    own = tmp_path / "data/raw/clips"  # and one clip of one's own, under another name
+    own.mkdir(parents=True)
+    shutil.copy(shared_mocap / "humanoid3d_jog.txt", own / "humanoid3d_my_jog.txt")
+    shutil.copy(shared_mocap / CHARACTER_FILE, own / "my_character.txt")
+    params = profile("cpu")
+    params["retarget"]["extra_clips"] = [{"name": "hop", "file": str(own.relative_to(
+        tmp_path) / "humanoid3d_my_jog.txt"), "character": "data/raw/clips/my_character.txt"}]
     proc = _stage("retarget.py", tmp_path, ["--mocap", str(shared_mocap), "--dataset",
-                                             str(real_dataset), "--out", "out"])
+                                             str(real_dataset), "--out", "out"],
+                  params=params)
     assert proc.returncode == 0, proc.stderr
     assert "every frame plausible" in proc.stdout
     out = tmp_path / "out"
     manifest = json.loads((out / "manifest.json").read_text())["motions"]
     clips = profile("cpu")["retarget"]["clips"]
-    assert [e["name"] for e in manifest] == [f"mocap_{c}" for c in clips]
+    assert [e["name"] for e in manifest] == [f"mocap_{c}" for c in [*clips, "hop"]]
+    mine, fetched = (torch.load(out / e["file"], weights_only=True)
+                     for e in (manifest[-1], manifest[clips.index("jog")]))
+    assert torch.equal(mine, fetched)  # the same clip, retargeted alike under its own name
     checks = checks_from(from_dict(PrepareConfig, profile("cpu")["prepare"], "prepare"))
     for entry in manifest:
         x = torch.load(out / entry["file"], weights_only=True)
@@ -167,6 +178,54 @@ def test_stage_on_the_shared_clips(tmp_path: Path, shared_mocap: Path,
             if "hip" in k or "knee" in k or "ankle" in k]
     assert max(legs) < 0.15
     assert (out / "figures" / "kick.png").stat().st_size > 10_000
+
+
+def _extra(tmp_path: Path, shared_mocap: Path, clip: str | None = None,
+           character: str | None = None) -> Path:
+    """A repository folder with one clip of its own and its character file under
+    data/raw/clips/ (``clip``/``character``: their text instead of the shared ones)."""
+    own = tmp_path / "data/raw/clips"
+    own.mkdir(parents=True, exist_ok=True)
+    (own / "humanoid3d_hop.txt").write_text(clip if clip is not None else
+                                            (shared_mocap / "humanoid3d_jog.txt").read_text())
+    (own / "character.txt").write_text(character if character is not None else
+                                       (shared_mocap / CHARACTER_FILE).read_text())
+    return tmp_path
+
+
+def test_an_extra_clip_that_is_missing_malformed_or_of_another_character_is_one_line(
+        tmp_path: Path, shared_mocap: Path) -> None:
+    from bmi.config import RetargetConfig
+    from bmi.retarget.run import retarget_all
+
+    params = profile("cpu")["retarget"] | {"clips": [], "validate": {}, "extra_clips": [
+        {"name": "hop", "file": "data/raw/clips/humanoid3d_hop.txt",
+         "character": "data/raw/clips/character.txt"}]}
+    cfg = from_dict(RetargetConfig, params, "retarget")
+    folder = tmp_path / "missing"
+    (folder / "data/raw/clips").mkdir(parents=True)
+    shutil.copy(shared_mocap / CHARACTER_FILE, folder / "data/raw/clips/character.txt")
+    with pytest.raises(BmiError) as err:
+        retarget_all(cfg, shared_mocap, folder)
+    assert str(err.value) == (f"{folder}/data/raw/clips/humanoid3d_hop.txt: clip 'hop' "
+                              "(retarget.extra_clips) not found")
+    root = _extra(tmp_path / "malformed", shared_mocap, clip='{"Loop": "wrap", "Frames": [')
+    with pytest.raises(BmiError, match=r"humanoid3d_hop.txt: not a JSON clip file"):
+        retarget_all(cfg, shared_mocap, root)
+    doc = json.loads((shared_mocap / CHARACTER_FILE).read_text())
+    for joint in doc["Skeleton"]["Joints"]:  # another character: its own joint names
+        joint["Name"] = joint["Name"].replace("chest", "torso")
+    root = _extra(tmp_path / "other", shared_mocap, character=json.dumps(doc))
+    with pytest.raises(BmiError) as err:
+        retarget_all(cfg, shared_mocap, root)
+    assert str(err.value) == (f"{root}/data/raw/clips/character.txt: not a humanoid3d "
+                              "character (retarget.extra_clips): it lacks the joints chest "
+                              "that the retargeting reads")
+    with pytest.raises(BmiError, match=r"params key 'retarget.extra_clips\[0\].file' "
+                                       "'/tmp/x.txt' must lie under data/raw/clips/"):
+        from_dict(RetargetConfig, params | {"extra_clips": [
+            {"name": "hop", "file": "/tmp/x.txt", "character": "data/raw/clips/c.txt"}]},
+            "retarget")
 
 
 def _two_joint_clip(tmp_path: Path, shared_mocap: Path, edit: object = None) -> Path:
