@@ -11,6 +11,8 @@ fetch_mocap:
 retarget:
   clips: []
   validate: {}                  # clip -> FLD's motion made from it by hand
+  trajectories: 1               # a clip of your own (extra_clips) retargets in seconds
+  steps: 120
 
 train_latent:
   model:

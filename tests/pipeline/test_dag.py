@@ -71,10 +71,8 @@ def _edit(repo: Path, section: str, key: str, value: object) -> None:
     path.write_text(yaml.safe_dump(params, sort_keys=False))
 
 
-@pytest.fixture(scope="module")
-def repo(tmp_path_factory) -> Path:
-    """The working tree's tracked and untracked files, as a fresh git + DVC repository."""
-    dest = tmp_path_factory.mktemp("clone") / "repo"
+def copy_repository(dest: Path) -> Path:
+    """The working tree's tracked and untracked files (not ignored) copied to ``dest``."""
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT,
                            capture_output=True, text=True, check=True).stdout.split("\n")
     for name in filter(None, files):
@@ -82,6 +80,13 @@ def repo(tmp_path_factory) -> Path:
         if src.is_file():
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / name)
+    return dest
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory) -> Path:
+    """The working tree's tracked and untracked files, as a fresh git + DVC repository."""
+    dest = copy_repository(tmp_path_factory.mktemp("clone") / "repo")
     (dest / "params.yaml").write_text(profile_text("smoke"))
     _sh(dest, "git", "init", "-q")
     _sh(dest, "git", "add", "-A")
