@@ -27,6 +27,7 @@ the decoding cost depends on the architecture, not on the weights.
 
 from __future__ import annotations
 
+# ruff: noqa: E402  (--help is parsed before the heavy imports)
 import argparse
 import contextlib
 import dataclasses
@@ -35,6 +36,31 @@ import statistics
 import sys
 import time
 from pathlib import Path
+
+TARGET_RATIO = 0.3
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--num-envs", type=int, default=256)
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--model", type=Path, help="latent model checkpoint (model.pt)")
+    parser.add_argument("--buffer", type=Path, help="its latent buffer (buffer.pt)")
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
+    parser.add_argument("--pretrain-iterations", type=int, default=0,
+                        help="also time this many PPO iterations (pretrain params)")
+    parser.add_argument("--json", action="store_true", help="print only the JSON object")
+    parser.add_argument("--check", action="store_true",
+                        help=f"exit 1 unless ratio >= {TARGET_RATIO}")
+    parser.add_argument("--smoke", action="store_true",
+                        help="tiny sizes (4 robots, one round of 2 steps, one PPO iteration)")
+    return parser
+
+
+if __name__ == "__main__":  # --help answers here, before the heavy imports below
+    build_parser().parse_args()
 
 import mujoco
 import numpy as np
@@ -50,8 +76,6 @@ from bmi.perf import tune_allocator
 from bmi.robot.kinematics import default_joint_pos, floor_height, load_model
 from bmi.sim.make import make_simulator
 from bmi.sim.simulator import Simulator
-
-TARGET_RATIO = 0.3
 
 
 def _random_latent(params: Path, rows: int = 4096) -> tuple[LatentCheckpoint, LatentBuffer]:
@@ -163,21 +187,7 @@ def measure_pretrain(cfg: EnvConfig, params: Path, ckpt: LatentCheckpoint,
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--num-envs", type=int, default=256)
-    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
-    parser.add_argument("--model", type=Path, help="latent model checkpoint (model.pt)")
-    parser.add_argument("--buffer", type=Path, help="its latent buffer (buffer.pt)")
-    parser.add_argument("--rounds", type=int, default=7)
-    parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
-    parser.add_argument("--pretrain-iterations", type=int, default=0,
-                        help="also time this many PPO iterations (pretrain params)")
-    parser.add_argument("--json", action="store_true", help="print only the JSON object")
-    parser.add_argument("--check", action="store_true",
-                        help=f"exit 1 unless ratio >= {TARGET_RATIO}")
-    parser.add_argument("--smoke", action="store_true",
-                        help="tiny sizes (4 robots, one round of 2 steps, one PPO iteration)")
+    parser = build_parser()
     args = parser.parse_args(argv)
     if args.smoke:
         args.num_envs, args.rounds, args.steps, args.pretrain_iterations = 4, 1, 2, 1

@@ -25,12 +25,35 @@ params' architecture and random weights (the cost does not depend on the weights
 
 from __future__ import annotations
 
+# ruff: noqa: E402  (--help is parsed before the heavy imports)
 import argparse
 import dataclasses
 import json
 import sys
 import tempfile
 from pathlib import Path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--num-envs", type=int, default=4096)
+    parser.add_argument("--profile", default="paper",
+                        help="profiles/NAME.yaml applied over the default (unless --params)")
+    parser.add_argument("--params", type=Path, default=None, help="a whole params file")
+    parser.add_argument("--device", default="cuda", help="torch and Warp device")
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
+    parser.add_argument("--iterations", type=int, default=5, help="timed PPO iterations")
+    parser.add_argument("--json", action="store_true", help="print only the JSON object")
+    parser.add_argument("--smoke", action="store_true",
+                        help="Warp's CPU device, 4 robots, one round of 2 steps, one PPO "
+                             "iteration")
+    return parser
+
+
+if __name__ == "__main__":  # --help answers here, before the heavy imports below
+    build_parser().parse_args()
 
 import torch
 
@@ -47,20 +70,7 @@ GOAL_RATIO = 0.5
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--num-envs", type=int, default=4096)
-    parser.add_argument("--profile", default="paper",
-                        help="profiles/NAME.yaml applied over the default (unless --params)")
-    parser.add_argument("--params", type=Path, default=None, help="a whole params file")
-    parser.add_argument("--device", default="cuda", help="torch and Warp device")
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=50, help="policy steps per round")
-    parser.add_argument("--iterations", type=int, default=5, help="timed PPO iterations")
-    parser.add_argument("--json", action="store_true", help="print only the JSON object")
-    parser.add_argument("--smoke", action="store_true",
-                        help="Warp's CPU device, 4 robots, one round of 2 steps, one PPO "
-                             "iteration")
+    parser = build_parser()
     args = parser.parse_args(argv)
     if args.smoke:
         args.device, args.num_envs, args.rounds, args.steps, args.iterations = \

@@ -17,6 +17,7 @@ measured in the same process for the ratio.
 
 from __future__ import annotations
 
+# ruff: noqa: E402  (--help is parsed before the heavy imports)
 import argparse
 import contextlib
 import dataclasses
@@ -28,6 +29,27 @@ from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--num-envs", default="256,512,1024", help="comma-separated batch sizes")
+    p.add_argument("--params", type=Path, default=Path("params.yaml"))
+    p.add_argument("--model", type=Path, help="latent model checkpoint (model.pt)")
+    p.add_argument("--buffer", type=Path, help="its latent buffer (buffer.pt)")
+    p.add_argument("--steps", type=int, default=100, help="profiled env steps per size")
+    p.add_argument("--iterations", type=int, default=3, help="profiled PPO iterations (0: none)")
+    p.add_argument("--rounds", type=int, default=3, help="rounds of the physics baseline")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--markdown", action="store_true", help="print the tables")
+    p.add_argument("--smoke", action="store_true",
+                   help="4 robots, 2 steps, one PPO iteration: does it run")
+    return p
+
+
+if __name__ == "__main__":  # --help answers here, before the heavy imports below
+    build_parser().parse_args()
 
 import torch
 
@@ -211,19 +233,7 @@ def markdown(results: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--num-envs", default="256,512,1024", help="comma-separated batch sizes")
-    p.add_argument("--params", type=Path, default=Path("params.yaml"))
-    p.add_argument("--model", type=Path, help="latent model checkpoint (model.pt)")
-    p.add_argument("--buffer", type=Path, help="its latent buffer (buffer.pt)")
-    p.add_argument("--steps", type=int, default=100, help="profiled env steps per size")
-    p.add_argument("--iterations", type=int, default=3, help="profiled PPO iterations (0: none)")
-    p.add_argument("--rounds", type=int, default=3, help="rounds of the physics baseline")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--markdown", action="store_true", help="print the tables")
-    p.add_argument("--smoke", action="store_true",
-                   help="4 robots, 2 steps, one PPO iteration: does it run")
+    p = build_parser()
     args = p.parse_args(argv)
     if args.smoke:
         args.num_envs, args.steps, args.iterations, args.rounds = "4", 2, 1, 1
