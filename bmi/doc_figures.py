@@ -1,7 +1,8 @@
 """Figures in the docs' prose held to the data they name.
 
 A reading is the prose after a marker line ``<!-- figures: SOURCE; SOURCE ... -->`` up to
-the next heading, the next such marker or a generated block's ``begin`` marker. Each
+the next heading, the next such marker (``<!-- figures: end -->`` ends one without
+starting another) or a generated block's ``begin`` marker. Each
 SOURCE is either a generated block of the same Markdown file, named by its label (the
 ``results`` in ``<!-- results: begin ... -->``, the ``report table1`` in ``<!-- report
 table1: begin ... -->``), or one table of it (``results#Unseen motions``: from the line
@@ -65,7 +66,7 @@ def readings(text: str) -> list[Reading]:
         if marker:
             close()
             sources = tuple(s.strip() for s in marker.group(1).split(";") if s.strip())
-            current = (number + 1, sources, [])
+            current = None if sources == ("end",) else (number + 1, sources, [])
             continue
         if current is not None and not in_fence and (
                 line.startswith("#") or _BLOCK_BEGIN.match(line)):

@@ -69,6 +69,9 @@ def test_readings_end_at_a_heading_and_know_their_sources(tmp_path: Path) -> Non
     (reading,) = readings(DOC)
     assert reading.sources == ("tab#Survival | mean survival by policy", "tab#Heights")
     assert reading.line == 16 and "outside" not in reading.text
+    text = "<!-- figures: a -->\nin 0.1\n<!-- figures: end -->\nout 0.2\n"
+    (reading,) = readings(text)
+    assert reading.text == "in 0.1"
 
 
 def test_sources_give_block_parts_means_and_json(tmp_path: Path) -> None:
