@@ -150,6 +150,15 @@ def test_two_queued_smoke_seeds_are_two_experiments_with_their_own_metrics(
     assert a != b  # two seeds, two runs
     table = run(sys.executable, "tools/experiments.py", "table", str(sweep))
     assert "| `base` | 0, 1 |" in table
+    for k in range(3):  # later commits: the sweep's baseline is no longer HEAD's parent
+        run("git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "--allow-empty",
+            "-qm", f"later {k}")
+    assert "| `base` | 0, 1 |" in run(sys.executable, "tools/experiments.py", "table",
+                                      str(sweep))
+    later = subprocess.run([sys.executable, "tools/experiments.py", "table", str(sweep),
+                            "--commits", "2"], cwd=repo, env=env, capture_output=True,
+                           text=True)
+    assert "| `base` | 0, 1 |" not in later.stdout  # two commits back: not reached
 
 
 def test_the_table_goes_into_its_block_from_a_saved_listing(tmp_path: Path) -> None:

@@ -9,8 +9,9 @@ the table of their results from ``dvc exp show --json``.
     python tools/experiments.py table sweeps/levers.yaml --results FILE --markdown F \
         --block levers --check                        # exit 1 unless the block is FILE's
 
-``table`` reads the experiments of the last ``--commits`` commits (``dvc exp show -n``):
-a sweep queued on one commit is still found after later commits.
+``table`` reads the experiments of every commit that experiments ran from (their
+``refs/exps``; ``--commits N``: of the last N commits instead), so a sweep queued on one
+commit is still found after any number of later commits.
 """
 
 from __future__ import annotations
@@ -39,11 +40,26 @@ from bmi.io import write_json
 from bmi.markdown import table
 
 
+def baselines() -> list[str]:
+    """The commits the workspace's experiments were run from (their refs,
+    ``refs/exps/<2>/<38>/<name>``), oldest ref order as git lists them."""
+    refs = subprocess.run(["git", "for-each-ref", "--format=%(refname)", "refs/exps"],
+                          capture_output=True, text=True, check=True).stdout.split()
+    out: list[str] = []
+    for ref in refs:
+        parts = ref.split("/")
+        if len(parts) == 5 and parts[2] + parts[3] not in out:
+            out.append(parts[2] + parts[3])
+    return out
+
+
 def _show(path: Path | None, commits: int) -> list:
     if path is not None:
         return json.loads(path.read_text())
     env = os.environ | {"DVC_NO_ANALYTICS": "1"}
-    run = subprocess.run(["dvc", "exp", "show", "--json", "-n", str(commits)],
+    revs = ["-n", str(commits)] if commits else [
+        arg for base in baselines() for arg in ("--rev", base)] or ["-n", "1"]
+    run = subprocess.run(["dvc", "exp", "show", "--json", *revs],
                          capture_output=True, text=True, env=env)
     if run.returncode:
         raise BmiError(f"dvc exp show failed: {run.stderr.strip().splitlines()[-1:]}")
@@ -100,7 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     t = sub.add_parser("table", help="the sweep's results as a Markdown table")
     t.add_argument("sweep", type=Path)
     t.add_argument("--show-json", type=Path, help="a saved `dvc exp show --json` output")
-    t.add_argument("--commits", type=int, default=20, help="experiments of this many commits")
+    t.add_argument("--commits", type=int, default=0, help="experiments of this many commits "
+                   "back from HEAD (default 0: of every commit an experiment ran from)")
     t.add_argument("--markdown", type=Path, help="write into this file's block ...")
     t.add_argument("--block", default="levers", help="... of this name")
     t.add_argument("--save", type=Path, help="also write the results and each experiment's "
