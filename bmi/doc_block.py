@@ -146,3 +146,10 @@ class DataBlock:
         self.write(readme, markdown, data)
         print(f"{readme}: {self.label} block rewritten ({what})")
         return 0
+
+
+def report_problems(problems: list[str], ok: str) -> int:
+    """Print each problem of a docs check one per line, or ``ok`` when there is none; the
+    check's exit status (1 or 0)."""
+    print("\n".join(problems) if problems else ok)
+    return 1 if problems else 0

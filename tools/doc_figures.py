@@ -17,6 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from bmi.doc_block import report_problems
 from bmi.doc_figures import check_markdown, readings
 from bmi.errors import BmiError
 
@@ -40,9 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     except (BmiError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print("\n".join(problems) if problems
-          else f"{checked} readings in {len(files)} files: every figure is in its data")
-    return 1 if problems else 0
+    return report_problems(problems,
+                           f"{checked} readings in {len(files)} files: every figure is in its data")
 
 
 if __name__ == "__main__":

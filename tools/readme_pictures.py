@@ -17,6 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from bmi.doc_block import report_problems
 from bmi.doc_pictures import Picture, check_pictures, copy_pictures
 from bmi.errors import BmiError
 
@@ -49,9 +50,8 @@ def main(argv: list[str] | None = None) -> int:
     except (BmiError, OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print("\n".join(problems) if problems
-          else f"{len(PICTURES)} pictures: each is its run's, as dvc.lock holds it")
-    return 1 if problems else 0
+    return report_problems(problems,
+                           f"{len(PICTURES)} pictures: each is its run's, as dvc.lock holds it")
 
 
 if __name__ == "__main__":
