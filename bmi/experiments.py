@@ -1,13 +1,15 @@
 """Sweeps as DVC experiments: arms of params overrides, queued over seeds, and the table
 of their results read back from ``dvc exp show --json``.
 
-A sweep file (YAML) names the stage to reproduce, overrides shared by every arm, the seed
-key, and the arms, each a list of overrides in ``dvc exp run -S`` syntax (``key=value``;
-``+key=value`` adds a key that params.yaml lacks)::
+A sweep file (YAML) names the stage (or stages) to reproduce, overrides shared by every
+arm, the seed key, and the arms, each a list of overrides in ``dvc exp run -S`` syntax
+(``key=value``; ``+key=value`` adds a key that params.yaml lacks); ``columns`` (optional,
+default ``pretrain``) names the table's columns, one of ``COLUMN_SETS``::
 
-    target: evaluate@scae
+    target: evaluate@scae                # or a list: [evaluate@bmi, evaluate@control]
     seed_key: pretrain.seed
     set: [pretrain.iterations=300]
+    columns: pretrain
     arms:
       base: []
       residual: [env.action_offset=reference]
@@ -41,10 +43,11 @@ NAME = re.compile(r"(?P<arm>[A-Za-z0-9_.]+)-s(?P<seed>\d+)")
 class Sweep:
     """A parsed sweep file (see the module docstring)."""
 
-    target: str
+    target: tuple[str, ...]
     seed_key: str
     common: tuple[str, ...]
     arms: dict[str, tuple[str, ...]]
+    columns: str = "pretrain"
 
 
 def load_sweep(path: Path) -> Sweep:
@@ -53,8 +56,17 @@ def load_sweep(path: Path) -> Sweep:
         data = yaml.safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as exc:
         raise BmiError(f"{path}: cannot read the sweep file ({exc})") from None
-    if not isinstance(data, dict) or set(data) != {"target", "seed_key", "set", "arms"}:
-        raise BmiError(f"{path}: a sweep file holds exactly target, seed_key, set and arms")
+    if not isinstance(data, dict) or not ({"target", "seed_key", "set", "arms"} <= set(data)
+                                          <= {"target", "seed_key", "set", "arms", "columns"}):
+        raise BmiError(f"{path}: a sweep file holds target, seed_key, set and arms (and "
+                       "optionally columns), nothing else")
+    columns = str(data.get("columns", "pretrain"))
+    if columns not in COLUMN_SETS:
+        raise BmiError(f"{path}: columns {columns!r} is none of {', '.join(COLUMN_SETS)}")
+    target = data["target"]
+    targets = tuple(target) if isinstance(target, list) else (target,)
+    if not targets or not all(isinstance(t, str) and t for t in targets):
+        raise BmiError(f"{path}: 'target' must be a stage or a list of stages")
     arms = data["arms"]
     if not isinstance(arms, dict) or not arms:
         raise BmiError(f"{path}: 'arms' must map arm names to lists of overrides")
@@ -65,8 +77,8 @@ def load_sweep(path: Path) -> Sweep:
         if not isinstance(overrides, list) or not all(
                 isinstance(o, str) and "=" in o for o in overrides):
             raise BmiError(f"{path}: arm {name!r} must be a list of key=value overrides")
-    return Sweep(str(data["target"]), str(data["seed_key"]), tuple(data["set"] or ()),
-                 {str(k): tuple(v) for k, v in arms.items()})
+    return Sweep(targets, str(data["seed_key"]), tuple(data["set"] or ()),
+                 {str(k): tuple(v) for k, v in arms.items()}, columns)
 
 
 def _override_key(override: str) -> str:
@@ -161,7 +173,7 @@ def queue_commands(sweep: Sweep, seeds: list[int],
     for seed in seeds:
         for arm in chosen:
             sets = [*merge_overrides(sweep.common, sweep.arms[arm]), f"{sweep.seed_key}={seed}"]
-            commands.append(["dvc", "exp", "run", "--queue", sweep.target, "-n",
+            commands.append(["dvc", "exp", "run", "--queue", *sweep.target, "-n",
                              f"{arm}-s{seed}", *(x for s in sets for x in ("-S", s))])
     return commands
 
@@ -186,6 +198,30 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "joint RMSE vs reference (rad)": (EVALUATE, "mean.ref_joint_rmse", "3"),
 }
 """Column -> (metrics file, dotted key, format: decimals or ``e``)."""
+
+
+def _finetune_columns() -> dict[str, tuple[str, str, str]]:
+    """The fine-tuning sweeps' columns: the start policy, BMI on its own and on SCAE's
+    references and the control, each on Table 1's kick and jump, then BMI's decoder."""
+    out: dict[str, tuple[str, str, str]] = {}
+    for policy in ("scae", "bmi", "bmi_scae_refs", "control"):
+        metrics = f"artifacts/evaluate/{policy}/metrics.json"
+        out |= {f"{policy} kick % (episode)": (metrics, "table1.kick_time_episode_pct", "2"),
+                f"{policy} kick height (m)": (metrics, "table1.kick_height", "3"),
+                f"{policy} kick survival": (metrics, "table1.kick_survival", "2"),
+                f"{policy} jump % (episode)": (metrics, "table1.jump_time_episode_pct", "2"),
+                f"{policy} jump survival": (metrics, "table1.jump_survival", "2")}
+    bmi, summary = "artifacts/evaluate/bmi/metrics.json", "artifacts/finetune/bmi/summary.json"
+    out |= {"decoded_bmi kick %": (bmi, "table1_decoded.kick_time_pct", "1"),
+            "decoded_bmi jump %": (bmi, "table1_decoded.jump_time_pct", "1"),
+            "decoder drift (motion)": (summary, "motion_distance", "2"),
+            "decoder drift (latent)": (summary, "latent_distance", "3")}
+    return out
+
+
+COLUMN_SETS: dict[str, dict[str, tuple[str, str, str]]] = {
+    "pretrain": COLUMNS, "finetune": _finetune_columns()}
+"""A sweep's ``columns`` -> its table's columns."""
 
 
 def _get(data: dict[str, Any], dotted: str) -> float | None:
@@ -213,15 +249,17 @@ def _finished(show: list[dict[str, Any]]) -> Iterator[tuple[str, dict[str, Any],
                 yield str(commit.get("rev") or ""), rev, match
 
 
-def collect(show: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float | None]]]:
-    """Arm -> seed -> column -> value of every finished ``<arm>-s<seed>`` experiment in a
-    ``dvc exp show --json`` listing (any baseline commit; queued, running and failed ones
-    are left out; a name seen twice keeps the newest, which ``dvc exp show`` lists first)."""
+def collect(show: list[dict[str, Any]], columns: dict[str, tuple[str, str, str]] = COLUMNS
+            ) -> dict[str, dict[int, dict[str, float | None]]]:
+    """Arm -> seed -> column -> value (``columns``) of every finished ``<arm>-s<seed>``
+    experiment in a ``dvc exp show --json`` listing (any baseline commit; queued, running
+    and failed ones are left out; a name seen twice keeps the newest, which ``dvc exp
+    show`` lists first)."""
     out: dict[str, dict[int, dict[str, float | None]]] = {}
     for _, rev, match in _finished(show):
         metrics = (rev.get("data") or {}).get("metrics") or {}
         values = {col: _get((metrics.get(path) or {}).get("data") or {}, key)
-                  for col, (path, key, _) in COLUMNS.items()}
+                  for col, (path, key, _) in columns.items()}
         out.setdefault(match["arm"], {}).setdefault(int(match["seed"]), values)
     return out
 
@@ -267,7 +305,8 @@ def cell(stats: tuple[float, float, float] | None, fmt: str) -> str:
 
 
 def table_rows(results: dict[str, dict[int, dict[str, float | None]]],
-               arms: list[str]) -> list[list[str]]:
+               arms: list[str], columns: dict[str, tuple[str, str, str]] = COLUMNS
+               ) -> list[list[str]]:
     """One Markdown row per arm with results, in ``arms`` order: arm, seeds, the columns."""
     rows = []
     for arm in arms:
@@ -275,7 +314,7 @@ def table_rows(results: dict[str, dict[int, dict[str, float | None]]],
         if not seeds:
             continue
         row = [f"`{arm}`", ", ".join(str(s) for s in sorted(seeds))]
-        for col, (_, _, fmt) in COLUMNS.items():
-            row.append(cell(aggregate([seeds[s][col] for s in seeds]), fmt))
+        for col, (_, _, fmt) in columns.items():
+            row.append(cell(aggregate([seeds[s].get(col) for s in seeds]), fmt))
         rows.append(row)
     return rows

@@ -16,6 +16,7 @@ import yaml
 from bmi.config import read_params, validate_params
 from bmi.errors import BmiError
 from bmi.experiments import (
+    COLUMN_SETS,
     COLUMNS,
     aggregate,
     apply_overrides,
@@ -60,8 +61,35 @@ def test_an_arm_override_replaces_the_common_one_of_its_key() -> None:
     assert merge_overrides(("+env.a=2",), ("env.a=3",)) == ["env.a=3"]
 
 
+def test_a_fine_tuning_sweep_runs_its_stages_together_and_reads_its_columns(
+        tmp_path: Path) -> None:
+    sweep = load_sweep(_write(tmp_path, SWEEP | {
+        "target": ["evaluate@bmi", "evaluate@control"], "seed_key": "finetune.seed",
+        "set": [], "columns": "finetune", "arms": {"official": []}}))
+    assert sweep.target == ("evaluate@bmi", "evaluate@control")
+    (command,) = queue_commands(sweep, [2])
+    assert command == ["dvc", "exp", "run", "--queue", "evaluate@bmi", "evaluate@control",
+                       "-n", "official-s2", "-S", "finetune.seed=2"]
+    assert load_sweep(_write(tmp_path, SWEEP)).columns == "pretrain"
+    columns = COLUMN_SETS["finetune"]
+    show = [{"rev": "abc", "experiments": [{"revs": [{"name": "official-s2", "rev": "r",
+                                                      "data": {"metrics": {
+        "artifacts/evaluate/bmi_scae_refs/metrics.json": {"data": {"table1": {
+            "kick_time_episode_pct": 20.9, "kick_survival": 0.75}}},
+        "artifacts/finetune/bmi/summary.json": {"data": {"motion_distance": 110.5}}}}}]}]}]
+    results = collect(show, columns)
+    row = results["official"][2]
+    assert row["bmi_scae_refs kick % (episode)"] == 20.9
+    assert row["decoder drift (motion)"] == 110.5 and row["bmi kick survival"] is None
+    (cells,) = table_rows(results, ["official"], columns)
+    assert cells[2 + list(columns).index("bmi_scae_refs kick survival")] == "0.75"
+
+
 @pytest.mark.parametrize(("data", "message"), [
-    ({"target": "x", "arms": {}}, "exactly target, seed_key, set and arms"),
+    ({"target": "x", "arms": {}}, "holds target, seed_key, set and arms"),
+    (SWEEP | {"metrics": "x"}, "holds target, seed_key, set and arms"),
+    (SWEEP | {"columns": "bmi"}, "columns 'bmi' is none of pretrain, finetune"),
+    (SWEEP | {"target": []}, "'target' must be a stage or a list of stages"),
     (SWEEP | {"arms": {"a b": []}}, "arm name 'a b'"),
     (SWEEP | {"arms": {"a": ["no-equals"]}}, "arm 'a' must be a list of key=value"),
     (SWEEP | {"arms": {}}, "'arms' must map")])

@@ -27,7 +27,7 @@ from pathlib import Path
 from bmi.config import read_params, validate_params
 from bmi.errors import BmiError
 from bmi.experiments import (
-    COLUMNS,
+    COLUMN_SETS,
     check_sweep,
     collect,
     experiment_revs,
@@ -148,15 +148,16 @@ def main(argv: list[str] | None = None) -> int:
             results, data_file = saved_results(saved, str(args.results)), args.results
         else:
             show = _show(args.show_json, args.commits)
-            results, data_file = collect(show), args.save
+            results, data_file = collect(show, COLUMN_SETS[sweep.columns]), args.save
             if args.save:
                 revs = experiment_revs(show)
                 write_json(args.save, {"sweep": str(args.sweep), "results": results,
                                        "experiments": revs})
-        rows = table_rows(results, list(sweep.arms))
+        columns = COLUMN_SETS[sweep.columns]
+        rows = table_rows(results, list(sweep.arms), columns)
         if not rows:
             raise BmiError("no experiment named <arm>-s<seed> of this sweep has results")
-        text = table(["arm", "seeds", *COLUMNS], rows)
+        text = table(["arm", "seeds", *columns], rows)
         if data_file is not None and args.markdown:
             text += f"\n<!-- {args.block} data: {_relative(data_file, args.markdown)} -->"
         if args.check:
