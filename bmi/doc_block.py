@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -153,3 +154,19 @@ def report_problems(problems: list[str], ok: str) -> int:
     check's exit status (1 or 0)."""
     print("\n".join(problems) if problems else ok)
     return 1 if problems else 0
+
+
+def _git(root: Path, *args: str) -> str:
+    out = subprocess.run(["git", *args], capture_output=True, text=True, cwd=root)
+    return out.stdout.strip()
+
+
+def run_commits(root: Path) -> dict[str, str]:
+    """Where the committed DAG run came from: ``lock``, the last commit that changed
+    ``dvc.lock``; ``run``, its parent, the code the DAG ran on (the project commits a
+    run's lock alone, after the run); ``head``, the commit this is read at (short hashes;
+    ``unknown`` outside a git checkout)."""
+    lock = _git(root, "log", "-1", "--format=%h", "--", "dvc.lock") or "unknown"
+    run = _git(root, "rev-parse", "--short", f"{lock}^") if lock != "unknown" else ""
+    return {"run": run or "unknown", "lock": lock,
+            "head": _git(root, "rev-parse", "--short", "HEAD") or "unknown"}

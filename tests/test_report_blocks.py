@@ -73,10 +73,16 @@ def test_block_splices_the_report_output_and_checks_it(tmp_path: Path) -> None:
     text = readme.read_text()
     assert text.startswith("# Title\n\nBefore.\n\n") and text.endswith("\n\nAfter.\n")
     body = (report / "table1.md").read_text().split("\n\n", 1)[1].rstrip("\n")
-    assert ("From `bin/experiment` at commit `abc1234` (`artifacts/report/table1.md`):\n\n"
-            + body) in text  # the report's own rendering, spliced
+    head = rb.run_commits(rb.ROOT)["head"]
+    assert ("From `bin/experiment` at commit `abc1234` (`artifacts/report/table1.md`), "
+            f"spliced at commit `{head}`:\n\n" + body) in text  # the report's own, spliced
     saved = json.loads((tmp_path / "docs/data/readme-report-table1.json").read_text())
     assert saved["commit"] == "abc1234" and saved["data"]["rows"][1][0] == "scae"
+    assert saved["spliced"] == head
+    older = dict(saved)
+    del older["spliced"]  # blocks spliced before the splice commit was kept render as before
+    assert rb.render(older).startswith("From `bin/experiment` at commit `abc1234` "
+                                       "(`artifacts/report/table1.md`):\n\n")
     assert "<!-- report table1 data: docs/data/readme-report-table1.json -->" in text
     assert _tool("--check", "--readme", str(readme)).returncode == 0
     readme.write_text(text.replace("| scae | 1.000 |", "| scae | 9.000 |"))
@@ -87,10 +93,10 @@ def test_block_splices_the_report_output_and_checks_it(tmp_path: Path) -> None:
 
 def test_a_missing_or_foreign_report_is_one_clear_error(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="table1.json: cannot read"):
-        rb.load(tmp_path, "table1", "abc", "dvc repro")
+        rb.load(tmp_path, "table1", "abc", "dvc repro", "def")
     (tmp_path / "table1.json").write_text('{"rows": []}')
     with pytest.raises(SystemExit, match="not a report table"):
-        rb.load(tmp_path, "table1", "abc", "dvc repro")
+        rb.load(tmp_path, "table1", "abc", "dvc repro", "def")
 
 
 def test_the_readme_headline_block_is_current() -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import subprocess
 from pathlib import Path
 
 import pandas as pd
@@ -149,7 +150,14 @@ def test_splice_replaces_only_the_block_and_check_detects_stale(tmp_path: Path) 
     assert text.startswith("# title\n\nbefore\n\n" + rt.BEGIN) and text.endswith(
         rt.END + "\n\nafter\n")
     assert "old table" not in text
+    (line,) = [x for x in text.splitlines() if x.startswith(rt.PROVENANCE)]
+    commits = rt.run_commits(ROOT)
+    assert line == (f"Ran by `dvc repro` at commit `{commits['run']}` (its `dvc.lock` "
+                    f"committed at `{commits['lock']}`); spliced here at commit "
+                    f"`{commits['head']}`.")
     assert rt.main([*args, "--check"]) == 0
+    readme.write_text(text.replace(line, line.replace(commits["head"], "0000000")))
+    assert rt.main([*args, "--check"]) == 0  # a later splice of the same figures: current
     # an artifact changes and the report stage reruns: the block is stale again
     (artifacts / "report/table1.json").write_text(
         (artifacts / "report/table1.json").read_text().replace("35.08", "36.0"))
@@ -172,3 +180,25 @@ def test_missing_block_or_artifact_is_one_clear_error(tmp_path: Path) -> None:
     (artifacts / "finetune/bmi/summary.json").unlink()  # the report stage's error
     with pytest.raises(BmiError, match="finetune/bmi/summary.json: cannot read"):
         res.results_block(artifacts, artifacts / "report")
+
+
+def test_the_run_commit_is_the_parent_of_the_lock_commit(tmp_path: Path) -> None:
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+                              cwd=tmp_path, capture_output=True, text=True,
+                              check=True).stdout.strip()
+
+    git("init", "-q")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("add", "-A")
+    git("commit", "-qm", "the code the DAG ran on")
+    code = git("rev-parse", "--short", "HEAD")
+    (tmp_path / "dvc.lock").write_text("schema: '2.0'\n")
+    git("add", "-A")
+    git("commit", "-qm", "its lock")
+    lock = git("rev-parse", "--short", "HEAD")
+    (tmp_path / "notes.md").write_text("later\n")
+    git("add", "-A")
+    git("commit", "-qm", "docs")
+    assert rt.run_commits(tmp_path) == {"run": code, "lock": lock,
+                                        "head": git("rev-parse", "--short", "HEAD")}

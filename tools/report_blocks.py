@@ -5,8 +5,9 @@
 
 The block is ``bmi.eval.tables.table_markdown`` of the report's ``<table>.json`` (the
 rendering of ``artifacts/report/<table>.md``, without its heading) under a line naming
-the commit and the command the artifacts came from (``--commit``, default HEAD;
-``--command``, default ``dvc repro``). Its data, commit and command included, lives in
+the commit and the command the artifacts came from (``--commit``, default the commit the
+DAG ran on: the parent of the commit that last changed ``dvc.lock``; ``--command``, default
+``dvc repro``) and the commit that spliced it. Its data, commit and command included, lives in
 ``docs/data/<file>-report-<table>.json``, so ``--check`` renders the block anew from it
 and fails on a figure edited by hand; the artifacts need not exist any more.
 """
@@ -15,15 +16,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bmi.doc_block import DataBlock
+from bmi.doc_block import DataBlock, run_commits
 from bmi.eval.tables import table_markdown
+
+ROOT = Path(__file__).resolve().parents[1]
 
 TABLES = ("table1", "motions", "fidelity", "unseen")
 
@@ -37,12 +39,14 @@ def block(table: str) -> DataBlock:
 
 def render(data: dict[str, Any]) -> str:
     """The block's Markdown: where it came from, then the report's own rendering."""
+    spliced = f", spliced at commit `{data['spliced']}`" if "spliced" in data else ""
     return (f"From `{data['command']}` at commit `{data['commit']}` "
-            f"(`artifacts/report/{data['table']}.md`):\n\n"
+            f"(`artifacts/report/{data['table']}.md`){spliced}:\n\n"
             + table_markdown(data["data"], heading=False).rstrip("\n"))
 
 
-def load(report: Path, table: str, commit: str, command: str) -> dict[str, Any]:
+def load(report: Path, table: str, commit: str, command: str, spliced: str
+         ) -> dict[str, Any]:
     """The block data of ``report/<table>.json``; a missing or broken file exits naming it."""
     path = report / f"{table}.json"
     try:
@@ -51,13 +55,8 @@ def load(report: Path, table: str, commit: str, command: str) -> dict[str, Any]:
         raise SystemExit(f"{path}: cannot read the report's {table} table: {exc}") from None
     if not isinstance(data, dict) or not {"title", "note", "columns", "rows"} <= set(data):
         raise SystemExit(f"{path}: not a report table (title, note, columns, rows)")
-    return {"table": table, "commit": commit, "command": command, "data": data}
-
-
-def head_commit() -> str:
-    out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                         text=True, cwd=Path(__file__).resolve().parents[1])
-    return out.stdout.strip() or "unknown"
+    return {"table": table, "commit": commit, "command": command, "spliced": spliced,
+            "data": data}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -65,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--table", choices=TABLES, default="table1")
     p.add_argument("--report", type=Path, help="the report stage's folder (artifacts/report)")
-    p.add_argument("--commit", help="the commit the artifacts came from (default: HEAD)")
+    p.add_argument("--commit", help="the commit the artifacts came from (default: the "
+                   "one dvc.lock's last commit sits on)")
     p.add_argument("--command", default="dvc repro", help="the command that made them")
     doc = block("table1")
     doc.add_arguments(p)
@@ -77,7 +77,9 @@ def main(argv: list[str] | None = None) -> int:
         return doc.check(args.readme, render, "tools/report_blocks.py")
     if args.report is None:
         p.error("give --report (or --check)")
-    data = load(args.report, args.table, args.commit or head_commit(), args.command)
+    commits = run_commits(ROOT)
+    data = load(args.report, args.table, args.commit or commits["run"], args.command,
+                commits["head"])
     return doc.output(args.readme, render(data), data, str(args.report / args.table))
 
 
