@@ -216,6 +216,8 @@ def _finetune_columns() -> dict[str, tuple[str, str, str]]:
             "decoded_bmi jump %": (bmi, "table1_decoded.jump_time_pct", "1"),
             "decoder drift (motion)": (summary, "motion_distance", "2"),
             "decoder drift (latent)": (summary, "latent_distance", "3")}
+    out |= {f"drift at {k} (motion)": (summary, f"drift_at.{k}.motion_distance", "2")
+            for k in (10, 20, 30, 40, 50)}  # finetune.drift_interval outer iterations
     return out
 
 

@@ -96,4 +96,14 @@ def finetune_summary(result: BmiRun, run: str, update_decoder: bool,
                                                      strict=True)),
         "decoder_stopped_at": result.stopped_at,
         "drift": result.drift,
+        "drift_at": drift_at(result.drift),
     }
+
+
+def drift_at(drift: list[dict[str, float]]) -> dict[str, dict[str, float]]:
+    """The drift measurements keyed by outer iteration (``"10"``: ``{"motion_distance":
+    ..., "kick_time_pct": ...}``), so that ``dvc exp show`` and its tables can read each
+    one by name (a list of records is not a metric there)."""
+    return {str(int(row["outer_iteration"])): {k.rsplit("/", 1)[-1]: v for k, v in row.items()
+                                               if k != "outer_iteration"}
+            for row in drift}

@@ -133,8 +133,12 @@ def test_outputs_load_like_any_other(stage_outputs: dict[str, Path]) -> None:
     distance = (plots / "drift/motion_distance.tsv").read_text().split()[3::2]
     assert len(distance) == 1 + profile("smoke")["finetune"]["iterations"]
     assert float(distance[0]) == 0.0 and float(distance[-1]) > 0
-    drift = json.loads((stage_outputs["ft"] / "summary.json").read_text())["drift"]
+    summary = json.loads((stage_outputs["ft"] / "summary.json").read_text())
+    drift = summary["drift"]
     assert [d["outer_iteration"] for d in drift] == [0.0, 1.0, 2.0]
+    assert list(summary["drift_at"]) == ["0", "1", "2"]  # the same, by name for dvc exp show
+    assert summary["drift_at"]["2"]["motion_distance"] == drift[2]["drift/motion_distance"]
+    assert summary["drift_at"]["1"]["kick_time_pct"] == drift[1]["drift/kick/kick_time_pct"]
 
 
 def test_an_unknown_run_is_one_line(stage_outputs: dict[str, Path]) -> None:
