@@ -116,7 +116,7 @@ _MEAN = re.compile(r"^mean (.+) by (.+)$")
 _COLUMN = re.compile(r"^column (.+)$")
 
 
-def table_rows(text: str) -> list[dict[str, str]]:
+def markdown_rows(text: str) -> list[dict[str, str]]:
     """The first Markdown table of ``text``: one dict per row, header -> cell."""
     lines = [line for line in text.splitlines() if line.startswith("|")]
     if len(lines) < 2:
@@ -129,13 +129,20 @@ def table_rows(text: str) -> list[dict[str, str]]:
     return rows
 
 
+def _table(text: str, columns: tuple[str, ...], where: str) -> list[dict[str, str]]:
+    """``markdown_rows`` of ``text``, which must hold ``columns``."""
+    rows = markdown_rows(text)
+    if not rows or not all(c in rows[0] for c in columns):
+        names = " and ".join(f"'{c}'" for c in columns)
+        raise BmiError(f"{where}: no table with column{'s' if len(columns) > 1 else ''} "
+                       f"{names}")
+    return rows
+
+
 def column_means(text: str, column: str, by: str, where: str) -> list[str]:
     """The mean of ``column`` per value of ``by`` over the first table of ``text``."""
-    rows = table_rows(text)
-    if not rows or column not in rows[0] or by not in rows[0]:
-        raise BmiError(f"{where}: no table with columns '{column}' and '{by}'")
     groups: dict[str, list[float]] = {}
-    for row in rows:
+    for row in _table(text, (column, by), where):
         try:
             groups.setdefault(row[by], []).append(float(row[column]))
         except ValueError:
@@ -144,23 +151,23 @@ def column_means(text: str, column: str, by: str, where: str) -> list[str]:
     return [repr(sum(v) / len(v)) for v in groups.values()]
 
 
-def source_numbers(source: str, doc: Path, root: Path) -> list[str]:
-    """The numbers of one source of ``doc``: a block of ``doc`` or a file under ``root``."""
+def source_numbers(source: str, doc: Path, root: Path, doc_text: str | None = None
+                   ) -> list[str]:
+    """The numbers of one source of ``doc`` (its text ``doc_text``, read if not given): a
+    block of ``doc`` or a file under ``root``."""
+    doc_text = doc.read_text() if doc_text is None else doc_text
     source, _, aggregate = (part.strip() for part in source.partition("|"))
+    text = source_text(source, doc, root, doc_text)
     if aggregate:
         mean, column = _MEAN.match(aggregate), _COLUMN.match(aggregate)
-        if mean is None and column is None:
-            raise BmiError(f"{doc}: figures source '{source} | {aggregate}': the aggregates "
-                           f"are 'column COLUMN' and 'mean COLUMN by COLUMN'")
-        text = source_text(source, doc, root)
         where = f"{doc}: '{source}'"
         if column is not None:
-            rows = table_rows(text)
-            if not rows or column.group(1) not in rows[0]:
-                raise BmiError(f"{where}: no table with column '{column.group(1)}'")
-            return [n for row in rows for n in _ANY_NUMBER.findall(row[column.group(1)])]
-        return column_means(text, mean.group(1), mean.group(2), where)
-    text = source_text(source, doc, root)
+            return [n for row in _table(text, (column.group(1),), where)
+                    for n in _ANY_NUMBER.findall(row[column.group(1)])]
+        if mean is not None:
+            return column_means(text, mean.group(1), mean.group(2), where)
+        raise BmiError(f"{doc}: figures source '{source} | {aggregate}': the aggregates "
+                       f"are 'column COLUMN' and 'mean COLUMN by COLUMN'")
     if source.endswith(".json"):
         try:
             return _numbers_in(json.loads(text))
@@ -169,10 +176,11 @@ def source_numbers(source: str, doc: Path, root: Path) -> list[str]:
     return _ANY_NUMBER.findall(text)
 
 
-def source_text(source: str, doc: Path, root: Path) -> str:
-    """The text of one source: a block (or one table of it) of ``doc``, or a file."""
+def source_text(source: str, doc: Path, root: Path, doc_text: str) -> str:
+    """The text of one source: a block (or one table of it) of ``doc`` (whose text is
+    ``doc_text``), or a file."""
     label, _, caption = source.partition("#")
-    own = block_text(doc.read_text(), label)
+    own = block_text(doc_text, label)
     if own is not None and caption:
         part = re.search(rf"^(?:\*\*)?{re.escape(caption)}.*?(?=^\*\*|\Z)", own, re.M | re.S)
         if part is None:
@@ -213,7 +221,7 @@ def check_markdown(doc: Path, root: Path) -> list[str]:
     text = doc.read_text()
     problems = []
     for reading in readings(text):
-        numbers = [n for s in reading.sources for n in source_numbers(s, doc, root)]
+        numbers = [n for s in reading.sources for n in source_numbers(s, doc, root, text)]
         for offset, figure in prose_numbers(reading.text):
             if not matches(figure, numbers):
                 problems.append(f"{doc}:{reading.line + offset}: figure {figure} is in none "

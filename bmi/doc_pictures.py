@@ -89,11 +89,12 @@ def check_pictures(root: Path, record: Path) -> list[str]:
     problems = []
     for row in data["pictures"]:
         copy = root / row["docs"]
-        if not copy.is_file():
+        found = md5(copy) if copy.is_file() else None
+        if found is None:
             problems.append(f"{row['docs']}: missing")
-        elif md5(copy) != row["md5"]:
+        elif found != row["md5"]:
             problems.append(f"{row['docs']}: changed since it was copied from {row['out']}/"
-                            f"{row['name']} (MD5 {md5(copy)}, recorded {row['md5']})")
+                            f"{row['name']} (MD5 {found}, recorded {row['md5']})")
         if hashes.get(row["out"]) != row["out_md5"]:
             problems.append(f"{row['docs']}: copied from {row['out']} {row['out_md5']}, but "
                             f"dvc.lock now holds {hashes.get(row['out'], 'no such output')}: "

@@ -143,17 +143,17 @@ def main(argv: list[str] | None = None) -> int:
                     subprocess.run(command, check=True,
                                    env=os.environ | {"DVC_NO_ANALYTICS": "1"})
             return 0
+        columns = COLUMN_SETS[sweep.columns]
         if args.results:
             saved = _read_json(args.results)
             results, data_file = saved_results(saved, str(args.results)), args.results
         else:
             show = _show(args.show_json, args.commits)
-            results, data_file = collect(show, COLUMN_SETS[sweep.columns]), args.save
+            results, data_file = collect(show, columns), args.save
             if args.save:
                 revs = experiment_revs(show)
                 write_json(args.save, {"sweep": str(args.sweep), "results": results,
                                        "experiments": revs})
-        columns = COLUMN_SETS[sweep.columns]
         rows = table_rows(results, list(sweep.arms), columns)
         if not rows:
             raise BmiError("no experiment named <arm>-s<seed> of this sweep has results")

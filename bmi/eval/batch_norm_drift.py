@@ -21,8 +21,8 @@ from bmi.rl.bmi_decoder import decoding_distance, freeze_all_but_decoder, set_de
 
 
 def _params(buffer: LatentBuffer, rows: torch.Tensor) -> tuple[torch.Tensor, ...]:
-    p = buffer.params
-    return tuple(x[rows] for x in (p.phase, p.frequency, p.amplitude, p.offset))
+    """The latent parameters (phase, frequency, amplitude, offset) of ``rows``."""
+    return tuple(x[rows] for x in buffer.params)
 
 
 def motion_rows(buffer: LatentBuffer, motions: list[str]) -> torch.Tensor:
