@@ -41,15 +41,18 @@ POLICIES = {"fld": "pretrain/fld", "scae": "pretrain/scae",
             "bmi_scae_refs": "finetune/bmi"}
 
 
-def _env() -> dict[str, str]:
+def _env(repo: Path) -> dict[str, str]:
+    """The environment of a command in the copied ``repo``: its stages import the copy's
+    own ``bmi`` (not the one the test's environment installed, which may be another
+    checkout's)."""
     bin_dir = str(Path(sys.executable).parent)
     return {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}",
-            "DVC_NO_ANALYTICS": "1", "PYTHONPATH": "", "GIT_AUTHOR_NAME": "t",
+            "DVC_NO_ANALYTICS": "1", "PYTHONPATH": str(repo), "GIT_AUTHOR_NAME": "t",
             "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t", "GIT_COMMITTER_EMAIL": "t@t"}
 
 
 def _sh(repo: Path, *cmd: str, check: bool = True) -> subprocess.CompletedProcess:
-    proc = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, env=_env())
+    proc = subprocess.run(cmd, cwd=repo, capture_output=True, text=True, env=_env(repo))
     if check and proc.returncode != 0:
         raise AssertionError(f"{' '.join(cmd)} failed:\n{proc.stdout}\n{proc.stderr}")
     return proc
@@ -247,7 +250,7 @@ def test_interrupted_pretrain_then_repro_completes(repo: Path, sig: signal.Signa
         _edit(repo, "pretrain", "iterations", 400)
         _edit(repo, "pretrain", "checkpoint_interval", 2)
         before = {p.name for p in checkpoints.glob("iter_*.pt")}
-        proc = subprocess.Popen(["dvc", "repro", "pretrain@scae"], cwd=repo, env=_env(),
+        proc = subprocess.Popen(["dvc", "repro", "pretrain@scae"], cwd=repo, env=_env(repo),
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 start_new_session=True)
         end = time.monotonic() + 120
