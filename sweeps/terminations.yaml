@@ -8,7 +8,7 @@
 #   t025       0.25 m for the base, feet and hands from the start (mjlab's; no curriculum)
 #   feet015    the feet at 0.15 m: the legs-down robot is ended on every jump episode
 #   horizon5   the sampler's failure signal graded by time alive (5 s)
-#   dyn3       kick, spinkick and jump drawn 3x as often
+#   dyn3       kick, spinkick and jump drawn 3x as often (dyn6, dyn10: 6x, 10x)
 #   *_curr     the curriculum kept (every body from 0.5 m), tightening to the arm's thresholds
 #   python tools/experiments.py queue sweeps/terminations.yaml --seeds 0,1
 #   dvc queue start -j 1              # one experiment at a time (2 cores)
@@ -26,6 +26,12 @@ arms:
   all13_dyn3: [env.termination.tracking.curriculum.enabled=false,
                +env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0,
                +env.sampling.motion_weights.spinkick=3.0]
+  all13_dyn6: [env.termination.tracking.curriculum.enabled=false,
+               +env.sampling.motion_weights.kick=6.0, +env.sampling.motion_weights.jump=6.0,
+               +env.sampling.motion_weights.spinkick=6.0]
+  all13_dyn10: [env.termination.tracking.curriculum.enabled=false,
+                +env.sampling.motion_weights.kick=10.0, +env.sampling.motion_weights.jump=10.0,
+                +env.sampling.motion_weights.spinkick=10.0]
   all13_feet015_horizon5: [env.termination.tracking.curriculum.enabled=false,
                            env.termination.tracking.height_error.feet=0.15,
                            env.sampling.failure_horizon_s=5.0]
