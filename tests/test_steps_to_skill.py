@@ -4,6 +4,7 @@ half-way sentence by hand."""
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import math
 import os
@@ -14,10 +15,17 @@ from pathlib import Path
 import pytest
 import yaml
 
-from bmi.eval.skill_curve import ROW_KEYS, first_reaching, skill_row
+from bmi.data.prepared_dataset import PreparedDataset
+from bmi.errors import BmiError
+from bmi.eval.skill_curve import ROW_KEYS, SKILLS, first_reaching, select_motions, skill_row
 from bmi.latent.buffer import LatentBuffer
 from tests.conftest import ROOT, profile
 from tests.env.conftest import write_latent_files, write_prepared_files
+
+_spec = importlib.util.spec_from_file_location("steps_to_skill",
+                                               ROOT / "tools/steps_to_skill.py")
+skill_tool = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(skill_tool)
 
 
 def _row(it: int, kick: float, decoded: float) -> dict[str, float]:
@@ -48,6 +56,16 @@ def test_first_reaching_and_the_row_by_hand() -> None:
     assert set(row) == set(ROW_KEYS)
     alone = skill_row(7, 43008, {"kick": per_motion["kick"]}, {"kick": {"kick_time_pct": 52.0}})
     assert math.isnan(alone["jump_episode_pct"]) and math.isnan(alone["decoded_spinkick_pct"])
+
+
+def test_select_motions_keeps_the_frames_and_names_a_missing_motion(tmp_path: Path) -> None:
+    data = PreparedDataset.load(write_prepared_files(tmp_path))
+    kick = select_motions(data, ["kick"])
+    assert kick.motion_names == ["kick"] and kick.frames is data.frames
+    with pytest.raises(BmiError, match=r"no motion flip in the prepared dataset \(it has "):
+        select_motions(data, ["kick", "flip"])
+    # the tool's own table of each skill's motion (kept torch-free for --help) is the library's
+    assert {s: m for s, (m, _) in SKILLS.items()} == skill_tool.SKILL_MOTIONS
 
 
 def test_each_skill_gets_its_half_way_sentence(tmp_path: Path) -> None:
@@ -94,7 +112,8 @@ def test_kept_checkpoints_give_a_table_a_curve_and_a_block(tmp_path: Path) -> No
                    "-->\nold\n<!-- steps to skill: end -->\nafter\n")
     proc = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), *common,
                            "--checkpoints", "ckpt", "--prepared", str(prepared), "--out",
-                           "skill", "--markdown", str(doc)], cwd=tmp_path, env=env,
+                           "skill", "--markdown", str(doc), "--motions", "kick,jump"],
+                          cwd=tmp_path, env=env,
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr[-3000:]
     rows = json.loads((tmp_path / "skill/steps_to_skill.json").read_text())["rows"]
@@ -104,6 +123,9 @@ def test_kept_checkpoints_give_a_table_a_curve_and_a_block(tmp_path: Path) -> No
     text = doc.read_text()
     assert "old" not in text and text.startswith("intro\n") and text.endswith("after\n")
     assert "| 0.0 | 3 |" in text and "decoded reference's whole-episode kick" in text
+    assert "survival, 2 motions" in text and "spin kick" not in text  # kick and jump only
+    saved = json.loads((tmp_path / "skill/steps_to_skill.json").read_text())
+    assert (saved["motions"], saved["skills"]) == (["kick", "jump"], ["kick", "jump"])
     again = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--rows",
                             "skill/steps_to_skill.json", "--out", "again"], cwd=tmp_path,
                            env=env, capture_output=True, text=True)

@@ -11,8 +11,9 @@ spin kick first reached half of their decoded references' whole-episode time.
     python tools/steps_to_skill.py --check --rows docs/data/steps_to_skill.json \
         --markdown docs/results.md        # exit 1 unless the block renders those rows
 
-A run on one motion (every other motion's draw weight 0) names its block and its skill:
-``--block "steps to skill: jump alone" --skills jump`` (the rows' JSON keeps the skills).
+A run on one motion (every other motion's draw weight 0) evaluates that motion only and
+names its block: ``--motions jump --block "steps to skill: jump alone"`` (its table has
+the jump's columns; ``--skills`` picks them otherwise; the rows' JSON keeps both).
 """
 
 from __future__ import annotations
@@ -31,22 +32,29 @@ BLOCK = "steps to skill"
 SHARE = 0.5
 
 
-def _evaluate(args: argparse.Namespace) -> list[dict[str, float]]:
+def _evaluate(args: argparse.Namespace) -> tuple[list[dict[str, float]], list[str]]:
     from bmi.config import EnvConfig, EvaluateConfig, PretrainConfig, load_section
     from bmi.data.prepared_dataset import PreparedDataset
-    from bmi.eval.skill_curve import evaluate_checkpoints
+    from bmi.eval.skill_curve import evaluate_checkpoints, select_motions
     from bmi.latent.buffer import LatentBuffer
     from bmi.latent.checkpoint import load_latent_model
 
     env_cfg = load_section(EnvConfig, args.params, "env")
     cfg = load_section(EvaluateConfig, args.params, "evaluate")
     pre = load_section(PretrainConfig, args.params, "pretrain")
-    return evaluate_checkpoints(args.checkpoints, env_cfg, cfg, pre,
-                                load_latent_model(args.model), LatentBuffer.load(args.buffer),
-                                PreparedDataset.load(args.prepared))
+    data = PreparedDataset.load(args.prepared)
+    if args.motions:
+        data = select_motions(data, args.motions)
+    buffer = LatentBuffer.load(args.buffer)
+    rows = evaluate_checkpoints(args.checkpoints, env_cfg, cfg, pre,
+                                load_latent_model(args.model), buffer, data)
+    return rows, [m for m in data.motion_names if m in buffer.motion_names]
 
 
 NAMES = {"kick": "kick", "jump": "jump", "spinkick": "spin kick"}
+SKILL_MOTIONS = {"kick": "kick", "jump": "jump", "spinkick": "spinkick"}
+"""The motion each skill is measured on (``bmi.eval.skill_curve.SKILLS``, kept here so that
+``--help`` imports no torch)."""
 
 
 def _pair(row: dict[str, Any], skill: str) -> str:
@@ -92,23 +100,33 @@ def skills_of(text: str) -> tuple[str, ...]:
     return tuple(s for s in NAMES if s in given)
 
 
-def render(rows: list[dict[str, Any]], skills: tuple[str, ...] = tuple(NAMES)) -> str:
-    """The Markdown table of ``skills`` and, per skill, the sentence on its half-way point."""
+def survival_title(motions: list[str] | None) -> str:
+    """The survival column's title: over the evaluated ``motions`` (None: a file written
+    before they were kept, which evaluated the 13 trained motions)."""
+    if motions is None:
+        return "survival, 13 motions"
+    return f"survival, {motions[0]}" if len(motions) == 1 else f"survival, {len(motions)} motions"
+
+
+def render(rows: list[dict[str, Any]], skills: tuple[str, ...] = tuple(NAMES),
+           motions: list[str] | None = None) -> str:
+    """The Markdown table of ``skills`` (survival over the evaluated ``motions``) and, per
+    skill, the sentence on its half-way point."""
     body = [[f"{r['env_steps'] / 1e6:.1f}", f"{r['iteration']:.0f}", f"{r['survival']:.2f}",
              f"{r['mean_time_alive_s']:.1f}", *(_pair(r, s) for s in skills),
              *(_value(r, f"{s}_survival") for s in skills)] for r in rows]
-    text = table(["env steps (M)", "iteration", "survival, 13 motions", "time alive (s)",
+    text = table(["env steps (M)", "iteration", survival_title(motions), "time alive (s)",
                   *(f"{NAMES[s]} % of episode: policy / decoded" for s in skills),
                   *(f"{NAMES[s]} survival" for s in skills)], body)
     said = [s for s in (half_way(rows, skill) for skill in skills) if s]
     return "\n\n".join([text, " ".join(said)])
 
 
-def _saved(path: Path) -> tuple[list[dict[str, Any]], tuple[str, ...]]:
-    """The rows and skills of a saved ``steps_to_skill.json`` (all skills when it names
-    none: the files written before ``--skills``)."""
+def _saved(path: Path) -> tuple[list[dict[str, Any]], tuple[str, ...], list[str] | None]:
+    """The rows, skills and evaluated motions of a saved ``steps_to_skill.json`` (all
+    skills and no motions when it names none: the files written before they were kept)."""
     data = json.loads(path.read_text())
-    return data["rows"], tuple(data.get("skills", NAMES))
+    return data["rows"], tuple(data.get("skills", NAMES)), data.get("motions")
 
 
 def plot(rows: list[dict[str, Any]], path: Path,
@@ -185,6 +203,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="exit 1 unless the --markdown block is the rendering of --rows")
     p.add_argument("--block", default=BLOCK,
                    help=f"the --markdown block's name (default: {BLOCK!r})")
+    p.add_argument("--motions", type=lambda t: [m for m in t.split(",") if m],
+                   help="evaluate these motions only (comma-separated; default: every "
+                        "trained motion), e.g. the one a one-motion run was trained on")
     p.add_argument("--skills", help=f"comma-separated skills of the table (default: "
                    f"{','.join(NAMES)}; a saved --rows file keeps its own)")
     args = p.parse_args(argv)
@@ -201,20 +222,25 @@ def main(argv: list[str] | None = None) -> int:
                   "regenerate it with tools/steps_to_skill.py --rows", file=sys.stderr)
             return 1
         if args.rows:
-            rows, saved = _saved(args.rows)
+            rows, saved, motions = _saved(args.rows)
             skills = skills_of(args.skills) if args.skills else saved
         else:
             missing = [k for k in ("checkpoints", "model", "buffer", "prepared")
                        if getattr(args, k) is None]
             if missing:
                 raise BmiError(f"--{missing[0]} is needed (or --rows)")
-            rows = _evaluate(args)
+            rows, motions = _evaluate(args)
+            if args.motions and not args.skills:  # the skills of the motions evaluated
+                skills = tuple(s for s in NAMES if SKILL_MOTIONS[s] in motions)
         from bmi.io import write_json
 
         args.out.mkdir(parents=True, exist_ok=True)
-        write_json(args.out / "steps_to_skill.json", {"rows": rows, "skills": list(skills)})
+        saved_data: dict[str, Any] = {"rows": rows, "skills": list(skills)}
+        if motions is not None:
+            saved_data["motions"] = motions
+        write_json(args.out / "steps_to_skill.json", saved_data)
         plot(rows, args.out / "steps_to_skill.png", skills)
-        text = render(rows, skills)
+        text = render(rows, skills, motions)
         if args.markdown:
             _write_block(args.markdown, args.block, text)
         print(text)

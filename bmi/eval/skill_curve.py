@@ -11,6 +11,7 @@ first reached a share of its reference's.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 from typing import Any
@@ -60,6 +61,16 @@ def skill_row(iteration: int, env_steps: int, per_motion: dict[str, dict[str, fl
         row[f"decoded_{skill}_pct"] = decoded.get(motion, {}).get(f"{metric}_pct", nan)
         row[f"{skill}_survival"] = mine.get("survival_rate", nan)
     return row
+
+
+def select_motions(data: PreparedDataset, motions: list[str]) -> PreparedDataset:
+    """``data`` with only ``motions`` evaluated (its frames kept, so the buffer's windows
+    still index them); a motion ``data`` lacks is an error naming the ones it has."""
+    missing = [m for m in motions if m not in data.motion_names]
+    if missing:
+        raise BmiError(f"no motion {', '.join(missing)} in the prepared dataset (it has "
+                       f"{', '.join(data.motion_names)})")
+    return dataclasses.replace(data, motions=data.motions[data.motions["motion"].isin(motions)])
 
 
 def evaluate_checkpoints(folder: Path, env_cfg: EnvConfig, cfg: EvaluateConfig,
