@@ -75,8 +75,9 @@ def load_sweep(path: Path) -> Sweep:
             raise BmiError(f"{path}: arm name {name!r} may hold letters, digits, '_' and "
                            "'.' only")
         if not isinstance(overrides, list) or not all(
-                isinstance(o, str) and "=" in o for o in overrides):
-            raise BmiError(f"{path}: arm {name!r} must be a list of key=value overrides")
+                isinstance(o, str) and ("=" in o or o.startswith("~")) for o in overrides):
+            raise BmiError(f"{path}: arm {name!r} must be a list of key=value (or ~key) "
+                           "overrides")
     return Sweep(targets, str(data["seed_key"]), tuple(data["set"] or ()),
                  {str(k): tuple(v) for k, v in arms.items()}, columns)
 

@@ -98,6 +98,12 @@ def test_malformed_sweep_files_are_one_error(tmp_path: Path, data: object, messa
         load_sweep(_write(tmp_path, data))
 
 
+def test_an_arm_may_remove_a_key(tmp_path: Path) -> None:
+    sweep = load_sweep(_write(tmp_path, SWEEP | {"arms": {"a": ["~env.rewards.torque",
+                                                                "env.decimation=2"]}}))
+    assert sweep.arms["a"] == ("~env.rewards.torque", "env.decimation=2")
+
+
 def _rev(name: str, survival: float, kick: float, status: str = "Success") -> dict:
     return {"name": name, "rev": f"rev-{name}", "data": {"status": status, "metrics": {
         "artifacts/evaluate/scae/metrics.json": {"data": {
