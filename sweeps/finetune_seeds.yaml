@@ -18,31 +18,31 @@ set: []
 arms:
   all13_official: []
   all13_frozen_bn: [finetune.decoder_batch_norm=frozen]
-  kick_official: [env.termination.tracking.curriculum.enabled=false, +env.sampling.motion_weights.run=0,
-                  +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-                  +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0,
-                  +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
-                  +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
-                  +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0,
-                  +env.sampling.motion_weights.step=0]
-  kick_frozen_bn: [env.termination.tracking.curriculum.enabled=false, +env.sampling.motion_weights.run=0,
-                  +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-                  +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0,
-                  +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
-                  +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
-                  +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0,
-                  +env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen]
-  jump_official: [env.termination.tracking.curriculum.enabled=false, +env.sampling.motion_weights.run=0,
-                  +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-                  +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
-                  +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0,
-                  +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
-                  +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0,
-                  +env.sampling.motion_weights.step=0]
-  jump_frozen_bn: [env.termination.tracking.curriculum.enabled=false, +env.sampling.motion_weights.run=0,
-                  +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-                  +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
-                  +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0,
-                  +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
-                  +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0,
-                  +env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen]
+  kick_official: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
+                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                  ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0,
+                  ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+                  ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+                  ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0,
+                  ++env.sampling.motion_weights.step=0]
+  kick_frozen_bn: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
+                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                  ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0,
+                  ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+                  ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+                  ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0,
+                  ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen]
+  jump_official: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
+                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                  ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+                  ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0,
+                  ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
+                  ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0,
+                  ++env.sampling.motion_weights.step=0]
+  jump_frozen_bn: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
+                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                  ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+                  ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0,
+                  ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
+                  ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0,
+                  ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen]

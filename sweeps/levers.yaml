@@ -20,7 +20,7 @@ arms:
                env.termination.tracking.curriculum.length_to=0.3]
   heights: ["+env.rewards.track_body_height={weight: 1.0, params: {tolerance: 0.09}}",
             "+env.rewards.track_foot_height={weight: 1.0, params: {tolerance: 0.01}}"]
-  share: [+env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0]
+  share: [++env.sampling.motion_weights.kick=3.0, ++env.sampling.motion_weights.jump=3.0]
   kl02: [pretrain.ppo.desired_kl=0.02]
   kl04: [pretrain.ppo.desired_kl=0.04]
   kl02_uniform: [pretrain.ppo.desired_kl=0.02, env.sampling.mode=uniform]

@@ -24,55 +24,55 @@ arms:
   all13_horizon5: [env.termination.tracking.curriculum.enabled=false,
                    env.sampling.failure_horizon_s=5.0]
   all13_dyn3: [env.termination.tracking.curriculum.enabled=false,
-               +env.sampling.motion_weights.kick=3.0, +env.sampling.motion_weights.jump=3.0,
-               +env.sampling.motion_weights.spinkick=3.0]
+               ++env.sampling.motion_weights.kick=3.0, ++env.sampling.motion_weights.jump=3.0,
+               ++env.sampling.motion_weights.spinkick=3.0]
   all13_dyn6: [env.termination.tracking.curriculum.enabled=false,
-               +env.sampling.motion_weights.kick=6.0, +env.sampling.motion_weights.jump=6.0,
-               +env.sampling.motion_weights.spinkick=6.0]
+               ++env.sampling.motion_weights.kick=6.0, ++env.sampling.motion_weights.jump=6.0,
+               ++env.sampling.motion_weights.spinkick=6.0]
   all13_dyn10: [env.termination.tracking.curriculum.enabled=false,
-                +env.sampling.motion_weights.kick=10.0, +env.sampling.motion_weights.jump=10.0,
-                +env.sampling.motion_weights.spinkick=10.0]
+                ++env.sampling.motion_weights.kick=10.0, ++env.sampling.motion_weights.jump=10.0,
+                ++env.sampling.motion_weights.spinkick=10.0]
   all13_feet015_horizon5: [env.termination.tracking.curriculum.enabled=false,
                            env.termination.tracking.height_error.feet=0.15,
                            env.sampling.failure_horizon_s=5.0]
   all13_feet015_horizon5_dyn3: [env.termination.tracking.curriculum.enabled=false,
                                 env.termination.tracking.height_error.feet=0.15,
                                 env.sampling.failure_horizon_s=5.0,
-                                +env.sampling.motion_weights.kick=3.0,
-                                +env.sampling.motion_weights.jump=3.0,
-                                +env.sampling.motion_weights.spinkick=3.0]
+                                ++env.sampling.motion_weights.kick=3.0,
+                                ++env.sampling.motion_weights.jump=3.0,
+                                ++env.sampling.motion_weights.spinkick=3.0]
   all13_feet015_curr: [env.termination.tracking.height_error.feet=0.15]
   all13_feet015_curr_dyn3: [env.termination.tracking.height_error.feet=0.15,
-                            +env.sampling.motion_weights.kick=3.0,
-                            +env.sampling.motion_weights.jump=3.0,
-                            +env.sampling.motion_weights.spinkick=3.0]
-  kick_today: [+env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-              +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
-              +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
-              +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
+                            ++env.sampling.motion_weights.kick=3.0,
+                            ++env.sampling.motion_weights.jump=3.0,
+                            ++env.sampling.motion_weights.spinkick=3.0]
+  kick_today: [++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+              ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+              ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+              ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
   kick_t025: [env.termination.tracking.curriculum.enabled=false,
-              +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-              +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
-              +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
-              +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
+              ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+              ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+              ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+              ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
   kick_feet015: [env.termination.tracking.curriculum.enabled=false,
                  env.termination.tracking.height_error.feet=0.15,
-                 +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-                 +env.sampling.motion_weights.jump=0, +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0,
-                 +env.sampling.motion_weights.side_left=0, +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0,
-                 +env.sampling.motion_weights.crossover=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
-  jump_today: [+env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-              +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
-              +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
-              +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
+                 ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                 ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+                 ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+                 ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
+  jump_today: [++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+              ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+              ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
+              ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
   jump_t025: [env.termination.tracking.curriculum.enabled=false,
-              +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-              +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
-              +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
-              +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
+              ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+              ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+              ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
+              ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
   jump_feet015: [env.termination.tracking.curriculum.enabled=false,
                  env.termination.tracking.height_error.feet=0.15,
-                 +env.sampling.motion_weights.run=0, +env.sampling.motion_weights.jog=0, +env.sampling.motion_weights.step_fast=0,
-                 +env.sampling.motion_weights.spinkick=0, +env.sampling.motion_weights.back=0, +env.sampling.motion_weights.side_left=0,
-                 +env.sampling.motion_weights.jog_slow=0, +env.sampling.motion_weights.side_right=0, +env.sampling.motion_weights.crossover=0,
-                 +env.sampling.motion_weights.kick=0, +env.sampling.motion_weights.stride=0, +env.sampling.motion_weights.step=0]
+                 ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                 ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+                 ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
+                 ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
