@@ -153,7 +153,8 @@ env:
         feet: 0.25
         hands: 0.25
       curriculum:               # every threshold starts looser and tightens to height_error
-        enabled: true           # false: height_error from the start (sweeps/terminations.yaml)
+        enabled: false          # off: height_error from the start (the screen's choice,
+                                # docs/results.md; from 0.5 m the robot stood through kicks)
         start: 0.5              # m, every body, while the mean episode length is below ...
         length_from: 0.3        # ... 30 % of its maximum; tightening ends at ...
         length_to: 0.8          # ... 80 %
@@ -163,7 +164,10 @@ env:
     phase_bins: 4
     failure_ema: 0.05           # weight of each finished episode in its cell's failure rate
     uniform_floor: 0.1          # share of draws spread evenly over the cells (mjlab's)
-    motion_weights: {}          # motion -> multiplier of its share of the draws
+    motion_weights:             # motion -> multiplier of its share of the draws (the
+      kick: 3.0                 # screen's dyn3: survived 0.66 against 0.59 without them)
+      jump: 3.0
+      spinkick: 3.0
     failure_horizon_s: 0.0      # 0: an early end is a failure (1); > 0: 1 - time alive / this
   adaptive_tolerance:           # PBHC's adaptive tracking tolerances (off: the rewards' fixed ones)
     enabled: false

@@ -24,6 +24,7 @@ env:
       enabled: false            # the paper ends episodes on falls only
   sampling:
     mode: uniform               # the paper's; adaptive: failure-driven (motion, phase bin)
+    motion_weights: {}          # every motion drawn alike (the paper's)
 
 pretrain:
   device: cuda

@@ -94,9 +94,9 @@ def test_values_replace_sections_merge_and_comments_follow(tmp_path: Path) -> No
 
 
 def test_a_multi_line_value_and_its_comment_lines_are_replaced_whole(tmp_path: Path) -> None:
-    text = _apply(tmp_path, "prepare:\n  motions: [run, jog, step_fast, jump, kick]\n"
+    text = _apply(tmp_path, "prepare:\n  motions: [run, jog, step_fast, jump, spinkick, kick]\n"
                             "train_latent:\n  horizon: 10               # short\n")
-    assert "  motions: [run, jog, step_fast, jump, kick]" in text.splitlines()
+    assert "  motions: [run, jog, step_fast, jump, spinkick, kick]" in text.splitlines()
     assert "crossover" not in text.split("extra_sources")[0]
     assert "  horizon: 10                   # short\n  horizon_samples: 11" in text
     assert "for 0.2 s only" not in text
