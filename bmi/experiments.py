@@ -163,6 +163,17 @@ def check_sweep(sweep: Sweep, params: dict[str, Any],
             raise BmiError(f"arm {arm!r}: {exc}") from None
 
 
+def arm_params(sweep: Sweep, arm: str, params: dict[str, Any], seed: int = 0,
+               extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The params one arm's experiment of ``seed`` runs with (``params`` with the common
+    overrides, the arm's and the seed's), then ``extra`` overrides on top (an extra
+    override replacing one of the same key), to run that arm outside DVC."""
+    if arm not in sweep.arms:
+        raise BmiError(f"no arm {arm!r} in the sweep; its arms: {', '.join(sweep.arms)}")
+    overrides = [*merge_overrides(sweep.common, sweep.arms[arm]), f"{sweep.seed_key}={seed}"]
+    return apply_overrides(params, merge_overrides(tuple(overrides), extra))
+
+
 def queue_commands(sweep: Sweep, seeds: list[int],
                    arms: list[str] | None = None) -> list[list[str]]:
     """``dvc exp run --queue`` argument lists, every arm's seed 0 first, then seed 1, ..."""

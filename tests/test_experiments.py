@@ -20,6 +20,7 @@ from bmi.experiments import (
     COLUMNS,
     aggregate,
     apply_overrides,
+    arm_params,
     cell,
     check_sweep,
     collect,
@@ -275,6 +276,27 @@ def test_an_override_dvc_would_refuse_is_one_error(override: str, message: str) 
 def test_every_committed_sweep_applies_to_params_yaml(name: str) -> None:
     check_sweep(load_sweep(ROOT / "sweeps" / name), read_params(ROOT / "params.yaml"),
                 lambda p: validate_params(p, name))
+
+
+def test_one_arms_params_are_its_experiments_with_extras_on_top(tmp_path: Path) -> None:
+    sweep = load_sweep(_write(tmp_path, SWEEP | {"arms": {"dyn": [
+        "+env.sampling.motion_weights.kick=3"]}}))
+    out = arm_params(sweep, "dyn", PARAMS, seed=2, extra=("pretrain.iterations=3300",))
+    assert out["pretrain"] == {"seed": 2, "iterations": 3300}  # the set's 300 replaced
+    assert out["env"]["sampling"]["motion_weights"] == {"kick": 3}
+    assert arm_params(sweep, "dyn", PARAMS)["pretrain"]["iterations"] == 300
+    with pytest.raises(BmiError, match="no arm 'dyn3' in the sweep; its arms: dyn"):
+        arm_params(sweep, "dyn3", PARAMS)
+    proc = subprocess.run([sys.executable, str(ROOT / "tools/experiments.py"), "params",
+                           str(ROOT / "sweeps/terminations.yaml"), "all13_dyn3", "--seed", "1",
+                           "-S", "pretrain.iterations=3300"], cwd=ROOT, capture_output=True,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr
+    written = yaml.safe_load(proc.stdout)
+    assert (written["pretrain"]["seed"], written["pretrain"]["iterations"]) == (1, 3300)
+    assert written["env"]["sampling"]["motion_weights"]["spinkick"] == 3.0
+    assert written["env"]["termination"]["tracking"]["curriculum"]["enabled"] is False
+    validate_params(written, "the written params")  # a whole params.yaml
 
 
 def _validate(params: dict) -> object:

@@ -8,6 +8,8 @@ the table of their results from ``dvc exp show --json``.
         [--save docs/data/results-levers.json]        # and its data, with the commits
     python tools/experiments.py table sweeps/levers.yaml --results FILE --markdown F \
         --block levers --check                        # exit 1 unless the block is FILE's
+    python tools/experiments.py params sweeps/terminations.yaml all13_dyn3 \
+        [--seed 0] [-S pretrain.iterations=3300]      # one arm's params.yaml, to stdout
 
 ``table`` reads the experiments of every commit that experiments ran from (their
 ``refs/exps``; ``--commits N``: of the last N commits instead), so a sweep queued on one
@@ -24,10 +26,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import yaml
+
 from bmi.config import read_params, validate_params
 from bmi.errors import BmiError
 from bmi.experiments import (
     COLUMN_SETS,
+    arm_params,
     check_sweep,
     collect,
     experiment_revs,
@@ -126,11 +131,26 @@ def main(argv: list[str] | None = None) -> int:
                    "reading dvc exp show")
     t.add_argument("--check", action="store_true", help="exit 1 unless the --markdown "
                    "block is the rendering of --results")
+    a = sub.add_parser("params", help="the params.yaml one arm's experiment runs with "
+                       "(to stdout), to run the arm outside DVC")
+    a.add_argument("sweep", type=Path)
+    a.add_argument("arm")
+    a.add_argument("--seed", type=int, default=0)
+    a.add_argument("-S", "--set", dest="extra", action="append", default=[],
+                   metavar="KEY=VALUE", help="one more override on top (repeatable)")
+    a.add_argument("--params", type=Path, default=Path("params.yaml"),
+                   help="the params the overrides apply to")
     args = p.parse_args(argv)
     if args.command == "table" and args.check and not (args.results and args.markdown):
         p.error("--check takes --results and --markdown")
     try:
         sweep = load_sweep(args.sweep)
+        if args.command == "params":
+            out = arm_params(sweep, args.arm, read_params(args.params), args.seed,
+                             tuple(args.extra))
+            validate_params(out, f"{args.sweep} arm {args.arm} on {args.params}")
+            print(yaml.safe_dump(out, sort_keys=False), end="")
+            return 0
         if args.command == "queue":
             seeds = [int(s) for s in args.seeds.split(",")]
             arms = [a for a in args.arms.split(",") if a] or None
