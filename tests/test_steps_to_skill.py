@@ -182,3 +182,15 @@ def test_a_one_motion_run_names_its_block_and_skills(tmp_path: Path) -> None:
                          cwd=tmp_path, capture_output=True, text=True, env=env)
     assert bad.returncode == 1 and (
         "unknown skill flip (valid: kick, jump, spinkick)") in bad.stderr
+
+
+@pytest.mark.parametrize(("block", "rows"), [
+    ("steps to skill", "docs/data/steps_to_skill.json"),
+    ("steps to skill: 13 motions", "docs/data/steps_to_skill_13/steps_to_skill.json")])
+def test_the_committed_blocks_render_their_data(block: str, rows: str) -> None:
+    proc = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--check",
+                           "--rows", str(ROOT / rows), "--markdown",
+                           str(ROOT / "docs/results.md"), "--block", block],
+                          capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr

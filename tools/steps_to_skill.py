@@ -129,8 +129,12 @@ def _saved(path: Path) -> tuple[list[dict[str, Any]], tuple[str, ...], list[str]
     return data["rows"], tuple(data.get("skills", NAMES)), data.get("motions")
 
 
-def plot(rows: list[dict[str, Any]], path: Path,
-         skills: tuple[str, ...] = tuple(NAMES)) -> None:
+COLORS = {"kick": "C0", "jump": "C1", "spinkick": "C2"}
+"""One colour per skill in both panels (the survival over every motion in black)."""
+
+
+def plot(rows: list[dict[str, Any]], path: Path, skills: tuple[str, ...] = tuple(NAMES),
+         motions: list[str] | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -144,17 +148,19 @@ def plot(rows: list[dict[str, Any]], path: Path,
         label, key, ref = NAMES[skill], f"{skill}_episode_pct", f"decoded_{skill}_pct"
         if not any(math.isfinite(r.get(key, math.nan)) for r in rows):
             continue
-        line, = left.plot(steps, [r.get(key, math.nan) for r in rows], marker="o",
-                          label=f"{label}: policy")
+        left.plot(steps, [r.get(key, math.nan) for r in rows], marker="o",
+                  color=COLORS[skill], label=f"{label}: policy")
         left.plot(steps, [r.get(ref, math.nan) for r in rows], ls="--",
-                  color=line.get_color(), label=f"{label}: decoded reference")
+                  color=COLORS[skill], label=f"{label}: decoded reference")
     left.set(xlabel="environment steps (M)", ylabel="% of the whole episode")
     left.legend(fontsize=8)
-    right.plot(steps, [r["survival"] for r in rows], marker="o", label="every motion")
+    if motions is None or len(motions) > 1:  # one motion: its skill's own line says it
+        right.plot(steps, [r["survival"] for r in rows], marker="o", color="black",
+                   label=survival_title(motions).removeprefix("survival, "))
     for skill in skills:
         if any(math.isfinite(r.get(f"{skill}_survival", math.nan)) for r in rows):
             right.plot(steps, [r.get(f"{skill}_survival", math.nan) for r in rows],
-                       marker="o", label=NAMES[skill])
+                       marker="o", color=COLORS[skill], label=NAMES[skill])
     right.set(xlabel="environment steps (M)", ylabel="survival", ylim=(0, 1.05))
     right.legend(fontsize=8)
     fig.tight_layout()
@@ -239,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         if motions is not None:
             saved_data["motions"] = motions
         write_json(args.out / "steps_to_skill.json", saved_data)
-        plot(rows, args.out / "steps_to_skill.png", skills)
+        plot(rows, args.out / "steps_to_skill.png", skills, motions)
         text = render(rows, skills, motions)
         if args.markdown:
             _write_block(args.markdown, args.block, text)
