@@ -1,7 +1,9 @@
 # Profile "long": the cpu profile with larger budgets, for a 2-core machine left running
 # for two hours or so (sized for about 130 minutes, from the cpu profile's stage times):
 # 2x the latent iterations, 2200 PPO iterations per policy (13.5M environment steps, 3.1x
-# the cpu profile's; still 256 envs: 1/22 of the paper's samples), the official 50 BMI
+# the cpu profile's; still 256 envs: 1/22 of the paper's samples; on the 13-motion
+# steps-to-skill curve the kick reaches a quarter of its reference's time from 10M steps
+# on and the jump not by 20M: docs/results.md, "Steps to skill"), the official 50 BMI
 # iterations (100 drifted the decoder further and kicked less: docs/results.md), 2x the
 # evaluation episodes.
 #
