@@ -125,7 +125,7 @@ def test_kept_checkpoints_give_a_table_a_curve_and_a_block(tmp_path: Path) -> No
     assert "| 0.0 | 3 |" in text and "decoded reference's whole-episode kick" in text
     assert "survival, 2 motions" in text and "spin kick" not in text  # kick and jump only
     saved = json.loads((tmp_path / "skill/steps_to_skill.json").read_text())
-    assert (saved["motions"], saved["skills"]) == (["kick", "jump"], ["kick", "jump"])
+    assert (saved["motions"], saved["skills"]) == (["jump", "kick"], ["kick", "jump"])  # data order
     again = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--rows",
                             "skill/steps_to_skill.json", "--out", "again"], cwd=tmp_path,
                            env=env, capture_output=True, text=True)
@@ -186,7 +186,8 @@ def test_a_one_motion_run_names_its_block_and_skills(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("block", "rows"), [
     ("steps to skill", "docs/data/steps_to_skill.json"),
-    ("steps to skill: 13 motions", "docs/data/steps_to_skill_13/steps_to_skill.json")])
+    ("steps to skill: 13 motions", "docs/data/steps_to_skill_13/steps_to_skill.json"),
+    ("steps to skill: jump alone", "docs/data/steps_to_skill_jump/steps_to_skill.json")])
 def test_the_committed_blocks_render_their_data(block: str, rows: str) -> None:
     proc = subprocess.run([sys.executable, str(ROOT / "tools/steps_to_skill.py"), "--check",
                            "--rows", str(ROOT / rows), "--markdown",

@@ -12,6 +12,7 @@ first reached a share of its reference's.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 from typing import Any
@@ -84,9 +85,12 @@ def evaluate_checkpoints(folder: Path, env_cfg: EnvConfig, cfg: EvaluateConfig,
                                   ckpt_io.load_policy(path), path)
         rows.append(skill_row(iteration, iteration * steps_per_iteration, result.per_motion,
                               result.decoded))
-        print(f"[steps to skill] iteration {iteration}: survival {rows[-1]['survival']:.2f}, "
-              f"kick {rows[-1]['kick_episode_pct']:.1f} % of the episode (decoded "
-              f"{rows[-1]['decoded_kick_pct']:.1f} %)", flush=True)
+        measured = ", ".join(
+            f"{skill} {rows[-1][f'{skill}_episode_pct']:.1f} % of the episode (decoded "
+            f"{rows[-1][f'decoded_{skill}_pct']:.1f} %)" for skill in SKILLS
+            if math.isfinite(rows[-1][f"{skill}_episode_pct"]))
+        print(f"[steps to skill] iteration {iteration}: survival {rows[-1]['survival']:.2f}"
+              + (f", {measured}" if measured else ""), flush=True)
     return rows
 
 
