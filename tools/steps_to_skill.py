@@ -220,7 +220,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.check and not (args.rows and args.markdown):
         p.error("--check takes --rows and --markdown")
     try:
-        skills = skills_of(args.skills) if args.skills else tuple(NAMES)
+        given = skills_of(args.skills) if args.skills else None
         if args.check:
             if _block_is_current(args.markdown, args.block, render(*_saved(args.rows))):
                 return 0
@@ -229,15 +229,15 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         if args.rows:
             rows, saved, motions = _saved(args.rows)
-            skills = skills_of(args.skills) if args.skills else saved
+            skills = given or saved
         else:
             missing = [k for k in ("checkpoints", "model", "buffer", "prepared")
                        if getattr(args, k) is None]
             if missing:
                 raise BmiError(f"--{missing[0]} is needed (or --rows)")
             rows, motions = _evaluate(args)
-            if args.motions and not args.skills:  # the skills of the motions evaluated
-                skills = tuple(s for s in NAMES if SKILL_MOTIONS[s] in motions)
+            skills = given or (tuple(s for s in NAMES if SKILL_MOTIONS[s] in motions)
+                               if args.motions else tuple(NAMES))
         from bmi.io import write_json
 
         args.out.mkdir(parents=True, exist_ok=True)
