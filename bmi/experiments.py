@@ -332,3 +332,58 @@ def table_rows(results: dict[str, dict[int, dict[str, float | None]]],
             row.append(cell(aggregate([seeds[s].get(col) for s in seeds]), fmt))
         rows.append(row)
     return rows
+
+
+# ------------------------------------------------------------------ Table 1 over seeds
+TABLE1_POLICIES = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
+"""The policies of the report's Table 1, in its order."""
+
+TABLE1_FIGURES: dict[str, tuple[str, str]] = {
+    "kick_time_pct": ("kick_time_pct", "1"),
+    "kick_height_m": ("kick_height", "3"),
+    "jump_time_pct": ("jump_time_pct", "1"),
+    "kick_time_episode_pct": ("kick_time_episode_pct", "2"),
+    "jump_time_episode_pct": ("jump_time_episode_pct", "2"),
+    "kick_survival": ("kick_survival", "2"),
+    "jump_survival": ("jump_survival", "2"),
+}
+"""Table 1's column -> (key under ``table1`` of an evaluation's metrics.json, format)."""
+
+PAPER_COLUMNS = ("kick_time_pct", "kick_height_m", "jump_time_pct")
+"""The figures the paper publishes per policy (``paper_<column>`` beside ours)."""
+
+
+def table1_columns() -> dict[str, tuple[str, str, str]]:
+    """``"<policy>|<figure>"`` -> (metrics file, dotted key, format), for ``collect``: every
+    Table 1 figure of every Table 1 policy."""
+    return {f"{policy}|{figure}": (f"artifacts/evaluate/{policy}/metrics.json",
+                                   f"table1.{key}", fmt)
+            for policy in TABLE1_POLICIES for figure, (key, fmt) in TABLE1_FIGURES.items()}
+
+
+def table1_header() -> list[str]:
+    """The columns of ``table1_rows``."""
+    return ["policy", "seeds", *TABLE1_FIGURES, *(f"paper_{c}" for c in PAPER_COLUMNS)]
+
+
+def table1_rows(seeds: dict[int, dict[str, float | None]],
+                paper: dict[str, dict[str, float]]) -> list[list[str]]:
+    """Table 1 over the seeds of one arm (``collect(show, table1_columns())[arm]``): one row
+    per policy that any seed evaluated, in Table 1's order, its seeds, each figure's
+    ``mean [min, max]`` over them (one figure where every seed gave the same: a policy the
+    seed key does not change), then the paper's values (``paper``: policy -> column)."""
+    rows = []
+    for policy in TABLE1_POLICIES:
+        have = sorted(s for s, values in seeds.items()
+                      if any(values.get(f"{policy}|{f}") is not None for f in TABLE1_FIGURES))
+        if not have:
+            continue
+        row = [policy, ", ".join(str(s) for s in have)]
+        for figure, (_, fmt) in TABLE1_FIGURES.items():
+            row.append(cell(aggregate([seeds[s].get(f"{policy}|{figure}") for s in have]),
+                            fmt))
+        for column in PAPER_COLUMNS:
+            value = (paper.get(policy) or {}).get(column)
+            row.append("" if value is None else f"{value:g}")
+        rows.append(row)
+    return rows

@@ -27,6 +27,9 @@ from bmi.experiments import (
     load_sweep,
     merge_overrides,
     queue_commands,
+    table1_columns,
+    table1_header,
+    table1_rows,
     table_rows,
 )
 from tests.conftest import ROOT, profile
@@ -323,3 +326,66 @@ def test_the_committed_sweep_block_renders_its_data(block: str, data: str) -> No
                           capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr
+
+
+def _table1_rev(name: str, tables: dict[str, dict[str, float]]) -> dict:
+    return {"name": name, "rev": f"rev-{name}", "data": {"metrics": {
+        f"artifacts/evaluate/{policy}/metrics.json": {"data": {"table1": table1}}
+        for policy, table1 in tables.items()}}}
+
+
+def test_table1_over_seeds_by_hand() -> None:
+    start = {"kick_time_pct": 40.0, "kick_height": 0.3, "kick_survival": 0.875}
+    show = [{"rev": "abc", "experiments": [
+        {"revs": [_table1_rev("official-s0", {
+            "scae": start, "bmi": {"kick_time_pct": 10.0, "kick_height": 0.2},
+            "control": {"kick_time_pct": 30.0}})]},
+        {"revs": [_table1_rev("official-s1", {
+            "scae": start, "bmi": {"kick_time_pct": 20.0, "kick_height": 0.25}})]},
+        {"revs": [_table1_rev("official-s2", {
+            "scae": start, "bmi": {"kick_time_pct": 45.0, "kick_height": 0.3}})]}]}]
+    seeds = collect(show, table1_columns())["official"]
+    assert seeds[1]["bmi|kick_height_m"] == 0.25 and seeds[1]["control|kick_time_pct"] is None
+    rows = table1_rows(seeds, {"scae": {"kick_time_pct": 61.2, "kick_height_m": 0.152},
+                               "bmi": {"kick_time_pct": 71.3}})
+    header = table1_header()
+    assert header[:4] == ["policy", "seeds", "kick_time_pct", "kick_height_m"]
+    assert header[-3:] == ["paper_kick_time_pct", "paper_kick_height_m",
+                           "paper_jump_time_pct"]
+    by_policy = {row[0]: dict(zip(header, row, strict=True)) for row in rows}
+    assert list(by_policy) == ["scae", "control", "bmi"]  # Table 1's order; fld never ran
+    # the start is one policy in every experiment: one figure, not a range
+    assert by_policy["scae"]["seeds"] == "0, 1, 2"
+    assert by_policy["scae"]["kick_time_pct"] == "40.0"
+    assert by_policy["scae"]["kick_survival"] == "0.88"
+    assert by_policy["scae"]["paper_kick_time_pct"] == "61.2"
+    assert by_policy["scae"]["paper_jump_time_pct"] == ""
+    # (10 + 20 + 45) / 3 = 25.0; heights (0.2 + 0.25 + 0.3) / 3 = 0.25
+    assert by_policy["bmi"]["kick_time_pct"] == "25.0 [10.0, 45.0]"
+    assert by_policy["bmi"]["kick_height_m"] == "0.250 [0.200, 0.300]"
+    assert by_policy["bmi"]["jump_time_pct"] == "-"
+    assert by_policy["control"]["seeds"] == "0"  # only seed 0 evaluated it
+
+
+def test_the_tool_writes_table1_over_seeds(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("experiments_tool",
+                                                  ROOT / "tools/experiments.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    show = [{"rev": "abc", "experiments": [
+        {"revs": [_table1_rev("base-s0", {"bmi": {"kick_time_pct": 10.0}})]},
+        {"revs": [_table1_rev("base-s1", {"bmi": {"kick_time_pct": 30.0}})]}]}]
+    (tmp_path / "show.json").write_text(json.dumps(show))
+    sweep = _write(tmp_path, SWEEP)
+    argv = ["table", str(sweep), "--show-json", str(tmp_path / "show.json")]
+    assert tool.main([*argv, "--table1", "base"]) == 0
+    out = capsys.readouterr().out
+    assert "Arm `base`, mean [min, max] over its `pretrain.seed` seeds" in out
+    assert "| bmi | 0, 1 | 20.0 [10.0, 30.0] | - |" in out and "71.3 |" in out
+    assert tool.main([*argv, "--table1", "residual"]) == 1  # an arm without experiments
+    assert "no experiment named residual-s<seed> has Table 1 results" in capsys.readouterr().err
+    assert tool.main([*argv, "--table1", "nope"]) == 1
+    assert "no arm 'nope' in the sweep" in capsys.readouterr().err

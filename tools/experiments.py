@@ -8,6 +8,9 @@ the table of their results from ``dvc exp show --json``.
         [--save docs/data/results-levers.json]        # and its data, with the commits
     python tools/experiments.py table sweeps/levers.yaml --results FILE --markdown F \
         --block levers --check                        # exit 1 unless the block is FILE's
+    python tools/experiments.py table sweeps/finetune_seeds.yaml --table1 all13_official
+        [--markdown docs/results.md --block table1-seeds --save FILE]  # Table 1's layout:
+                                                      # one row per policy over ARM's seeds
     python tools/experiments.py params sweeps/terminations.yaml all13_dyn3 \
         [--seed 0] [-S pretrain.iterations=3300]      # one arm's params.yaml, to stdout
 
@@ -32,6 +35,7 @@ from bmi.config import read_params, validate_params
 from bmi.errors import BmiError
 from bmi.experiments import (
     COLUMN_SETS,
+    Sweep,
     arm_params,
     check_sweep,
     collect,
@@ -39,6 +43,9 @@ from bmi.experiments import (
     load_sweep,
     queue_commands,
     saved_results,
+    table1_columns,
+    table1_header,
+    table1_rows,
     table_rows,
 )
 from bmi.io import write_json
@@ -107,6 +114,21 @@ def _replace_block(path: Path, name: str, body: str) -> None:
     path.write_text(f"{head}{begin}\n{body}\n{end}{tail}")
 
 
+def _table1_text(sweep: Sweep, arm: str,
+                 results: dict[str, dict[int, dict[str, float | None]]]) -> str:
+    """Table 1 over ``arm``'s seeds, under a line that names the seed key."""
+    from bmi.eval.tables import PAPER_TABLE1
+
+    if arm not in sweep.arms:
+        raise BmiError(f"no arm {arm!r} in the sweep; its arms: {', '.join(sweep.arms)}")
+    rows = table1_rows(results.get(arm) or {}, PAPER_TABLE1)
+    if not rows:
+        raise BmiError(f"no experiment named {arm}-s<seed> has Table 1 results")
+    line = (f"Arm `{arm}`, mean [min, max] over its `{sweep.seed_key}` seeds; one figure "
+            "where every seed gave the same (a policy that seed does not change).")
+    return f"{line}\n\n{table(table1_header(), rows)}"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -131,6 +153,9 @@ def main(argv: list[str] | None = None) -> int:
                    "reading dvc exp show")
     t.add_argument("--check", action="store_true", help="exit 1 unless the --markdown "
                    "block is the rendering of --results")
+    t.add_argument("--table1", metavar="ARM", help="Table 1's layout instead: one row per "
+                   "policy (fld, scae, control, bmi, bmi_scae_refs) that ARM's experiments "
+                   "evaluated, mean [min, max] over its seeds, the paper's values beside")
     a = sub.add_parser("params", help="the params.yaml one arm's experiment runs with "
                        "(to stdout), to run the arm outside DVC")
     a.add_argument("sweep", type=Path)
@@ -163,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
                     subprocess.run(command, check=True,
                                    env=os.environ | {"DVC_NO_ANALYTICS": "1"})
             return 0
-        columns = COLUMN_SETS[sweep.columns]
+        columns = table1_columns() if args.table1 else COLUMN_SETS[sweep.columns]
         if args.results:
             saved = _read_json(args.results)
             results, data_file = saved_results(saved, str(args.results)), args.results
@@ -174,10 +199,13 @@ def main(argv: list[str] | None = None) -> int:
                 revs = experiment_revs(show)
                 write_json(args.save, {"sweep": str(args.sweep), "results": results,
                                        "experiments": revs})
-        rows = table_rows(results, list(sweep.arms), columns)
-        if not rows:
-            raise BmiError("no experiment named <arm>-s<seed> of this sweep has results")
-        text = table(["arm", "seeds", *columns], rows)
+        if args.table1:
+            text = _table1_text(sweep, args.table1, results)
+        else:
+            rows = table_rows(results, list(sweep.arms), columns)
+            if not rows:
+                raise BmiError("no experiment named <arm>-s<seed> of this sweep has results")
+            text = table(["arm", "seeds", *columns], rows)
         if data_file is not None and args.markdown:
             text += f"\n<!-- {args.block} data: {_relative(data_file, args.markdown)} -->"
         if args.check:
