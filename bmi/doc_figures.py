@@ -140,15 +140,26 @@ def _table(text: str, columns: tuple[str, ...], where: str) -> list[dict[str, st
 
 
 def column_means(text: str, column: str, by: str, where: str) -> list[str]:
-    """The mean of ``column`` per value of ``by`` over the first table of ``text``."""
-    groups: dict[str, list[float]] = {}
+    """The mean of ``column`` per value of ``by`` over the first table of ``text``, each
+    with the two ends of what the unrounded cells' mean can be (every printed cell is its
+    value to within half a unit of its last digit): ``[mean, low, high]`` per group, so a
+    figure computed from the data behind the table passes at its own rounding."""
+    groups: dict[str, list[str]] = {}
     for row in _table(text, (column, by), where):
+        cell = row[column]
         try:
-            groups.setdefault(row[by], []).append(float(row[column]))
-        except ValueError:
+            Decimal(cell)
+        except ArithmeticError:
             raise BmiError(f"{where}: column '{column}' has a cell that is not a number: "
-                           f"{row[column]!r}") from None
-    return [repr(sum(v) / len(v)) for v in groups.values()]
+                           f"{cell!r}") from None
+        groups.setdefault(row[by], []).append(cell)
+    out = []
+    for cells in groups.values():
+        mean = sum(float(c) for c in cells) / len(cells)
+        slack = sum(0.5 * 10.0 ** -(len(c.split(".")[1]) if "." in c else 0)
+                    for c in cells) / len(cells)
+        out += [repr(mean), repr(mean - slack), repr(mean + slack)]
+    return out
 
 
 def source_numbers(source: str, doc: Path, root: Path, doc_text: str | None = None

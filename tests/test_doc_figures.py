@@ -78,13 +78,24 @@ def test_sources_give_block_parts_means_and_json(tmp_path: Path) -> None:
     doc = _doc(tmp_path)
     assert source_numbers("tab#Heights", doc, tmp_path) == ["0.391", "52.463"]
     means = source_numbers("tab#Survival | mean survival by policy", doc, tmp_path)
-    assert [float(m) for m in means] == [pytest.approx(0.375), 1.0]
+    # each policy's mean, then the ends the unrounded cells allow (half a unit each)
+    assert [float(m) for m in means] == pytest.approx([0.375, 0.37, 0.38, 1.0, 0.995, 1.005])
     (tmp_path / "d.json").write_text(json.dumps({"rows": [{"x": 0.5, "y": "0.66 [0.62, 0.70]"},
                                                           True, 3]}))
     assert source_numbers("d.json", doc, tmp_path) == ["0.5", "0.66", "0.62", "0.70", "3"]
     assert source_numbers("tab#Survival | column survival", doc, tmp_path) == [
         "0.25", "0.50", "1.00"]
-    assert column_means("| a | b |\n|---|---|\n| x | 1 |\n| x | 2 |", "b", "a", "w") == ["1.5"]
+    assert column_means("| a | b |\n|---|---|\n| x | 1 |\n| x | 2 |", "b", "a", "w") == [
+        "1.5", "1.0", "2.0"]
+
+
+def test_a_mean_of_printed_cells_allows_the_mean_of_the_data_behind_them() -> None:
+    # cells printed 0.00, 0.12, 0.62 (their mean 0.2467) may be 0.000, 0.125, 0.625 behind
+    # the print (mean 0.25): the data allow 0.2417 to 0.2517, so 0.24 and 0.25, not 0.26
+    table = "| p | s |\n|---|---|\n| a | 0.00 |\n| a | 0.12 |\n| a | 0.62 |"
+    means = column_means(table, "s", "p", "w")
+    assert matches("0.25", means) and matches("0.24", means)
+    assert not matches("0.26", means) and not matches("0.23", means)
 
 
 def test_the_example_checks_and_a_drifted_figure_is_named(tmp_path: Path) -> None:
@@ -125,11 +136,11 @@ def test_the_committed_docs_pass_and_a_hand_edit_fails(tmp_path: Path) -> None:
     edited = tmp_path / "docs/results.md"
     edited.parent.mkdir()
     text = (ROOT / "docs/results.md").read_text()
-    assert text.count("SCAE 0.48, its control 0.50") == 1
-    edited.write_text(text.replace("SCAE 0.48, its control 0.50", "SCAE 0.45, its control 0.50"))
+    assert text.count("SCAE 0.45, its control 0.54") == 1
+    edited.write_text(text.replace("SCAE 0.45, its control 0.54", "SCAE 0.48, its control 0.54"))
     proc = subprocess.run([*run, str(edited), "--root", str(ROOT)], capture_output=True,
                           text=True, env=env)
     assert proc.returncode == 1
-    line = text[:text.index("SCAE 0.48, its control")].count("\n") + 1
-    assert proc.stdout == (f"{edited}:{line}: figure 0.45 is in none of results#Unseen motions "
+    line = text[:text.index("SCAE 0.45, its control")].count("\n") + 1
+    assert proc.stdout == (f"{edited}:{line}: figure 0.48 is in none of results#Unseen motions "
                            "| mean survival by policy\n")

@@ -26,6 +26,7 @@ RECORD = "docs/data/readme-pictures.json"
 PICTURES = [
     Picture("docs/pictures/kick_foot_heights.png", "artifacts/report", "kick_foot_heights.png"),
     Picture("docs/pictures/training_curves.png", "artifacts/report", "training_curves.png"),
+    Picture("docs/pictures/kick_beside.png", "artifacts/evaluate/bmi/video", "kick_beside.png"),
 ]
 """The pictures the README shows, and where each comes from."""
 
