@@ -27,8 +27,11 @@ PICTURES = [
     Picture("docs/pictures/kick_foot_heights.png", "artifacts/report", "kick_foot_heights.png"),
     Picture("docs/pictures/training_curves.png", "artifacts/report", "training_curves.png"),
     Picture("docs/pictures/kick_beside.png", "artifacts/evaluate/bmi/video", "kick_beside.png"),
+    Picture("docs/pictures/survival.png", "artifacts/report", "survival.png"),
+    Picture("docs/pictures/kick_beside_reference.png", "artifacts/report",
+            "kick_beside_reference.png"),
 ]
-"""The pictures the README shows, and where each comes from."""
+"""The pictures the README and docs/results.md show, and where each comes from."""
 
 
 def main(argv: list[str] | None = None) -> int:
