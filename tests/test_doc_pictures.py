@@ -85,8 +85,10 @@ def test_the_committed_pictures_are_the_committed_runs_and_the_readme_shows_them
     assert proc.returncode == 0, proc.stdout + proc.stderr
     record = json.loads((ROOT / "docs/data/readme-pictures.json").read_text())
     readme = (ROOT / "README.md").read_text()
-    for row in record["pictures"]:
-        assert f"]({row['docs']})" in readme, row["docs"]
+    results = (ROOT / "docs/results.md").read_text()
+    for row in record["pictures"]:   # each shown by the README or by docs/results.md
+        assert (f"]({row['docs']})" in readme
+                or f"]({row['docs'].removeprefix('docs/')})" in results), row["docs"]
 
 
 def test_the_readme_fits_200_lines_and_its_pictures_exist() -> None:
