@@ -335,9 +335,6 @@ def table_rows(results: dict[str, dict[int, dict[str, float | None]]],
 
 
 # ------------------------------------------------------------------ Table 1 over seeds
-TABLE1_POLICIES = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
-"""The policies of the report's Table 1, in its order."""
-
 TABLE1_FIGURES: dict[str, tuple[str, str]] = {
     "kick_time_pct": ("kick_time_pct", "1"),
     "kick_height_m": ("kick_height", "3"),
@@ -353,12 +350,23 @@ PAPER_COLUMNS = ("kick_time_pct", "kick_height_m", "jump_time_pct")
 """The figures the paper publishes per policy (``paper_<column>`` beside ours)."""
 
 
-def table1_columns() -> dict[str, tuple[str, str, str]]:
+def evaluated_policies(sweep: Sweep, policies: tuple[str, ...]) -> tuple[str, ...]:
+    """The ``policies`` (in their order) whose evaluation the sweep reproduces: those with
+    ``evaluate@<policy>`` (or the whole ``evaluate`` stage) in its target. An experiment
+    also holds the metrics of the stages it did not run, unchanged from the commit it
+    started from; those are another experiment's policy and must not enter its table."""
+    if "evaluate" in sweep.target:
+        return policies
+    return tuple(p for p in policies if f"evaluate@{p}" in sweep.target)
+
+
+def table1_columns(policies: tuple[str, ...]) -> dict[str, tuple[str, str, str]]:
     """``"<policy>|<figure>"`` -> (metrics file, dotted key, format), for ``collect``: every
-    Table 1 figure of every Table 1 policy."""
+    Table 1 figure of each of ``policies`` (Table 1's, in its order:
+    ``bmi.eval.tables.POLICIES``, or those ``evaluated_policies`` keeps)."""
     return {f"{policy}|{figure}": (f"artifacts/evaluate/{policy}/metrics.json",
                                    f"table1.{key}", fmt)
-            for policy in TABLE1_POLICIES for figure, (key, fmt) in TABLE1_FIGURES.items()}
+            for policy in policies for figure, (key, fmt) in TABLE1_FIGURES.items()}
 
 
 def table1_header() -> list[str]:
@@ -367,13 +375,14 @@ def table1_header() -> list[str]:
 
 
 def table1_rows(seeds: dict[int, dict[str, float | None]],
-                paper: dict[str, dict[str, float]]) -> list[list[str]]:
-    """Table 1 over the seeds of one arm (``collect(show, table1_columns())[arm]``): one row
-    per policy that any seed evaluated, in Table 1's order, its seeds, each figure's
+                paper: dict[str, dict[str, float]],
+                policies: tuple[str, ...]) -> list[list[str]]:
+    """Table 1 over the seeds of one arm (``collect(show, table1_columns(policies))[arm]``): one row
+    per policy of ``policies`` that any seed evaluated, in that order, its seeds, each figure's
     ``mean [min, max]`` over them (one figure where every seed gave the same: a policy the
     seed key does not change), then the paper's values (``paper``: policy -> column)."""
     rows = []
-    for policy in TABLE1_POLICIES:
+    for policy in policies:
         have = sorted(s for s, values in seeds.items()
                       if any(values.get(f"{policy}|{f}") is not None for f in TABLE1_FIGURES))
         if not have:

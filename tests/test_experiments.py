@@ -24,6 +24,7 @@ from bmi.experiments import (
     cell,
     check_sweep,
     collect,
+    evaluated_policies,
     load_sweep,
     merge_overrides,
     queue_commands,
@@ -344,10 +345,11 @@ def test_table1_over_seeds_by_hand() -> None:
             "scae": start, "bmi": {"kick_time_pct": 20.0, "kick_height": 0.25}})]},
         {"revs": [_table1_rev("official-s2", {
             "scae": start, "bmi": {"kick_time_pct": 45.0, "kick_height": 0.3}})]}]}]
-    seeds = collect(show, table1_columns())["official"]
+    policies = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
+    seeds = collect(show, table1_columns(policies))["official"]
     assert seeds[1]["bmi|kick_height_m"] == 0.25 and seeds[1]["control|kick_time_pct"] is None
     rows = table1_rows(seeds, {"scae": {"kick_time_pct": 61.2, "kick_height_m": 0.152},
-                               "bmi": {"kick_time_pct": 71.3}})
+                               "bmi": {"kick_time_pct": 71.3}}, policies)
     header = table1_header()
     assert header[:4] == ["policy", "seeds", "kick_time_pct", "kick_height_m"]
     assert header[-3:] == ["paper_kick_time_pct", "paper_kick_height_m",
@@ -367,6 +369,17 @@ def test_table1_over_seeds_by_hand() -> None:
     assert by_policy["control"]["seeds"] == "0"  # only seed 0 evaluated it
 
 
+def test_table1_keeps_the_policies_the_sweep_evaluates(tmp_path: Path) -> None:
+    policies = ("fld", "scae", "control", "bmi", "bmi_scae_refs")
+    one = load_sweep(_write(tmp_path, SWEEP))
+    assert evaluated_policies(one, policies) == ("scae",)
+    several = load_sweep(_write(tmp_path, SWEEP | {
+        "target": ["evaluate@bmi", "finetune@bmi", "evaluate@scae", "evaluate@other"]}))
+    assert evaluated_policies(several, policies) == ("scae", "bmi")  # in Table 1's order
+    whole = load_sweep(_write(tmp_path, SWEEP | {"target": ["train_latent", "evaluate"]}))
+    assert evaluated_policies(whole, policies) == policies
+
+
 def test_the_tool_writes_table1_over_seeds(tmp_path: Path,
                                            capsys: pytest.CaptureFixture[str]) -> None:
     import importlib.util
@@ -375,16 +388,20 @@ def test_the_tool_writes_table1_over_seeds(tmp_path: Path,
                                                   ROOT / "tools/experiments.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
+    # every experiment also holds fld's metrics, unchanged from the commit it started
+    # from: the sweep does not reproduce evaluate@fld, so fld is not its policy
+    fld = {"kick_time_pct": 5.0}
     show = [{"rev": "abc", "experiments": [
-        {"revs": [_table1_rev("base-s0", {"bmi": {"kick_time_pct": 10.0}})]},
-        {"revs": [_table1_rev("base-s1", {"bmi": {"kick_time_pct": 30.0}})]}]}]
+        {"revs": [_table1_rev("base-s0", {"bmi": {"kick_time_pct": 10.0}, "fld": fld})]},
+        {"revs": [_table1_rev("base-s1", {"bmi": {"kick_time_pct": 30.0}, "fld": fld})]}]}]
     (tmp_path / "show.json").write_text(json.dumps(show))
-    sweep = _write(tmp_path, SWEEP)
+    sweep = _write(tmp_path, SWEEP | {"target": ["evaluate@scae", "evaluate@bmi"]})
     argv = ["table", str(sweep), "--show-json", str(tmp_path / "show.json")]
     assert tool.main([*argv, "--table1", "base"]) == 0
     out = capsys.readouterr().out
     assert "Arm `base`, mean [min, max] over its `pretrain.seed` seeds" in out
     assert "| bmi | 0, 1 | 20.0 [10.0, 30.0] | - |" in out and "71.3 |" in out
+    assert "| fld |" not in out
     assert tool.main([*argv, "--table1", "residual"]) == 1  # an arm without experiments
     assert "no experiment named residual-s<seed> has Table 1 results" in capsys.readouterr().err
     assert tool.main([*argv, "--table1", "nope"]) == 1

@@ -39,6 +39,7 @@ from bmi.experiments import (
     arm_params,
     check_sweep,
     collect,
+    evaluated_policies,
     experiment_revs,
     load_sweep,
     queue_commands,
@@ -117,11 +118,12 @@ def _replace_block(path: Path, name: str, body: str) -> None:
 def _table1_text(sweep: Sweep, arm: str,
                  results: dict[str, dict[int, dict[str, float | None]]]) -> str:
     """Table 1 over ``arm``'s seeds, under a line that names the seed key."""
-    from bmi.eval.tables import PAPER_TABLE1
+    from bmi.eval.tables import PAPER_TABLE1, POLICIES
 
     if arm not in sweep.arms:
         raise BmiError(f"no arm {arm!r} in the sweep; its arms: {', '.join(sweep.arms)}")
-    rows = table1_rows(results.get(arm) or {}, PAPER_TABLE1)
+    rows = table1_rows(results.get(arm) or {}, PAPER_TABLE1,
+                       evaluated_policies(sweep, POLICIES))
     if not rows:
         raise BmiError(f"no experiment named {arm}-s<seed> has Table 1 results")
     line = (f"Arm `{arm}`, mean [min, max] over its `{sweep.seed_key}` seeds; one figure "
@@ -188,7 +190,12 @@ def main(argv: list[str] | None = None) -> int:
                     subprocess.run(command, check=True,
                                    env=os.environ | {"DVC_NO_ANALYTICS": "1"})
             return 0
-        columns = table1_columns() if args.table1 else COLUMN_SETS[sweep.columns]
+        if args.table1:
+            from bmi.eval.tables import POLICIES
+
+            columns = table1_columns(evaluated_policies(sweep, POLICIES))
+        else:
+            columns = COLUMN_SETS[sweep.columns]
         if args.results:
             saved = _read_json(args.results)
             results, data_file = saved_results(saved, str(args.results)), args.results
