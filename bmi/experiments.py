@@ -377,9 +377,9 @@ def table1_header() -> list[str]:
 def table1_rows(seeds: dict[int, dict[str, float | None]],
                 paper: dict[str, dict[str, float]],
                 policies: tuple[str, ...]) -> list[list[str]]:
-    """Table 1 over the seeds of one arm (``collect(show, table1_columns(policies))[arm]``): one row
-    per policy of ``policies`` that any seed evaluated, in that order, its seeds, each figure's
-    ``mean [min, max]`` over them (one figure where every seed gave the same: a policy the
+    """Table 1 over the seeds of one arm (``collect(show, table1_columns(policies))[arm]``):
+    one row per policy of ``policies`` that any seed evaluated, in that order, its seeds,
+    each figure's ``mean [min, max]`` over them (one figure where every seed gave the same: a policy the
     seed key does not change), then the paper's values (``paper``: policy -> column)."""
     rows = []
     for policy in policies:
