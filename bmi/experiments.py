@@ -224,8 +224,15 @@ def _finetune_columns() -> dict[str, tuple[str, str, str]]:
                 f"{policy} jump % (episode)": (metrics, "table1.jump_time_episode_pct", "2"),
                 f"{policy} jump survival": (metrics, "table1.jump_survival", "2")}
     bmi, summary = "artifacts/evaluate/bmi/metrics.json", "artifacts/finetune/bmi/summary.json"
+    control = "artifacts/finetune/control/summary.json"
     out |= {"decoded_bmi kick %": (bmi, "table1_decoded.kick_time_pct", "1"),
             "decoded_bmi jump %": (bmi, "table1_decoded.jump_time_pct", "1"),
+            "decoded kicking-foot peak at 50 (m)": (summary, "drift_at.50.kick_foot_peak", "3"),
+            "bmi training episode length, last": (summary, "mean_episode_length_last", "0"),
+            "control training episode length, last": (control, "mean_episode_length_last",
+                                                      "0"),
+            "decoder loss, first": (summary, "decoder_motion_loss_first", "2"),
+            "decoder loss, last": (summary, "decoder_motion_loss_last", "2"),
             "decoder drift (motion)": (summary, "motion_distance", "2"),
             "decoder drift (latent)": (summary, "latent_distance", "3")}
     out |= {f"drift at {k} (motion)": (summary, f"drift_at.{k}.motion_distance", "2")
@@ -318,6 +325,18 @@ def cell(stats: tuple[float, float, float] | None, fmt: str) -> str:
     return f(mean) if low == high else f"{f(mean)} [{f(low)}, {f(high)}]"
 
 
+def only_columns(columns: dict[str, tuple[str, str, str]],
+                 texts: list[str]) -> dict[str, tuple[str, str, str]]:
+    """The ``columns`` whose name contains any of ``texts`` (all of them if none), in their
+    order; an error names a text that matches no column."""
+    if not texts:
+        return columns
+    for text in texts:
+        if not any(text in name for name in columns):
+            raise BmiError(f"no column contains {text!r}; the columns: {', '.join(columns)}")
+    return {name: spec for name, spec in columns.items() if any(t in name for t in texts)}
+
+
 def table_rows(results: dict[str, dict[int, dict[str, float | None]]],
                arms: list[str], columns: dict[str, tuple[str, str, str]] = COLUMNS
                ) -> list[list[str]]:
@@ -379,8 +398,9 @@ def table1_rows(seeds: dict[int, dict[str, float | None]],
                 policies: tuple[str, ...]) -> list[list[str]]:
     """Table 1 over the seeds of one arm (``collect(show, table1_columns(policies))[arm]``):
     one row per policy of ``policies`` that any seed evaluated, in that order, its seeds,
-    each figure's ``mean [min, max]`` over them (one figure where every seed gave the same: a policy the
-    seed key does not change), then the paper's values (``paper``: policy -> column)."""
+    each figure's ``mean [min, max]`` over them (one figure where every seed gave the same:
+    a policy the seed key does not change), then the paper's values (``paper``: policy ->
+    column)."""
     rows = []
     for policy in policies:
         have = sorted(s for s, values in seeds.items()

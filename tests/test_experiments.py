@@ -27,6 +27,7 @@ from bmi.experiments import (
     evaluated_policies,
     load_sweep,
     merge_overrides,
+    only_columns,
     queue_commands,
     table1_columns,
     table1_header,
@@ -367,6 +368,19 @@ def test_table1_over_seeds_by_hand() -> None:
     assert by_policy["bmi"]["kick_height_m"] == "0.250 [0.200, 0.300]"
     assert by_policy["bmi"]["jump_time_pct"] == "-"
     assert by_policy["control"]["seeds"] == "0"  # only seed 0 evaluated it
+
+
+def test_only_keeps_the_columns_that_name_a_text_in_their_order() -> None:
+    columns = COLUMN_SETS["finetune"]
+    kept = only_columns(columns, ["drift at", "training"])
+    assert list(kept) == ["bmi training episode length, last",
+                          "control training episode length, last",
+                          *(f"drift at {k} (motion)" for k in (10, 20, 30, 40, 50))]
+    assert kept["control training episode length, last"][0] == (
+        "artifacts/finetune/control/summary.json")
+    assert only_columns(columns, []) is columns
+    with pytest.raises(BmiError, match="no column contains 'nope'; the columns: scae kick"):
+        only_columns(columns, ["drift", "nope"])
 
 
 def test_table1_keeps_the_policies_the_sweep_evaluates(tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ the table of their results from ``dvc exp show --json``.
     python tools/experiments.py table sweeps/levers.yaml [--commits N] [--show-json FILE]
         [--markdown docs/results.md --block levers]   # write the table into a block
         [--save docs/data/results-levers.json]        # and its data, with the commits
+        [--only drift --only decoded]                 # only the columns naming a text
     python tools/experiments.py table sweeps/levers.yaml --results FILE --markdown F \
         --block levers --check                        # exit 1 unless the block is FILE's
     python tools/experiments.py table sweeps/finetune_seeds.yaml --table1 all13_official
@@ -42,6 +43,7 @@ from bmi.experiments import (
     evaluated_policies,
     experiment_revs,
     load_sweep,
+    only_columns,
     queue_commands,
     saved_results,
     table1_columns,
@@ -158,6 +160,9 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--table1", metavar="ARM", help="Table 1's layout instead: one row per "
                    "policy (fld, scae, control, bmi, bmi_scae_refs) that ARM's experiments "
                    "evaluated, mean [min, max] over its seeds, the paper's values beside")
+    t.add_argument("--only", action="append", default=[], metavar="TEXT",
+                   help="keep the columns whose name contains TEXT (repeatable; not with "
+                   "--table1)")
     a = sub.add_parser("params", help="the params.yaml one arm's experiment runs with "
                        "(to stdout), to run the arm outside DVC")
     a.add_argument("sweep", type=Path)
@@ -170,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.command == "table" and args.check and not (args.results and args.markdown):
         p.error("--check takes --results and --markdown")
+    if args.command == "table" and args.only and args.table1:
+        p.error("--only picks the columns of a sweep's table, not of --table1")
     try:
         sweep = load_sweep(args.sweep)
         if args.command == "params":
@@ -195,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
 
             columns = table1_columns(evaluated_policies(sweep, POLICIES))
         else:
-            columns = COLUMN_SETS[sweep.columns]
+            columns = only_columns(COLUMN_SETS[sweep.columns], args.only)
         if args.results:
             saved = _read_json(args.results)
             results, data_file = saved_results(saved, str(args.results)), args.results
