@@ -225,7 +225,10 @@ def _finetune_columns() -> dict[str, tuple[str, str, str]]:
                 f"{policy} jump survival": (metrics, "table1.jump_survival", "2")}
     bmi, summary = "artifacts/evaluate/bmi/metrics.json", "artifacts/finetune/bmi/summary.json"
     control = "artifacts/finetune/control/summary.json"
-    out |= {"decoded_bmi kick %": (bmi, "table1_decoded.kick_time_pct", "1"),
+    scae = "artifacts/evaluate/scae/metrics.json"
+    out |= {"decoded_scae kick height (m)": (scae, "table1_decoded.kick_height", "3"),
+            "decoded_bmi kick %": (bmi, "table1_decoded.kick_time_pct", "1"),
+            "decoded_bmi kick height (m)": (bmi, "table1_decoded.kick_height", "3"),
             "decoded_bmi jump %": (bmi, "table1_decoded.jump_time_pct", "1"),
             "decoded kicking-foot peak at 50 (m)": (summary, "drift_at.50.kick_foot_peak", "3"),
             "bmi training episode length, last": (summary, "mean_episode_length_last", "0"),
