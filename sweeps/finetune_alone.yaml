@@ -8,6 +8,8 @@
 # experiments is the 13-motion DAG's, so it has no row here).
 #   *_official   the official mechanics (params.yaml: decoder batch norms in train mode)
 #   *_frozen_bn  the decoder's batch norms frozen during its update (the drift's mechanism)
+#   *_frozen_bn_slow  and the decoder's rate a tenth of the official 1e-5: does a smaller
+#                step along the decoder's update help, or only hurt less?
 #   kick_* / jump_*  the kick-alone and jump-alone policies (every sampling weight but one
 #                0, tracking terminations at 0.25 m from the start)
 #   python tools/experiments.py queue sweeps/finetune_alone.yaml --seeds 0,1,2
@@ -19,31 +21,54 @@ seed_key: finetune.seed
 columns: finetune
 set: []
 arms:
-  kick_official: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
-                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
-                  ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0,
-                  ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
-                  ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
-                  ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0,
-                  ++env.sampling.motion_weights.step=0]
-  kick_frozen_bn: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
-                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
-                  ++env.sampling.motion_weights.jump=0, ++env.sampling.motion_weights.spinkick=0,
-                  ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
-                  ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
-                  ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.stride=0,
-                  ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen]
-  jump_official: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
-                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+  kick_official: [env.termination.tracking.curriculum.enabled=false,
+                  ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+                  ++env.sampling.motion_weights.step_fast=0, ++env.sampling.motion_weights.jump=0,
                   ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
-                  ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0,
-                  ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
-                  ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0,
-                  ++env.sampling.motion_weights.step=0]
-  jump_frozen_bn: [env.termination.tracking.curriculum.enabled=false, ++env.sampling.motion_weights.run=0,
-                  ++env.sampling.motion_weights.jog=0, ++env.sampling.motion_weights.step_fast=0,
+                  ++env.sampling.motion_weights.side_left=0,
+                  ++env.sampling.motion_weights.jog_slow=0,
+                  ++env.sampling.motion_weights.side_right=0,
+                  ++env.sampling.motion_weights.crossover=0,
+                  ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
+  kick_frozen_bn: [env.termination.tracking.curriculum.enabled=false,
+                   ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+                   ++env.sampling.motion_weights.step_fast=0, ++env.sampling.motion_weights.jump=0,
+                   ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+                   ++env.sampling.motion_weights.side_left=0,
+                   ++env.sampling.motion_weights.jog_slow=0,
+                   ++env.sampling.motion_weights.side_right=0,
+                   ++env.sampling.motion_weights.crossover=0,
+                   ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0,
+                   finetune.decoder_batch_norm=frozen]
+  kick_frozen_bn_slow: [env.termination.tracking.curriculum.enabled=false,
+                        ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+                        ++env.sampling.motion_weights.step_fast=0,
+                        ++env.sampling.motion_weights.jump=0,
+                        ++env.sampling.motion_weights.spinkick=0,
+                        ++env.sampling.motion_weights.back=0,
+                        ++env.sampling.motion_weights.side_left=0,
+                        ++env.sampling.motion_weights.jog_slow=0,
+                        ++env.sampling.motion_weights.side_right=0,
+                        ++env.sampling.motion_weights.crossover=0,
+                        ++env.sampling.motion_weights.stride=0,
+                        ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen,
+                        finetune.decoder_learning_rate=1.0e-6]
+  jump_official: [env.termination.tracking.curriculum.enabled=false,
+                  ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+                  ++env.sampling.motion_weights.step_fast=0,
                   ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
-                  ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0,
-                  ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
-                  ++env.sampling.motion_weights.kick=0, ++env.sampling.motion_weights.stride=0,
-                  ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen]
+                  ++env.sampling.motion_weights.side_left=0,
+                  ++env.sampling.motion_weights.jog_slow=0,
+                  ++env.sampling.motion_weights.side_right=0,
+                  ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.kick=0,
+                  ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
+  jump_frozen_bn: [env.termination.tracking.curriculum.enabled=false,
+                   ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+                   ++env.sampling.motion_weights.step_fast=0,
+                   ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+                   ++env.sampling.motion_weights.side_left=0,
+                   ++env.sampling.motion_weights.jog_slow=0,
+                   ++env.sampling.motion_weights.side_right=0,
+                   ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.kick=0,
+                   ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0,
+                   finetune.decoder_batch_norm=frozen]
