@@ -236,6 +236,9 @@ def _finetune_columns() -> dict[str, tuple[str, str, str]]:
                                                       "0"),
             "decoder loss, first": (summary, "decoder_motion_loss_first", "2"),
             "decoder loss, last": (summary, "decoder_motion_loss_last", "2"),
+            **{f"decoder {group} loss, {end}": (summary, f"decoder_motion_by_group_{end}.{group}",
+                                                "2")
+               for group in ("ang_vel", "leg_joints") for end in ("first", "last")},
             "decoder drift (motion)": (summary, "motion_distance", "2"),
             "decoder drift (latent)": (summary, "latent_distance", "3")}
     out |= {f"drift at {k} (motion)": (summary, f"drift_at.{k}.motion_distance", "2")
