@@ -319,12 +319,35 @@ def test_a_sweep_whose_arm_gives_invalid_params_names_the_arm(tmp_path: Path) ->
             "typo": ["pretrain.iteration=1"]}))), params, _validate)
 
 
-@pytest.mark.parametrize(("block", "data"), [("terminations", "results-terminations.json")])
-def test_the_committed_sweep_block_renders_its_data(block: str, data: str) -> None:
+DECODER = ["--only", "decoded", "--only", "training", "--only", "loss"]
+COMMITTED_BLOCKS = [  # sweep, block of docs/results.md, its data in docs/data, options
+    ("terminations", "terminations", "results-terminations.json", []),
+    ("finetune_alone", "finetune alone: kick_official", "results-finetune-kick-official.json",
+     ["--table1", "kick_official"]),
+    ("finetune_alone", "finetune alone: kick_frozen_bn",
+     "results-finetune-kick-frozen-bn.json", ["--table1", "kick_frozen_bn"]),
+    ("finetune_alone", "finetune alone: decoder", "results-finetune-alone-decoder.json",
+     DECODER),
+    ("finetune_alone", "finetune alone: drift", "results-finetune-alone-drift.json",
+     ["--only", "drift"]),
+    ("finetune_seeds", "table1 seeds", "results-table1-seeds.json",
+     ["--table1", "all13_official"]),
+    ("finetune_seeds", "finetune seeds: all13_frozen_bn",
+     "results-finetune-all13-frozen-bn.json", ["--table1", "all13_frozen_bn"]),
+    ("finetune_seeds", "finetune seeds: decoder", "results-finetune-seeds-decoder.json",
+     DECODER),
+    ("finetune_seeds", "finetune seeds: drift", "results-finetune-seeds-drift.json",
+     ["--only", "drift"])]
+
+
+@pytest.mark.parametrize(("sweep", "block", "data", "options"), COMMITTED_BLOCKS)
+def test_the_committed_sweep_block_renders_its_data(sweep: str, block: str, data: str,
+                                                    options: list[str]) -> None:
     proc = subprocess.run([sys.executable, str(ROOT / "tools/experiments.py"), "table",
-                           str(ROOT / f"sweeps/{block}.yaml"), "--results",
+                           str(ROOT / f"sweeps/{sweep}.yaml"), "--results",
                            str(ROOT / "docs/data" / data), "--markdown",
-                           str(ROOT / "docs/results.md"), "--block", block, "--check"],
+                           str(ROOT / "docs/results.md"), "--block", block, "--check",
+                           *options],
                           capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr
