@@ -16,6 +16,7 @@
 #   python tools/experiments.py table sweeps/ablation.yaml
 target: evaluate@scae
 seed_key: pretrain.seed
+columns: ablation
 set: [pretrain.iterations=300, evaluate.episodes_per_motion=4]
 arms:
   previous: [env.observation.joint_vel_noise=0.75, env.termination.tracking.enabled=false,

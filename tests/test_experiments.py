@@ -91,10 +91,29 @@ def test_a_fine_tuning_sweep_runs_its_stages_together_and_reads_its_columns(
     assert cells[2 + list(columns).index("bmi_scae_refs kick survival")] == "0.75"
 
 
+def test_the_ablation_columns_read_the_kicks_foot_and_the_pretrainings_last_iteration(
+        tmp_path: Path) -> None:
+    assert load_sweep(ROOT / "sweeps/ablation.yaml").columns == "ablation"
+    columns = COLUMN_SETS["ablation"]
+    show = [{"rev": "abc", "experiments": [{"revs": [{"name": "noise-s0", "rev": "r",
+                                                      "data": {"metrics": {
+        "artifacts/evaluate/scae/metrics.json": {"data": {
+            "motions": {"kick": {"kick_foot_peak": 0.2174}, "jump": {"kick_foot_peak": 0.1}},
+            "table1": {"kick_time_episode_pct": 8.7}}},
+        "artifacts/pretrain/scae/summary.json": {"data": {
+            "mean_step_reward_last": 0.0421, "mean_episode_length_last": 134.6}}}}}]}]}]
+    row = collect(show, columns)["noise"][0]
+    assert row["kicking-foot peak (m)"] == 0.2174 and row["kick % (episode)"] == 8.7
+    assert row["reward per step, last"] == 0.0421 and row["kick survival"] is None
+    (cells,) = table_rows(collect(show, columns), ["previous", "noise"], columns)
+    assert cells[:4] == ["`noise`", "0", "8.70", "-"]  # no previous row: no results
+    assert cells[-2:] == ["0.042", "135"]
+
+
 @pytest.mark.parametrize(("data", "message"), [
     ({"target": "x", "arms": {}}, "holds target, seed_key, set and arms"),
     (SWEEP | {"metrics": "x"}, "holds target, seed_key, set and arms"),
-    (SWEEP | {"columns": "bmi"}, "columns 'bmi' is none of pretrain, finetune"),
+    (SWEEP | {"columns": "bmi"}, "columns 'bmi' is none of pretrain, finetune, ablation"),
     (SWEEP | {"target": []}, "'target' must be a stage or a list of stages"),
     (SWEEP | {"arms": {"a b": []}}, "arm name 'a b'"),
     (SWEEP | {"arms": {"a": ["no-equals"]}}, "arm 'a' must be a list of key=value"),
