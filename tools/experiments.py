@@ -117,15 +117,15 @@ def _replace_block(path: Path, name: str, body: str) -> None:
     path.write_text(f"{head}{begin}\n{body}\n{end}{tail}")
 
 
-def _table1_text(sweep: Sweep, arm: str,
+def _table1_text(sweep: Sweep, arm: str, policies: tuple[str, ...],
                  results: dict[str, dict[int, dict[str, float | None]]]) -> str:
-    """Table 1 over ``arm``'s seeds, under a line that names the seed key."""
-    from bmi.eval.tables import PAPER_TABLE1, POLICIES
+    """Table 1 over ``arm``'s seeds (the rows of ``policies``), under a line that names
+    the seed key."""
+    from bmi.eval.tables import PAPER_TABLE1
 
     if arm not in sweep.arms:
         raise BmiError(f"no arm {arm!r} in the sweep; its arms: {', '.join(sweep.arms)}")
-    rows = table1_rows(results.get(arm) or {}, PAPER_TABLE1,
-                       evaluated_policies(sweep, POLICIES))
+    rows = table1_rows(results.get(arm) or {}, PAPER_TABLE1, policies)
     if not rows:
         raise BmiError(f"no experiment named {arm}-s<seed> has Table 1 results")
     line = (f"Arm `{arm}`, mean [min, max] over its `{sweep.seed_key}` seeds; one figure "
@@ -197,10 +197,12 @@ def main(argv: list[str] | None = None) -> int:
                     subprocess.run(command, check=True,
                                    env=os.environ | {"DVC_NO_ANALYTICS": "1"})
             return 0
+        policies: tuple[str, ...] = ()
         if args.table1:
             from bmi.eval.tables import POLICIES
 
-            columns = table1_columns(evaluated_policies(sweep, POLICIES))
+            policies = evaluated_policies(sweep, POLICIES)
+            columns = table1_columns(policies)
         else:
             columns = only_columns(COLUMN_SETS[sweep.columns], args.only)
         if args.results:
@@ -214,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
                 write_json(args.save, {"sweep": str(args.sweep), "results": results,
                                        "experiments": revs})
         if args.table1:
-            text = _table1_text(sweep, args.table1, results)
+            text = _table1_text(sweep, args.table1, policies, results)
         else:
             rows = table_rows(results, list(sweep.arms), columns)
             if not rows:
