@@ -220,7 +220,8 @@ def test_two_queued_smoke_seeds_are_two_experiments_with_their_own_metrics(
     assert "| `base` | 0, 1 |" not in later.stdout  # two commits back: not reached
 
 
-def test_the_table_goes_into_its_block_from_a_saved_listing(tmp_path: Path) -> None:
+def test_the_table_goes_into_its_block_from_a_saved_listing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import importlib.util
 
     spec = importlib.util.spec_from_file_location("experiments_tool",
@@ -242,6 +243,11 @@ def test_the_table_goes_into_its_block_from_a_saved_listing(tmp_path: Path) -> N
             "2.00 [1.00, 3.00] |") in text
     (tmp_path / "none.json").write_text(json.dumps([{"rev": "x", "experiments": None}]))
     assert tool.main(["table", str(sweep), "--show-json", str(tmp_path / "none.json")]) == 1
+    for bad, why in (("", "cannot read the `dvc exp show --json` output"),
+                     ('{"rev": "x"}', "not a `dvc exp show --json` output")):
+        (tmp_path / "bad.json").write_text(bad)
+        assert tool.main(["table", str(sweep), "--show-json", str(tmp_path / "bad.json")]) == 1
+        assert f"bad.json: {why}" in capsys.readouterr().err
 
     # saved with each experiment's commit, re-rendered from the file, and checked
     data = tmp_path / "data" / "levers.json"

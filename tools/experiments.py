@@ -70,7 +70,14 @@ def baselines() -> list[str]:
 
 def _show(path: Path | None, commits: int) -> list:
     if path is not None:
-        return json.loads(path.read_text())
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise BmiError(f"{path}: cannot read the `dvc exp show --json` output ({exc})"
+                           ) from None
+        if not isinstance(data, list):
+            raise BmiError(f"{path}: not a `dvc exp show --json` output (no list of commits)")
+        return data
     env = os.environ | {"DVC_NO_ANALYTICS": "1"}
     revs = ["-n", str(commits)] if commits else [
         arg for base in baselines() for arg in ("--rev", base)] or ["-n", "1"]
