@@ -362,7 +362,12 @@ COMMITTED_BLOCKS = [  # sweep, block of docs/results.md, its data in docs/data, 
     ("finetune_seeds", "finetune seeds: decoder", "results-finetune-seeds-decoder.json",
      DECODER),
     ("finetune_seeds", "finetune seeds: drift", "results-finetune-seeds-drift.json",
-     ["--only", "drift"])]
+     ["--only", "drift"]),
+    ("finetune_levers", "finetune levers", "results-finetune-levers.json",
+     ["--only", "kick % (episode)", "--only", "kick survival", "--only", "jump % (episode)",
+      "--only", "decoded_bmi", "--only", "drift (motion)"]),
+    ("finetune_levers", "finetune levers: drift", "results-finetune-levers-drift.json",
+     ["--only", "drift at", "--only", "decoder loss", "--only", "training"])]
 
 
 @pytest.mark.parametrize(("sweep", "block", "data", "options"), COMMITTED_BLOCKS)

@@ -32,8 +32,6 @@ _spec.loader.exec_module(st)
 SMOKE_RUNS = {
     "benchmarks/ablation.py": "tests/test_scripts_smoke.py::test_ablation",
     "benchmarks/env.py": "tests/test_scripts_smoke.py::test_env_benchmark",
-    "benchmarks/finetune_levers.py":
-        "tests/test_finetune_levers.py::test_smoke_run_writes_every_figure",
     "benchmarks/gpu.py": "tests/test_scripts_smoke.py::test_gpu_check_script",  # runs it twice
     "benchmarks/gpu_check.sh": "tests/test_scripts_smoke.py::test_gpu_check_script",
     "benchmarks/gpu_wheels.sh": "tests/test_scripts_smoke.py::test_gpu_wheels_dry_run",
