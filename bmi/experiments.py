@@ -246,19 +246,16 @@ def _finetune_columns() -> dict[str, tuple[str, str, str]]:
     return out
 
 
-ABLATION: dict[str, tuple[str, str, str]] = {
-    "kick % (episode)": (EVALUATE, "table1.kick_time_episode_pct", "2"),
-    "decoded kick %": (EVALUATE, "table1_decoded.kick_time_pct", "1"),
+_ABLATION_ONLY: dict[str, tuple[str, str, str]] = {
     "kick height (m)": (EVALUATE, "table1.kick_height", "3"),
     "kicking-foot peak (m)": (EVALUATE, "motions.kick.kick_foot_peak", "3"),
-    "kick survival": (EVALUATE, "table1.kick_survival", "2"),
-    "jump % (episode)": (EVALUATE, "table1.jump_time_episode_pct", "2"),
-    "jump survival": (EVALUATE, "table1.jump_survival", "2"),
-    "survival, 13 motions": (EVALUATE, "mean.survival_rate", "2"),
-    "joint RMSE vs reference (rad)": (EVALUATE, "mean.ref_joint_rmse", "3"),
     "reward per step, last": (PRETRAIN, "mean_step_reward_last", "3"),
-    "episode length, last": (PRETRAIN, "mean_episode_length_last", "0"),
-}
+    "episode length, last": (PRETRAIN, "mean_episode_length_last", "0")}
+ABLATION: dict[str, tuple[str, str, str]] = {
+    name: (COLUMNS | _ABLATION_ONLY)[name] for name in (
+        "kick % (episode)", "decoded kick %", "kick height (m)", "kicking-foot peak (m)",
+        "kick survival", "jump % (episode)", "jump survival", "survival, 13 motions",
+        "joint RMSE vs reference (rad)", "reward per step, last", "episode length, last")}
 """The policy ablation's columns: what one short pretraining makes of the kick and the
 jump, of every motion's survival, and its last iteration's reward and episode length."""
 
