@@ -266,6 +266,12 @@ def test_the_table_goes_into_its_block_from_a_saved_listing(
                       str(doc)]) == 0 and tool.main(check) == 0
     data.write_text(json.dumps({"results": {"base": {"zero": {}}}}))
     assert tool.main(check) == 1
+    for bad, why in (("{", "cannot read the saved sweep table"),
+                     ("[]", "not a saved sweep table (no mapping)")):
+        data.write_text(bad)
+        capsys.readouterr()
+        assert tool.main(check) == 1
+        assert f"levers.json: {why}" in capsys.readouterr().err
 
 
 PARAMS = {"pretrain": {"seed": 0, "iterations": 700},

@@ -29,6 +29,7 @@ import shlex
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -70,14 +71,7 @@ def baselines() -> list[str]:
 
 def _show(path: Path | None, commits: int) -> list:
     if path is not None:
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise BmiError(f"{path}: cannot read the `dvc exp show --json` output ({exc})"
-                           ) from None
-        if not isinstance(data, list):
-            raise BmiError(f"{path}: not a `dvc exp show --json` output (no list of commits)")
-        return data
+        return _load_json(path, list, "`dvc exp show --json` output", "no list of commits")
     env = os.environ | {"DVC_NO_ANALYTICS": "1"}
     revs = ["-n", str(commits)] if commits else [
         arg for base in baselines() for arg in ("--rev", base)] or ["-n", "1"]
@@ -88,14 +82,22 @@ def _show(path: Path | None, commits: int) -> list:
     return json.loads(run.stdout)
 
 
-def _read_json(path: Path) -> dict:
+def _load_json(path: Path, kind: type, what: str, missing: str) -> Any:
+    """``path``'s JSON, which must be a ``kind``; a :class:`BmiError` naming ``path`` if not.
+
+    ``what`` names the file's expected content, ``missing`` what its top level lacks.
+    """
     try:
         data = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
-        raise BmiError(f"{path}: cannot read the saved table ({exc})") from None
-    if not isinstance(data, dict):
-        raise BmiError(f"{path}: not a saved sweep table (no mapping)")
+        raise BmiError(f"{path}: cannot read the {what} ({exc})") from None
+    if not isinstance(data, kind):
+        raise BmiError(f"{path}: not a {what} ({missing})")
     return data
+
+
+def _read_json(path: Path) -> dict:
+    return _load_json(path, dict, "saved sweep table", "no mapping")
 
 
 def _relative(data: Path, markdown: Path) -> str:
