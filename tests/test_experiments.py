@@ -314,6 +314,17 @@ def test_every_committed_sweep_applies_to_params_yaml(name: str) -> None:
                 lambda p: validate_params(p, name))
 
 
+def test_the_ablations_chosen_arm_is_params_yamls_own_defaults() -> None:
+    params = read_params(ROOT / "params.yaml")
+    sweep = load_sweep(ROOT / "sweeps/ablation.yaml")
+    assert apply_overrides(params, list(sweep.arms["sampling"])) == params
+    previous = apply_overrides(params, list(sweep.arms["previous"]))
+    assert previous["env"]["observation"]["joint_vel_noise"] == 0.75
+    assert previous["env"]["termination"]["tracking"]["enabled"] is False
+    assert previous["env"]["sampling"]["mode"] == "uniform"
+    assert params["env"]["observation"]["joint_vel_noise"] == 0.075  # not mutated
+
+
 def test_one_arms_params_are_its_experiments_with_extras_on_top(tmp_path: Path) -> None:
     sweep = load_sweep(_write(tmp_path, SWEEP | {"arms": {"dyn": [
         "+env.sampling.motion_weights.kick=3"]}}))
@@ -373,7 +384,8 @@ COMMITTED_BLOCKS = [  # sweep, block of docs/results.md, its data in docs/data, 
      ["--only", "kick % (episode)", "--only", "kick survival", "--only", "jump % (episode)",
       "--only", "decoded_bmi", "--only", "drift (motion)"]),
     ("finetune_levers", "finetune levers: drift", "results-finetune-levers-drift.json",
-     ["--only", "drift at", "--only", "decoder loss", "--only", "training"])]
+     ["--only", "drift at", "--only", "decoder loss", "--only", "training"]),
+    ("ablation", "ablation", "results-ablation.json", [])]
 
 
 @pytest.mark.parametrize(("sweep", "block", "data", "options"), COMMITTED_BLOCKS)

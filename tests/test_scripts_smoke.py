@@ -18,10 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
 
-from tests.conftest import ROOT, profile
-from tests.env.conftest import write_latent_files
+from tests.conftest import ROOT
 from tests.help_text import HELP_SECONDS, dangling_references, run_help
 from tests.test_results_tables import _artifacts
 
@@ -30,7 +28,6 @@ st = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(st)
 
 SMOKE_RUNS = {
-    "benchmarks/ablation.py": "tests/test_scripts_smoke.py::test_ablation",
     "benchmarks/env.py": "tests/test_scripts_smoke.py::test_env_benchmark",
     "benchmarks/gpu.py": "tests/test_scripts_smoke.py::test_gpu_check_script",  # runs it twice
     "benchmarks/gpu_check.sh": "tests/test_scripts_smoke.py::test_gpu_check_script",
@@ -198,36 +195,6 @@ def test_gpu_wheels_dry_run() -> None:
     assert len(out["pins"]) == 14 and all(pin in lock for pin in out["pins"])
     assert any(pin.startswith("mujoco-warp==") for pin in out["pins"])
     assert not (ROOT / ".whl").exists() or any((ROOT / ".whl").iterdir())  # nothing made
-
-
-@pytest.mark.slow
-def test_ablation(tmp_path: Path) -> None:
-    from bmi.config import PrepareConfig, from_dict
-    from bmi.data.prepare import prepare
-    from bmi.data.prepared_dataset import write_prepared
-    from bmi.data.synthetic import write_synthetic_dataset
-
-    write_synthetic_dataset(tmp_path / "raw", trajectories=1, steps=80, seed=1)
-    splits = prepare(from_dict(PrepareConfig, profile("smoke")["prepare"], "prepare"),
-                     tmp_path / "raw")
-    write_prepared(tmp_path / "train", splits.train)
-    write_prepared(tmp_path / "unseen", splits.unseen)
-    files = write_latent_files(tmp_path)
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(profile("smoke")))
-    _run(["pipeline/build_buffer.py", "--params", str(tmp_path / "params.yaml"),
-          "--model", str(files["model"]), "--prepared", str(tmp_path / "train"),
-          "--unseen", str(tmp_path / "unseen"), "--out", str(tmp_path / "buffers")])
-    proc = _run(["benchmarks/ablation.py", "--params", str(tmp_path / "params.yaml"),
-                 "--model", str(files["model"]), "--buffer", str(tmp_path / "buffers/buffer.pt"),
-                 "--prepared", str(tmp_path / "train"), "--unseen", str(tmp_path / "unseen"),
-                 "--out", str(tmp_path / "ablation"), "--iterations", "1", "--episodes", "1",
-                 "--levers", "noise"], timeout=600)
-    row = json.loads((tmp_path / "ablation/results.jsonl").read_text())
-    assert row["lever"] == "noise"
-    _finite(row, ("survival_normal", "survival_all", "kick_survival", "jump_time_pct",
-                  "decoded_kick_time_pct", "step_reward_last"))
-    assert "episode_length_last" in row  # None: no episode ended in one iteration
-    assert "| noise |" in proc.stdout
 
 
 @pytest.mark.slow
