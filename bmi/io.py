@@ -122,10 +122,9 @@ def load_tensors(path: str | Path, what: str = "file") -> Any:
             warnings.simplefilter("ignore", UserWarning)
             return torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
-        first = first_line(exc, "unpickling failed")
         raise BmiError(
             f"{path}: refused to load: the {what} holds objects other than tensors "
-            f"(a pickle that could run code is never loaded): {first}"
+            f"(a pickle that could run code is never loaded): {refusal(exc)}"
         ) from None
     except Exception as exc:  # a malformed file can fail inside the unpickler in many ways
         first = first_line(exc)
@@ -145,6 +144,14 @@ def first_line(exc: BaseException, empty: str | None = None) -> str:
     """The first line of ``exc``'s message (``empty``, or its type's name, when it has none)."""
     text = str(exc).strip()
     return text.splitlines()[0] if text else (empty or type(exc).__name__)
+
+
+def refusal(exc: BaseException) -> str:
+    """What a ``weights_only`` load refused (the global it met), without torch's advice
+    to load the file with ``weights_only=False``."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    found = [line for line in lines if "GLOBAL" in line or "global" in line]
+    return found[0] if found else "it holds a type a tensor file does not"
 
 
 def malformed(path: str | Path, what: str, exc: BaseException) -> BmiError:

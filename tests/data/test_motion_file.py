@@ -56,7 +56,10 @@ def _bad_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
     files["exploit (raw pickle)"] = (exploit, "")
     exploit_zip = tmp_path / "exploit_zip.pt"
     torch.save(_Exploit(str(tmp_path / "PWNED")), exploit_zip)
-    files["exploit (torch.save)"] = (exploit_zip, "refused to load")
+    files["exploit (torch.save)"] = (exploit_zip, "refused to load: the motion file holds "
+                                     "objects other than tensors (a pickle that could run code "
+                                     "is never loaded): Trying to load unsupported GLOBAL "
+                                     "posix.system")
     shape = tmp_path / "shape.pt"
     torch.save(good_motion()[..., :40], shape)
     files["wrong shape"] = (shape, "expected shape [trajectories, steps, 52], found [2, 60, 40]")
@@ -93,6 +96,7 @@ def test_each_bad_file_gets_a_clear_error(tmp_path: Path) -> None:
         message = str(info.value)
         assert message.startswith(str(path)), name
         assert fragment in message, (name, message)
+        assert "weights_only` set to `False`" not in message, name  # never that advice
         assert "\n" not in message, name
     assert not (tmp_path / "PWNED").exists(), "a pickle ran code while loading"
 
