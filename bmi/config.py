@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -96,11 +97,29 @@ def from_dict(cls: type[T], data: dict[str, Any], section: str) -> T:
     return _build(cls, data, section)
 
 
+class ParamsLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading ``1e-06`` as the float YAML 1.2 (and DVC) mean.
+
+    PyYAML follows YAML 1.1, whose floats need a dot: ``1e-06`` would be a string. DVC
+    writes a small float that way when ``dvc exp run -S key=1.0e-6`` sets it.
+    """
+
+
+ParamsLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+def load_yaml(text: str) -> Any:
+    """``text`` as params data (:class:`ParamsLoader`)."""
+    return yaml.load(text, Loader=ParamsLoader)  # a SafeLoader: no objects
+
+
 def read_params(path: str | Path) -> dict[str, Any]:
     """Read a params file as a mapping; a missing or malformed file is a ``BmiError``."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = load_yaml(path.read_text())
     except FileNotFoundError:
         raise BmiError(f"{path}: params file not found") from None
     except yaml.YAMLError as exc:

@@ -33,6 +33,7 @@ from typing import Any
 
 import yaml
 
+from bmi.config import load_yaml
 from bmi.errors import BmiError
 
 NAME = re.compile(r"(?P<arm>[A-Za-z0-9_.]+)-s(?P<seed>\d+)")
@@ -127,7 +128,7 @@ def apply_overrides(params: dict[str, Any], overrides: list[str]) -> dict[str, A
             raise BmiError(f"override {override!r}: key '{key[1:]}' is already in params; "
                            f"set it with '{key[1:]}=...'")
         try:
-            value = yaml.safe_load(raw) if raw else ""
+            value = load_yaml(raw) if raw else ""
         except yaml.YAMLError as exc:
             raise BmiError(f"override {override!r}: its value is not YAML ({exc})") from None
         if mode == "" and isinstance(value, dict) and isinstance(node[leaf], dict):

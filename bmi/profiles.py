@@ -27,7 +27,7 @@ from typing import Any
 
 import yaml
 
-from bmi.config import SECTIONS, validate_params
+from bmi.config import SECTIONS, load_yaml, validate_params
 from bmi.errors import BmiError
 
 DEFAULT_PARAMS = Path(__file__).with_name("default_params.yaml")
@@ -157,7 +157,7 @@ def _render(indent: int, key: str, value: str, comment: list[str], column: int) 
 def _overrides(text: str, source: str) -> dict[str, Any]:
     """A profile's overrides: a mapping of sections, or nothing (only comments)."""
     try:
-        override = yaml.safe_load(text)
+        override = load_yaml(text)
     except yaml.YAMLError as exc:
         raise BmiError(f"{source}: not valid YAML ({exc})") from None
     if override is not None and not isinstance(override, dict):
@@ -173,7 +173,7 @@ def apply_text(default_text: str, profile: Path) -> str:
     except OSError as exc:
         raise BmiError(f"{source}: cannot read the profile ({exc.strerror})") from None
     override = _overrides(profile_text, source)
-    default = yaml.safe_load(default_text)
+    default = load_yaml(default_text)
     merged = merge(default, override, source)
     lines = default_text.splitlines()
     entries, first = _entries(lines)
@@ -201,7 +201,7 @@ def apply_text(default_text: str, profile: Path) -> str:
                         entry.indent, sub[-1], "", comment, entry.column)))
                 continue
             new = _get(merged, sub)
-            if mine and mine.value and yaml.safe_load(mine.value) == new:
+            if mine and mine.value and load_yaml(mine.value) == new:
                 text = mine.value  # the profile's own spelling
             else:
                 text = _flow(new)
@@ -218,7 +218,7 @@ def apply_text(default_text: str, profile: Path) -> str:
     for start, end, new in sorted(edits, key=lambda e: (e[0], e[1]), reverse=True):
         lines[start:end] = new
     text = "\n".join(lines) + "\n"
-    if yaml.safe_load(text) != merged:  # the text edit must say what the merge says
+    if load_yaml(text) != merged:  # the text edit must say what the merge says
         raise BmiError(f"{source}: could not write its overrides into {DEFAULT_PARAMS.name}'s "
                        "text (a bug: please report it)")
     validate_params(merged, source)
@@ -246,4 +246,4 @@ def description(profile: Path) -> str:
 
 def profile_params(profile: Path, default: Path = DEFAULT_PARAMS) -> dict[str, Any]:
     """The params mapping that ``profile`` gives (validated)."""
-    return yaml.safe_load(apply_text(default.read_text(), profile))
+    return load_yaml(apply_text(default.read_text(), profile))

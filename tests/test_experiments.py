@@ -289,6 +289,7 @@ def test_overrides_apply_as_dvc_applies_them() -> None:
                            "action_offset": "reference"}}
     assert PARAMS["pretrain"] == {"seed": 0, "iterations": 700}  # the input is untouched
     assert apply_overrides(PARAMS, ["++pretrain.extra=1"])["pretrain"]["extra"] == 1
+    assert apply_overrides(PARAMS, ["++pretrain.rate=1e-6"])["pretrain"]["rate"] == 1e-6
 
 
 @pytest.mark.parametrize(("override", "message"), [
