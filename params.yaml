@@ -224,6 +224,8 @@ finetune:                       # BMI, Algorithm 1 (paper appendix, BMI table)
   decoder_learning_rate: 1.0e-5
   decoder_weight_decay: 5.0e-4  # official: Adam weight_decay 5e-4 (boi_humanoid_config.py)
   decoder_batch_norm: train     # official: decoder.train() during its update, eval() after
+  decoder_state_weights: {}     # group (lin_vel, ang_vel, gravity, leg_joints, arm_joints) ->
+                                # its weight in the decoder's loss; none named: the official 1s
   reset_learning_rate: true     # official: PPO restarts at its config's 1e-3
   beta: 200.0
   decoder_stop_loss: 5.0        # the decoder freezes for good once its robot-state loss (the

@@ -241,6 +241,10 @@ def _require(ok: bool, field: str, text: str) -> None:
         raise Invalid(field, text)
 
 
+STATE_GROUP_NAMES = ("lin_vel", "ang_vel", "gravity", "leg_joints", "arm_joints")
+"""The robot state's groups in the decoder's loss (``bmi.rl.bmi_decoder.STATE_GROUPS``)."""
+
+
 EXTRA_DIR = "data/raw/extra"
 """Your own motion files (``prepare.extra_sources``): the prepare stage's DVC dependency."""
 CLIPS_DIR = "data/raw/clips"
@@ -731,6 +735,8 @@ class FinetuneConfig(Checked):
     decoder_weight_decay: float = param("the decoder's Adam weight decay", ge=0)
     decoder_batch_norm: Literal["train", "frozen"] = param(
         "decoder batch norms in its update: batch statistics (train) or running ones (frozen)")
+    decoder_state_weights: dict[str, float] = param(
+        "state group -> its weight in the decoder's minimised loss (not named: 1)", ge=0)
     reset_learning_rate: bool = param(
         "PPO restarts at pretrain.ppo.learning_rate (false: goes on at the pretrained rate)")
     beta: float = param("weight of the decoder's latent-consistency term", ge=0)
@@ -741,6 +747,11 @@ class FinetuneConfig(Checked):
     drift_episodes: int = param("references per motion in those measurements", ge=1)
     runs: dict[str, FinetuneRunConfig] = param("fine-tuning runs by name (bmi, control)",
                                                min_items=1)
+
+    def _check(self) -> None:
+        for name in self.decoder_state_weights:
+            _require(name in STATE_GROUP_NAMES, f"decoder_state_weights.{name}",
+                     f"is no robot-state group; the groups: {', '.join(STATE_GROUP_NAMES)}")
 
 
 @dataclass(frozen=True)

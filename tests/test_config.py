@@ -16,6 +16,7 @@ from bmi.config import (
     describe,
     from_dict,
     load_section,
+    load_yaml,
     read_params,
     validate_params,
 )
@@ -200,6 +201,22 @@ def test_load_section_reads_a_file(tmp_path, smoke_params: dict) -> None:
     assert load_section(TrainLatentConfig, path, "train_latent").horizon == 4
     with pytest.raises(BmiError, match="params file not found"):
         load_section(TrainLatentConfig, tmp_path / "nope.yaml", "train_latent")
+
+
+def test_a_float_as_dvc_exp_run_writes_it_reads_as_a_float(tmp_path) -> None:
+    from dvc.utils.hydra import apply_overrides  # what `dvc exp run -S` calls
+
+    path = tmp_path / "params.yaml"
+    path.write_text((ROOT / "params.yaml").read_text())
+    apply_overrides(str(path), ["finetune.decoder_learning_rate=1.0e-6",
+                                "++finetune.decoder_state_weights.ang_vel=0.1"])
+    assert "decoder_learning_rate: 1e-06" in path.read_text()  # no dot: a YAML 1.1 string
+    assert yaml.safe_load(path.read_text())["finetune"]["decoder_learning_rate"] == "1e-06"
+    finetune = validate_params(read_params(path), str(path))["finetune"]
+    assert finetune.decoder_learning_rate == 1e-6
+    assert dict(finetune.decoder_state_weights) == {"ang_vel": 0.1}
+    assert load_yaml("a: -3E+2\nb: 1_0\nc: 1e\nd: '1e-6'\ne: 2") == {
+        "a": -300.0, "b": 10, "c": "1e", "d": "1e-6", "e": 2}
 
 
 @pytest.mark.parametrize(("path", "value", "message"), [

@@ -34,6 +34,7 @@ from bmi.rl.bmi_decoder import (
     PairBuffer,
     decoder_losses,
     motion_loss_per_dimension,
+    state_weights,
     update_decoder,
 )
 from bmi.rl.distributed import Distributed
@@ -102,6 +103,7 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
     writer = writer if writer is not None else NullWriter()
     run = BmiRun()
     last_frame = latent.model.window - 1
+    weights = state_weights(cfg.decoder_state_weights)
     tracker = EpisodeTracker(env.num_envs)
     obs = env.get_observations().to(alg.device)
     alg.train_mode()
@@ -120,7 +122,7 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
             rows.append(metrics | pending)
             pending = {}
         # ------------------------------------------------ the loss check on D
-        before = decoder_losses(latent, pairs, cfg.beta, ddp)
+        before = decoder_losses(latent, pairs, cfg.beta, ddp, weights=weights)
         check = {"decoder/check/motion_target_frame": before["decoder/motion"],
                  "decoder/check/motion_last_frame":
                  decoder_losses(latent, pairs, cfg.beta, ddp, frame=last_frame)
@@ -133,7 +135,7 @@ def run_bmi(env: TrackingEnv, alg: PPO, latent: LatentCheckpoint,
             assert optimizer is not None
             losses = update_decoder(latent, optimizer, pairs, cfg.decoder_epochs,
                                     cfg.decoder_minibatches, cfg.beta, generator, ddp,
-                                    cfg.decoder_batch_norm)
+                                    cfg.decoder_batch_norm, weights)
             if losses["decoder/motion"] < cfg.decoder_stop_loss:
                 run.stopped_at = k + 1
         else:  # frozen or never learning: D's loss is still measured, nothing learns

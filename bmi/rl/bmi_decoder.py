@@ -21,6 +21,7 @@ over the 27 de-normalised dimensions, at the frame the environment tracks
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import torch
@@ -105,22 +106,40 @@ def set_decoder_batch_norm(model: PeriodicAutoencoder, mode: str) -> None:
     model.decoder_norms.train(mode == "train")
 
 
+def state_weights(groups: Mapping[str, float]) -> torch.Tensor | None:
+    """The per-dimension weights ``(27,)`` of ``finetune.decoder_state_weights`` (group ->
+    weight, a group not named: 1), or None when every weight is 1 (the official loss)."""
+    unknown = sorted(set(groups) - set(STATE_GROUPS))
+    if unknown:
+        raise BmiError(f"no robot-state group {', '.join(unknown)}; the groups: "
+                       f"{', '.join(STATE_GROUPS)}")
+    if all(w == 1.0 for w in groups.values()):
+        return None
+    weights = torch.ones(sum(len(i) for i in STATE_GROUPS.values()))
+    for name, w in groups.items():
+        weights[STATE_GROUPS[name]] = w
+    return weights
+
+
 def decoder_loss(checkpoint: LatentCheckpoint, phase: torch.Tensor, frequency: torch.Tensor,
                  amplitude: torch.Tensor, offset: torch.Tensor, state: torch.Tensor,
-                 beta: float, frame: int | None = None
+                 beta: float, frame: int | None = None, weights: torch.Tensor | None = None
                  ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """(total, motion term, latent term, the motion term per dimension ``(27,)``) of one
     minibatch; inputs ``(B, c)``, ``(B, 27)``. ``frame``: the window frame compared with
-    ``state`` (default the model's ``target_frame``)."""
+    ``state`` (default the model's ``target_frame``). ``weights`` ``(27,)``: the total
+    weighs each dimension's squared error by them (``state_weights``); the motion term
+    returned stays the unweighted sum."""
     model = checkpoint.model
     z = model.signal(phase, frequency, amplitude, offset)  # (B, c, H)
     window = model.decode(z)  # (B, d, H), normalised
     s_hat = checkpoint.denormalize(window[..., model.target_frame if frame is None else frame])
     per_dim = (s_hat - state).square().mean(0)  # (27,)
     motion = per_dim.sum()  # = mean over the batch of the sum over the dimensions
+    fitted = motion if weights is None else (per_dim * weights.to(per_dim)).sum()
     rebuilt = model.reencode(window[None])[0]  # (B, c, H)
     latent = (rebuilt - z).square().sum(1).mean()
-    return motion + beta * latent, motion, latent, per_dim
+    return fitted + beta * latent, motion, latent, per_dim
 
 
 def _loss_row(total: torch.Tensor, motion: torch.Tensor, latent: torch.Tensor,
@@ -133,7 +152,8 @@ def _loss_row(total: torch.Tensor, motion: torch.Tensor, latent: torch.Tensor,
 def update_decoder(checkpoint: LatentCheckpoint, optimizer: torch.optim.Optimizer,
                    pairs: PairBuffer, epochs: int, minibatches: int, beta: float,
                    generator: torch.Generator, ddp: Distributed | None = None,
-                   batch_norm: str = "frozen") -> dict[str, float]:
+                   batch_norm: str = "frozen", weights: torch.Tensor | None = None
+                   ) -> dict[str, float]:
     """M2 = ``epochs * minibatches`` Adam steps over D; mean losses of those steps
     (``LOSS_KEYS``: total, motion and latent terms, the motion term by state group).
 
@@ -143,7 +163,8 @@ def update_decoder(checkpoint: LatentCheckpoint, optimizer: torch.optim.Optimize
     eval mode. With ``ddp`` on G > 1 processes, each holds its own D; the gradients of
     every step and the returned losses are averaged over the processes, so the decoders
     stay identical and every process takes the same stop decision (with train-mode batch
-    norm each process's running statistics follow its own minibatches)."""
+    norm each process's running statistics follow its own minibatches). ``weights``: the
+    robot-state dimensions' weights in the minimised loss (``decoder_loss``)."""
     data = tuple(x.clone() for x in pairs.tensors())  # normal tensors: rollouts ran in
     n = len(data[0])                                  # inference mode, autograd needs these
     if n < minibatches:
@@ -156,7 +177,8 @@ def update_decoder(checkpoint: LatentCheckpoint, optimizer: torch.optim.Optimize
         for _ in range(epochs):
             order = torch.randperm(n, generator=generator)
             for idx in order.tensor_split(minibatches):
-                losses = decoder_loss(checkpoint, *(x[idx] for x in data), beta)
+                losses = decoder_loss(checkpoint, *(x[idx] for x in data), beta,
+                                      weights=weights)
                 optimizer.zero_grad()
                 losses[0].backward()
                 if ddp is not None:
@@ -173,12 +195,12 @@ def update_decoder(checkpoint: LatentCheckpoint, optimizer: torch.optim.Optimize
 
 @torch.no_grad()
 def decoder_losses(checkpoint: LatentCheckpoint, pairs: PairBuffer, beta: float,
-                   ddp: Distributed | None = None, frame: int | None = None
-                   ) -> dict[str, float]:
+                   ddp: Distributed | None = None, frame: int | None = None,
+                   weights: torch.Tensor | None = None) -> dict[str, float]:
     """The losses of ``update_decoder`` (``LOSS_KEYS``) over all of D in eval mode,
-    without learning (averaged over the processes with ``ddp``); ``frame`` as in
-    ``decoder_loss``."""
-    losses = _loss_row(*decoder_loss(checkpoint, *pairs.tensors(), beta, frame))
+    without learning (averaged over the processes with ``ddp``); ``frame`` and
+    ``weights`` as in ``decoder_loss``."""
+    losses = _loss_row(*decoder_loss(checkpoint, *pairs.tensors(), beta, frame, weights))
     if ddp is not None:
         ddp.all_reduce_mean([losses])
     return dict(zip(LOSS_KEYS, losses.tolist(), strict=True))

@@ -17,7 +17,7 @@ import pytest
 import torch
 import yaml
 
-from bmi.config import EnvConfig, FinetuneConfig, PretrainConfig, from_dict
+from bmi.config import STATE_GROUP_NAMES, EnvConfig, FinetuneConfig, PretrainConfig, from_dict
 from bmi.env.tracking_env import TrackedStep, TrackingEnv
 from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
@@ -33,6 +33,7 @@ from bmi.rl.bmi_decoder import (
     decoder_optimizer,
     decoder_parameters,
     freeze_all_but_decoder,
+    state_weights,
     update_decoder,
 )
 from bmi.rl.ppo import make_ppo
@@ -203,6 +204,44 @@ def test_decoder_loss_hand_checked_and_update_moves_only_the_decoder() -> None:
     assert len(steps) == 12
     with pytest.raises(BmiError, match="20 valid pairs, fewer than 'finetune.decoder_minibat"):
         update_decoder(ckpt, opt, pairs, epochs=1, minibatches=21, beta=1.0, generator=g)
+
+
+def test_state_weights_weigh_the_minimised_loss_and_leave_the_logged_one() -> None:
+    assert tuple(STATE_GROUPS) == STATE_GROUP_NAMES  # what params.yaml's check accepts
+    assert state_weights({}) is None and state_weights({"ang_vel": 1.0}) is None  # official
+    weights = state_weights({"ang_vel": 0.1, "leg_joints": 2.0})
+    assert weights is not None and weights.shape == (27,)
+    assert weights.sum().item() == pytest.approx(3 + 3 * 0.1 + 3 + 10 * 2.0 + 8)
+    with pytest.raises(BmiError, match="no robot-state group ang; the groups: lin_vel, ang_vel"):
+        state_weights({"ang": 0.5})
+    ckpt = tiny_checkpoint()
+    ckpt.model.target_frame = 20
+    params, state = _pairs(ckpt)
+    # every dimension's squared error is 0.01 (the test above): 0.01 x (3 + 0.3 + 3 + 20 + 8)
+    total, motion, _, _ = decoder_loss(ckpt, *params, state, beta=0.0, weights=weights)
+    assert total.item() == pytest.approx(0.343, rel=1e-3)
+    assert motion.item() == pytest.approx(0.27, rel=1e-4)  # the robot-state loss: unweighted
+    pairs = PairBuffer([params[0]], [params[1]], [params[2]], [params[3]], [state])
+    logged = decoder_losses(ckpt, pairs, 0.0, weights=weights)
+    assert logged["decoder/loss"] == pytest.approx(0.343, rel=1e-3)
+    assert logged["decoder/motion"] == pytest.approx(0.27, rel=1e-4)
+    assert logged["decoder/by_group/ang_vel"] == pytest.approx(0.03, rel=1e-3)
+    # weights of 0 drop their groups from the minimised loss: gravity alone is left
+    freeze_all_but_decoder(ckpt.model)
+    only = state_weights({g: 0.0 for g in STATE_GROUPS if g != "gravity"})
+    assert only is not None
+    total, *_ = decoder_loss(ckpt, *params, state, beta=0.0, weights=only)
+    assert total.item() == pytest.approx(0.03, rel=1e-3)
+
+
+def test_an_unknown_state_group_in_params_is_one_error() -> None:
+    cfg = profile("smoke")["finetune"] | {"decoder_state_weights": {"angvel": 0.1}}
+    with pytest.raises(BmiError, match=r"'finetune.decoder_state_weights.angvel' is no "
+                                       r"robot-state group; the groups: lin_vel, ang_vel"):
+        from_dict(FinetuneConfig, cfg, "finetune")
+    cfg["decoder_state_weights"] = {"ang_vel": -1.0}
+    with pytest.raises(BmiError, match=r"decoder_state_weights.ang_vel' must be >= 0"):
+        from_dict(FinetuneConfig, cfg, "finetune")
 
 
 def test_the_official_loss_formula_at_the_last_frame() -> None:
