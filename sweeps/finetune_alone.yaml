@@ -10,6 +10,9 @@
 #   *_frozen_bn  the decoder's batch norms frozen during its update (the drift's mechanism)
 #   *_frozen_bn_slow  and the decoder's rate a tenth of the official 1e-5: does a smaller
 #                step along the decoder's update help, or only hurt less?
+#   *_frozen_bn_angvel  and the base's angular velocity weighted 0.1 in the decoder's loss
+#                (finetune.decoder_state_weights): the term that is most of the loss, the
+#                robot's wobble against a smooth reference, down to the leg joints' size
 #   kick_* / jump_*  the kick-alone and jump-alone policies (every sampling weight but one
 #                0, tracking terminations at 0.25 m from the start)
 #   python tools/experiments.py queue sweeps/finetune_alone.yaml --seeds 0,1,2
@@ -53,6 +56,19 @@ arms:
                         ++env.sampling.motion_weights.stride=0,
                         ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen,
                         finetune.decoder_learning_rate=1.0e-6]
+  kick_frozen_bn_angvel: [env.termination.tracking.curriculum.enabled=false,
+                          ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+                          ++env.sampling.motion_weights.step_fast=0,
+                          ++env.sampling.motion_weights.jump=0,
+                          ++env.sampling.motion_weights.spinkick=0,
+                          ++env.sampling.motion_weights.back=0,
+                          ++env.sampling.motion_weights.side_left=0,
+                          ++env.sampling.motion_weights.jog_slow=0,
+                          ++env.sampling.motion_weights.side_right=0,
+                          ++env.sampling.motion_weights.crossover=0,
+                          ++env.sampling.motion_weights.stride=0,
+                          ++env.sampling.motion_weights.step=0, finetune.decoder_batch_norm=frozen,
+                          ++finetune.decoder_state_weights.ang_vel=0.1]
   jump_official: [env.termination.tracking.curriculum.enabled=false,
                   ++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
                   ++env.sampling.motion_weights.step_fast=0,
