@@ -3,7 +3,7 @@
 # its script imports, directly or transitively (tests/pipeline/test_deps.py checks this).
 stages:
   fetch:
-    cmd: python pipeline/fetch.py --out data/raw/fld_mit_humanoid
+    cmd: python -m pipeline.fetch --out data/raw/fld_mit_humanoid
     deps:
       - pipeline/fetch.py
       - bmi/__init__.py
@@ -24,7 +24,7 @@ stages:
       - data/raw/fld_mit_humanoid
 
   fetch_mocap:
-    cmd: python pipeline/fetch_mocap.py --out data/raw/mocap
+    cmd: python -m pipeline.fetch_mocap --out data/raw/mocap
     deps:
       - pipeline/fetch_mocap.py
       - bmi/__init__.py
@@ -47,7 +47,7 @@ stages:
 
   retarget:
     cmd: >-
-      python pipeline/retarget.py --mocap data/raw/mocap --dataset data/raw/fld_mit_humanoid
+      python -m pipeline.retarget --mocap data/raw/mocap --dataset data/raw/fld_mit_humanoid
       --out artifacts/retarget
     deps:
       - pipeline/retarget.py
@@ -94,7 +94,7 @@ stages:
 
   prepare:
     cmd: >-
-      python pipeline/prepare.py --dataset data/raw/fld_mit_humanoid
+      python -m pipeline.prepare --dataset data/raw/fld_mit_humanoid
       --retargeted artifacts/retarget --out artifacts/prepare/train
       --unseen-out artifacts/prepare/unseen
     deps:
@@ -128,7 +128,7 @@ stages:
     matrix:
       variant: [fld, scae]
     cmd: >-
-      python pipeline/train_latent.py --variant ${item.variant}
+      python -m pipeline.train_latent --variant ${item.variant}
       --prepared artifacts/prepare/train --out artifacts/train_latent/${item.variant}
     deps:
       - pipeline/train_latent.py
@@ -197,7 +197,7 @@ stages:
     matrix:
       variant: [fld, scae]
     cmd: >-
-      python pipeline/build_buffer.py --model artifacts/train_latent/${item.variant}/model.pt
+      python -m pipeline.build_buffer --model artifacts/train_latent/${item.variant}/model.pt
       --prepared artifacts/prepare/train --unseen artifacts/prepare/unseen
       --out artifacts/build_buffer/${item.variant}
     deps:
@@ -234,7 +234,7 @@ stages:
     matrix:
       variant: [fld, scae]
     cmd: >-
-      python pipeline/pretrain.py --variant ${item.variant}
+      python -m pipeline.pretrain --variant ${item.variant}
       --model artifacts/train_latent/${item.variant}/model.pt
       --buffer artifacts/build_buffer/${item.variant}/buffer.pt
       --out artifacts/pretrain/${item.variant}
@@ -334,7 +334,7 @@ stages:
     matrix:
       run: [bmi, control]  # BMI, and its control: the same PPO budget, decoder fixed
     cmd: >-
-      python pipeline/finetune.py --run ${item.run} --policy artifacts/pretrain/scae/policy.pt
+      python -m pipeline.finetune --run ${item.run} --policy artifacts/pretrain/scae/policy.pt
       --model artifacts/train_latent/scae/model.pt
       --buffer artifacts/build_buffer/scae/buffer.pt --prepared artifacts/prepare/train
       --out artifacts/finetune/${item.run}
@@ -470,7 +470,7 @@ stages:
         unseen: artifacts/build_buffer/scae/unseen.pt
     do:
       cmd: >-
-        python pipeline/evaluate.py --name ${key} --policy ${item.policy}
+        python -m pipeline.evaluate --name ${key} --policy ${item.policy}
         --model ${item.model} --buffer ${item.buffer} --unseen-buffer ${item.unseen}
         --prepared artifacts/prepare/train --unseen artifacts/prepare/unseen
         --out artifacts/evaluate/${key}
@@ -577,7 +577,7 @@ stages:
 
   report:
     cmd: >-
-      python pipeline/report.py --artifacts artifacts --prepared artifacts/prepare/train
+      python -m pipeline.report --artifacts artifacts --prepared artifacts/prepare/train
       --unseen artifacts/prepare/unseen --out artifacts/report
     deps:
       - pipeline/report.py

@@ -8,6 +8,10 @@ imports its package's ``__init__`` too), and compares the files found with the s
 from __future__ import annotations
 
 import ast
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -89,10 +93,37 @@ def _covered(path: Path, deps: list[str]) -> bool:
 STAGES = _stages()
 
 
+def _script(cmd: str) -> Path:
+    """The stage script of ``python -m pipeline.<name> ...``: ``pipeline/<name>.py``."""
+    words = cmd.split()
+    assert words[:2] == ["python", "-m"] and words[2].startswith("pipeline."), cmd
+    return Path(*words[2].split(".")).with_suffix(".py")
+
+
+def test_a_stage_imports_the_bmi_of_the_checkout_it_runs_in(tmp_path: Path) -> None:
+    """``python pipeline/x.py`` puts pipeline/ first on sys.path, so ``import bmi`` finds the
+    editable install's bmi (the main workspace's), not the checkout's: a queued ``dvc exp``
+    ran the workspace's code as it was being edited. ``python -m`` puts the checkout first,
+    before PYTHONPATH and the editable install."""
+    for stage in STAGES.values():
+        assert (ROOT / _script(stage["cmd"])).is_file()
+    shutil.copytree(ROOT / "bmi", tmp_path / "bmi", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(ROOT / "pipeline", tmp_path / "pipeline",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    with open(tmp_path / "bmi/__init__.py", "a") as f:
+        f.write("\nprint('the checkout of this stage')\n")
+    module = STAGES["fetch"]["cmd"].split()[:3]  # python -m pipeline.fetch
+    proc = subprocess.run([sys.executable, *module[1:], "--help"], cwd=tmp_path,
+                          capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("the checkout of this stage")
+
+
 @pytest.mark.parametrize("stage", sorted(STAGES))
 def test_stage_lists_every_file_its_script_imports(stage: str) -> None:
     definition = STAGES[stage]
-    script = ROOT / definition["cmd"].split()[1]
+    script = ROOT / _script(definition["cmd"])
     deps = [d for d in definition["deps"] if (ROOT / d).exists() or d.startswith("bmi")]
     code_deps = [d for d in deps if d.startswith(("bmi", "pipeline"))]
     files = imported_files(script)
