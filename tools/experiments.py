@@ -220,10 +220,12 @@ def main(argv: list[str] | None = None) -> int:
         else:
             show = _show(args.show_json, args.commits)
             results, data_file = collect(show, columns), args.save
-            if args.save:
+            if args.save:  # the sweep's own experiments: those behind the table
                 revs = experiment_revs(show)
-                write_json(args.save, {"sweep": str(args.sweep), "results": results,
-                                       "experiments": revs})
+                write_json(args.save, {
+                    "sweep": str(args.sweep),
+                    "results": {a: results[a] for a in sweep.arms if a in results},
+                    "experiments": {a: revs[a] for a in sweep.arms if a in revs}})
         if args.table1:
             text = _table1_text(sweep, args.table1, policies, results)
         else:
