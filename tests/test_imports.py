@@ -18,9 +18,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("errors", "markdown", "robot"),
-    ("io", "motion", "stage", "writer", "experiments", "perf", "doc_figures"),
+    ("io", "motion", "stage", "writer", "perf", "doc_figures"),
     ("config", "doc_block", "doc_pictures"),
-    ("data", "sim", "profiles"),
+    ("data", "sim", "profiles", "experiments"),
     ("latent",),
     ("env", "retarget", "view"),
     ("rl",),
