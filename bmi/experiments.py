@@ -23,6 +23,7 @@ seeds of the ``COLUMNS`` figures.
 from __future__ import annotations
 
 import copy
+import json
 import math
 import re
 import statistics
@@ -189,6 +190,58 @@ def queue_commands(sweep: Sweep, seeds: list[int],
             commands.append(["dvc", "exp", "run", "--queue", *sweep.target, "-n",
                              f"{arm}-s{seed}", *(x for s in sets for x in ("-S", s))])
     return commands
+
+
+def uncached_outputs(lock: dict[str, Any], cache: Path) -> list[str]:
+    """The outputs a ``dvc.lock`` (parsed) names whose content is not in the DVC cache
+    folder ``cache`` (its ``files/md5/<2>/<rest>`` layout; a folder output needs its
+    ``.dir`` listing and every file of it), as ``"<stage>: <path>"`` in the lock's order.
+
+    A queued experiment starts from the lock of its commit: a stage whose inputs are
+    unchanged but whose recorded outputs are not in the cache runs again in every
+    experiment, and an experiment whose lock names a folder output holding one of
+    dvc.yaml's plots, absent from the cache, fails as DVC records it (``failed to load
+    directory``) after all its stages ran."""
+
+    def cached(md5: str) -> bool:
+        path = cache / "files" / "md5" / md5[:2] / md5[2:]
+        if not path.is_file():
+            return False
+        if not md5.endswith(".dir"):
+            return True
+        try:
+            entries = json.loads(path.read_text())
+        except (OSError, ValueError):
+            return False
+        return all(isinstance(e, dict) and "md5" in e and cached(str(e["md5"]))
+                   for e in entries)
+
+    missing = []
+    for stage, entry in (lock.get("stages") or {}).items():
+        for out in entry.get("outs") or []:
+            md5 = out.get("md5")
+            if isinstance(md5, str) and md5 and not cached(md5):
+                missing.append(f"{stage}: {out.get('path')}")
+    return missing
+
+
+def check_cached(lock_path: Path, cache: Path) -> None:
+    """One ``BmiError`` unless every output of ``lock_path`` is in ``cache``
+    (``uncached_outputs``); no lock at all passes (nothing ran yet: every stage runs)."""
+    if not lock_path.is_file():
+        return
+    try:
+        lock = yaml.safe_load(lock_path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise BmiError(f"{lock_path}: cannot read it ({exc})") from None
+    missing = uncached_outputs(lock, cache)
+    if missing:
+        stages = sorted({m.split(":")[0] for m in missing})
+        raise BmiError(
+            f"{len(missing)} outputs that {lock_path} records are not in the DVC cache "
+            f"{cache} (stages {', '.join(stages)}): each experiment would rerun those "
+            "stages, and DVC could not record one whose lock names a plot's folder it "
+            "cannot read; run `dvc repro` (or `dvc pull`) first, then queue the sweep")
 
 
 # ------------------------------------------------------------------ reading the results

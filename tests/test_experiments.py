@@ -22,6 +22,7 @@ from bmi.experiments import (
     apply_overrides,
     arm_params,
     cell,
+    check_cached,
     check_sweep,
     collect,
     evaluated_policies,
@@ -33,6 +34,7 @@ from bmi.experiments import (
     table1_header,
     table1_rows,
     table_rows,
+    uncached_outputs,
 )
 from tests.conftest import ROOT, profile
 
@@ -165,6 +167,58 @@ def test_collect_and_aggregate_by_hand() -> None:
 
 
 @pytest.mark.slow
+def _cache_file(cache: Path, md5: str, text: str) -> None:
+    path = cache / "files" / "md5" / md5[:2] / md5[2:]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+
+
+def test_the_outputs_of_a_lock_missing_from_the_cache_by_hand(tmp_path: Path) -> None:
+    cache = tmp_path / "cache"
+    lock = {"schema": "2.0", "stages": {
+        "a": {"outs": [{"path": "out/a.pt", "md5": "aa11"},
+                       {"path": "out/plots", "md5": "bb22.dir"}]},
+        "b": {"deps": [{"path": "out/a.pt", "md5": "aa11"}],
+              "outs": [{"path": "out/b", "md5": "cc33.dir"}]},
+        "c": {"outs": [{"path": "out/c.json", "md5": "dd44"}]}}}
+    assert uncached_outputs(lock, cache) == ["a: out/a.pt", "a: out/plots", "b: out/b",
+                                             "c: out/c.json"]
+    _cache_file(cache, "aa11", "model")
+    _cache_file(cache, "bb22.dir", json.dumps([{"relpath": "x.tsv", "md5": "ee55"}]))
+    _cache_file(cache, "ee55", "step\tx\n")
+    _cache_file(cache, "cc33.dir", json.dumps([{"relpath": "y.png", "md5": "ff66"}]))
+    _cache_file(cache, "dd44", "{}")
+    # a folder's listing without one of its files is not in the cache
+    assert uncached_outputs(lock, cache) == ["b: out/b"]
+    _cache_file(cache, "ff66", "png")
+    assert uncached_outputs(lock, cache) == []
+    assert uncached_outputs({"schema": "2.0"}, cache) == []  # a lock of no stages yet
+    _cache_file(cache, "cc33.dir", "not json")
+    assert uncached_outputs(lock, cache) == ["b: out/b"]
+
+
+def test_queueing_refuses_a_lock_whose_outputs_the_cache_lacks(tmp_path: Path) -> None:
+    lock = tmp_path / "dvc.lock"
+    check_cached(lock, tmp_path / "cache")  # no lock: nothing ran, every stage will
+    lock.write_text(yaml.safe_dump({"schema": "2.0", "stages": {
+        "train_latent@fld": {"outs": [{"path": "artifacts/train_latent/fld/model.pt",
+                                       "md5": "0123abcd"}]},
+        "build_buffer@fld": {"outs": [{"path": "artifacts/build_buffer/fld",
+                                       "md5": "4567cdef.dir"}]}}}))
+    with pytest.raises(BmiError, match=r"^2 outputs that .*dvc.lock records are not in the "
+                                       r"DVC cache .*cache \(stages build_buffer@fld, "
+                                       r"train_latent@fld\): each experiment would rerun"):
+        check_cached(lock, tmp_path / "cache")
+    with pytest.raises(BmiError, match=r"run `dvc repro` \(or `dvc pull`\) first"):
+        check_cached(lock, tmp_path / "cache")
+    _cache_file(tmp_path / "cache", "0123abcd", "model")
+    _cache_file(tmp_path / "cache", "4567cdef.dir", "[]")
+    check_cached(lock, tmp_path / "cache")
+    lock.write_text("stages: [unclosed")
+    with pytest.raises(BmiError, match="dvc.lock: cannot read it"):
+        check_cached(lock, tmp_path / "cache")
+
+
 def test_two_queued_smoke_seeds_are_two_experiments_with_their_own_metrics(
         tmp_path: Path) -> None:
     """A copy of this repository on the smoke profile: the tool queues two seeds of one arm,

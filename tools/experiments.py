@@ -39,6 +39,7 @@ from bmi.experiments import (
     COLUMN_SETS,
     Sweep,
     arm_params,
+    check_cached,
     check_sweep,
     collect,
     evaluated_policies,
@@ -67,6 +68,15 @@ def baselines() -> list[str]:
         if len(parts) == 5 and parts[2] + parts[3] not in out:
             out.append(parts[2] + parts[3])
     return out
+
+
+def _cache_dir() -> Path:
+    """The DVC cache folder of the repository in the working directory."""
+    out = subprocess.run(["dvc", "cache", "dir"], capture_output=True, text=True,
+                         env=os.environ | {"DVC_NO_ANALYTICS": "1"})
+    if out.returncode != 0:
+        raise BmiError(f"`dvc cache dir` failed: {out.stderr.strip()[-500:]}")
+    return Path(out.stdout.strip())
 
 
 def _show(path: Path | None, commits: int) -> list:
@@ -153,6 +163,9 @@ def main(argv: list[str] | None = None) -> int:
     q.add_argument("--dry-run", action="store_true", help="print the commands only")
     q.add_argument("--params", type=Path, default=Path("params.yaml"),
                    help="the params every arm's overrides must apply to (checked first)")
+    q.add_argument("--lock", type=Path, default=Path("dvc.lock"),
+                   help="the lock the experiments start from: every output it records must "
+                        "be in the DVC cache (checked before anything is queued)")
     t = sub.add_parser("table", help="the sweep's results as a Markdown table")
     t.add_argument("sweep", type=Path)
     t.add_argument("--show-json", type=Path, help="a saved `dvc exp show --json` output")
@@ -200,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
             source = f"{args.sweep} on {args.params}"
             check_sweep(sweep, read_params(args.params),
                         lambda params: validate_params(params, source))
+            if not args.dry_run:
+                check_cached(args.lock, _cache_dir())
             for command in queue_commands(sweep, seeds, arms):
                 print(shlex.join(command), flush=True)
                 if not args.dry_run:
