@@ -148,6 +148,7 @@ env:
     tracking:                   # the robot stopped following its reference (mjlab, ASAP)
       enabled: true
       gravity_z_error: 0.8      # |g_z - g_z ref| above this ends an episode (mjlab's)
+      heading_error: 0.0        # rad: |heading - heading ref| above this ends an episode; 0: never
       height_error:             # m: |z - z ref| above this ends an episode (mjlab's tracking
         base: 0.25              # task: 0.25 for anchor, feet and hands, from the start)
         feet: 0.25
@@ -198,6 +199,10 @@ pretrain:                       # PPO (rsl-rl-lib 5.5.1), paper appendix values
     critic_hidden_dims: [128, 128, 128]
     activation: elu
     init_noise_std: 1.0
+    noise: learned              # the action std: learned by PPO from init_noise_std (rsl-rl's),
+                                # fixed at it, or linear: from it to final_noise_std over
+    final_noise_std: 0.5        # noise_iterations PPO iterations, then held (linear only)
+    noise_iterations: 700
     obs_normalization: true
   ppo:
     learning_rate: 1.0e-3

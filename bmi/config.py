@@ -578,6 +578,8 @@ class TrackingTerminationConfig(Checked):
 
     enabled: bool = param("end episodes whose robot stopped following its reference")
     gravity_z_error: float = param("|g_z - g_z ref| above this ends an episode", gt=0)
+    heading_error: float = param("|heading - heading ref| above this ends an episode "
+                                 "(rad; 0: never)", ge=0, le=math.pi)
     height_error: BodyHeightConfig = param("per-body height thresholds (m)")
     curriculum: HeightCurriculumConfig = param("optional looser start, tightened to them")
 
@@ -671,7 +673,20 @@ class PolicyConfig(Checked):
     critic_hidden_dims: list[int] = param("critic hidden layer sizes", ge=1, min_items=1)
     activation: Literal["elu", "relu", "tanh"] = param("hidden layer activation")
     init_noise_std: float = param("initial action noise std", gt=0)
+    noise: Literal["learned", "fixed", "linear"] = param(
+        "action std: learned from init_noise_std, fixed at it, or linear to final_noise_std")
+    final_noise_std: float = param("the linear schedule's std from noise_iterations on", gt=0)
+    noise_iterations: int = param("PPO iterations of the linear schedule's fall", ge=1)
     obs_normalization: bool = param("running mean/std observation normaliser")
+
+    def noise_std(self, iteration: int) -> float | None:
+        """The std the schedule sets at ``iteration``; None where PPO learns it."""
+        if self.noise == "learned":
+            return None
+        if self.noise == "fixed":
+            return self.init_noise_std
+        x = min(iteration / self.noise_iterations, 1.0)
+        return self.init_noise_std + x * (self.final_noise_std - self.init_noise_std)
 
 
 @dataclass(frozen=True)

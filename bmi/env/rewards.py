@@ -25,6 +25,7 @@ import torch
 from bmi.config import RewardTermConfig
 from bmi.errors import BmiError
 from bmi.motion import layout
+from bmi.motion.rotations import wrap_angle
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,9 @@ class StepData:
     ``state`` and ``target`` are 27-d latent states (base-frame velocities, projected
     gravity, joint positions); velocities and torques are per joint, model order; body
     heights are those of ``bmi.robot.kinematics.TRACKED_BODIES`` (base, feet, hands), the
-    robot's and its target's (``bmi.env.reference_bodies``).
+    robot's and its target's (``bmi.env.reference_bodies``); headings (rad) are the base's
+    yaw since the episode's start, the robot's and its target's (the reference's turned
+    by its own angular velocity, ``bmi.env.reference_bodies``).
     """
 
     state: torch.Tensor  # (N, 27)
@@ -46,6 +49,8 @@ class StepData:
     torque: torch.Tensor  # (N, 18), applied during the last physics step
     body_heights: torch.Tensor  # (N, 5) m
     target_body_heights: torch.Tensor  # (N, 5) m
+    heading: torch.Tensor  # (N,) rad
+    target_heading: torch.Tensor  # (N,) rad
     dt: float  # policy step, s
 
 
@@ -68,6 +73,30 @@ def lin_vel_error(d: StepData) -> torch.Tensor:
 def ang_vel_error(d: StepData) -> torch.Tensor:
     """``|w_hat - w|^2``, base angular velocity, base frame."""
     return _sq(d.state[:, layout.ANG_VEL], d.target[:, layout.ANG_VEL])
+
+
+XY, Z = slice(0, 2), slice(2, 3)
+"""The horizontal and the vertical axes of a base-frame vector."""
+
+
+def lin_vel_xy_error(d: StepData) -> torch.Tensor:
+    """``|v_hat - v|^2`` over the base frame's x and y axes."""
+    return _sq(d.state[:, layout.LIN_VEL][:, XY], d.target[:, layout.LIN_VEL][:, XY])
+
+
+def lin_vel_z_error(d: StepData) -> torch.Tensor:
+    """``(v_hat_z - v_z)^2``, the base frame's z axis (up, for an upright base)."""
+    return _sq(d.state[:, layout.LIN_VEL][:, Z], d.target[:, layout.LIN_VEL][:, Z])
+
+
+def ang_vel_xy_error(d: StepData) -> torch.Tensor:
+    """``|w_hat - w|^2`` over the base frame's x and y axes (roll and pitch rates)."""
+    return _sq(d.state[:, layout.ANG_VEL][:, XY], d.target[:, layout.ANG_VEL][:, XY])
+
+
+def ang_vel_z_error(d: StepData) -> torch.Tensor:
+    """``(w_hat_z - w_z)^2``, the base frame's z axis (the yaw rate, for an upright base)."""
+    return _sq(d.state[:, layout.ANG_VEL][:, Z], d.target[:, layout.ANG_VEL][:, Z])
 
 
 def gravity_error(d: StepData) -> torch.Tensor:
@@ -119,8 +148,20 @@ def foot_height_error(d: StepData) -> torch.Tensor:
     return (d.body_heights[:, FEET] - d.target_body_heights[:, FEET]).square().mean(-1)
 
 
+def base_height_error(d: StepData) -> torch.Tensor:
+    """``(z - z_ref)^2`` of the base, m^2: the reference's in contact or in flight."""
+    return (d.body_heights[:, 0] - d.target_body_heights[:, 0]).square()
+
+
+def heading_error(d: StepData) -> torch.Tensor:
+    """``wrap(psi - psi_ref)^2``, the heading's error in rad^2 (at most pi^2)."""
+    return wrap_angle(d.heading - d.target_heading).square()
+
+
 TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
     "track_lin_vel": lin_vel_error, "track_ang_vel": ang_vel_error,
+    "track_lin_vel_xy": lin_vel_xy_error, "track_lin_vel_z": lin_vel_z_error,
+    "track_ang_vel_xy": ang_vel_xy_error, "track_ang_vel_z": ang_vel_z_error,
     "track_gravity": gravity_error,
     "track_joint_pos_leg": joint_pos_leg_error, "track_joint_pos_arm": joint_pos_arm_error,
     "track_joint_pos_leg_l": joint_pos_leg_l_error,
@@ -128,6 +169,7 @@ TRACKING_ERRORS: dict[str, Callable[[StepData], torch.Tensor]] = {
     "track_joint_pos_arm_l": joint_pos_arm_l_error,
     "track_joint_pos_arm_r": joint_pos_arm_r_error,
     "track_body_height": body_height_error, "track_foot_height": foot_height_error,
+    "track_base_height": base_height_error, "track_heading": heading_error,
 }
 """Tracking term name -> its squared error ``(N,)``; the term is ``exp(-error / tolerance)``."""
 
@@ -163,6 +205,12 @@ track_joint_pos_arm_l = _tracking_term("track_joint_pos_arm_l", joint_pos_arm_l_
 track_joint_pos_arm_r = _tracking_term("track_joint_pos_arm_r", joint_pos_arm_r_error)
 track_body_height = _tracking_term("track_body_height", body_height_error)
 track_foot_height = _tracking_term("track_foot_height", foot_height_error)
+track_lin_vel_xy = _tracking_term("track_lin_vel_xy", lin_vel_xy_error)
+track_lin_vel_z = _tracking_term("track_lin_vel_z", lin_vel_z_error)
+track_ang_vel_xy = _tracking_term("track_ang_vel_xy", ang_vel_xy_error)
+track_ang_vel_z = _tracking_term("track_ang_vel_z", ang_vel_z_error)
+track_base_height = _tracking_term("track_base_height", base_height_error)
+track_heading = _tracking_term("track_heading", heading_error)
 
 
 # ---------------------------------------------------------------- regularisation (r^R)
@@ -184,12 +232,18 @@ def torque(d: StepData) -> torch.Tensor:
 TERMS: dict[str, TermFn] = {f.__name__: f for f in (
     track_lin_vel, track_ang_vel, track_gravity, track_joint_pos_leg, track_joint_pos_arm,
     track_joint_pos_leg_l, track_joint_pos_leg_r, track_joint_pos_arm_l, track_joint_pos_arm_r,
-    track_body_height, track_foot_height, action_rate, joint_acc, torque)}
+    track_body_height, track_foot_height, track_lin_vel_xy, track_lin_vel_z,
+    track_ang_vel_xy, track_ang_vel_z, track_base_height, track_heading,
+    action_rate, joint_acc, torque)}
 """Every reward term by its params name. The paper's layout tracks the joints in two
 terms (legs, arms); FLD's and BMI's code in four (left/right leg, left/right arm). The
-body- and foot-height terms are not the paper's: they reward the heights the tracking
-terminations test (BeyondMimic's body-position width, 0.3 m, is a tolerance of 0.09 m^2;
-PHC's exp(-100 x) one of 0.01 m^2)."""
+rest are not the paper's. The body-, foot- and base-height terms reward the heights the
+tracking terminations test, the base's in contact or in flight (BeyondMimic's
+body-position width, 0.3 m, is a tolerance of 0.09 m^2; ProtoMotions' root height
+exp(-100 x) one of 0.01 m^2); the heading term the base's yaw (BeyondMimic's anchor
+orientation width 0.4 rad: a tolerance of 0.16 rad^2); the ``_xy`` / ``_z`` velocity terms
+split a velocity term's axes, each with its own tolerance (BeyondMimic's angular-velocity
+width 3.14 rad/s: a tolerance of 9.86)."""
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,8 @@ Falls end an episode whatever the reference: the torso touching anything
 (``base_contact``), the base below a height (``base_too_low``), the base tilted past an
 angle (``tilted``). Tracking terminations end it when the robot has stopped following
 its reference (mjlab's tracking task, ASAP, MimicKit): the z part of the projected
-gravity departs from the reference's by more than a threshold (``gravity_z_error``), or
+gravity departs from the reference's by more than a threshold (``gravity_z_error``), the
+heading from the reference's (``heading_error``, where enabled), or
 the height of the base, a foot or a hand departs from the reference's by more than that
 body's threshold (``body_height_error``), fixed from the start or, with the optional
 curriculum, tightened to it from a looser start as episodes lengthen
@@ -15,21 +16,22 @@ curriculum, tightened to it from a looser start as episodes lengthen
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import torch
 
 from bmi.config import BodyHeightConfig, TrackingTerminationConfig
 from bmi.errors import BmiError
+from bmi.motion.rotations import wrap_angle
 
 
-@dataclass(frozen=True)
-class TerminationData:
+class TerminationData(NamedTuple):
     """What the termination terms see after one policy step. Shapes ``(N, ...)``.
 
     ``body_heights`` and ``target_body_heights``: heights (m) of
     ``bmi.robot.kinematics.TRACKED_BODIES`` (base, feet, hands), the robot's and the
-    reference's; gravity vectors are projected gravity in the base frame.
+    reference's; gravity vectors are projected gravity in the base frame; headings the
+    base's yaw since the episode's start (``bmi.env.rewards.StepData``).
     """
 
     base_contact: torch.Tensor  # (N,) bool
@@ -37,6 +39,8 @@ class TerminationData:
     target_gravity: torch.Tensor  # (N, 3)
     body_heights: torch.Tensor  # (N, B)
     target_body_heights: torch.Tensor  # (N, B)
+    heading: torch.Tensor  # (N,) rad
+    target_heading: torch.Tensor  # (N,) rad
 
 
 # ---------------------------------------------------------------- falls
@@ -59,6 +63,12 @@ def tilted(d: TerminationData, max_tilt: float) -> torch.Tensor:
 def gravity_z_error(d: TerminationData, threshold: float) -> torch.Tensor:
     """``|g_z - g_z_ref| > threshold`` (mjlab's bad orientation)."""
     return (d.gravity[:, 2] - d.target_gravity[:, 2]).abs() > threshold
+
+
+def heading_error(d: TerminationData, threshold: float) -> torch.Tensor:
+    """``|wrap(psi - psi_ref)| > threshold`` rad: the robot stopped turning with its
+    reference (or turned without it)."""
+    return wrap_angle(d.heading - d.target_heading).abs() > threshold
 
 
 def body_height_error(d: TerminationData, threshold: float | torch.Tensor) -> torch.Tensor:

@@ -8,14 +8,16 @@ One policy step (``step``), in this order:
 2. pushes: every ``push_interval_s`` every robot's base gets a random horizontal
    velocity in ``+-max_push_vel`` (legged_gym's push);
 3. physics: ``decimation`` steps of the simulator; robots that diverge are flagged;
-4. the robot's 27-d latent state (base-frame velocities, projected gravity, joints);
+4. the robot's 27-d latent state (base-frame velocities, projected gravity, joints),
+   its body heights and its heading;
 5. rewards against the current target, the decoded reference at the phase the policy
    observed (FLD's order); each term times its weight times ``dt``, summed, clipped at 0
    when ``only_positive_rewards``; diverged robots get 0; adaptive tolerances follow the
    step's tracking errors (``bmi.env.adaptive_tolerance``);
 6. terminations (``bmi.env.terminations``): falls (torso contact, base below
-   ``min_base_height``, tilt above ``max_tilt``), tracking (gravity-z and body-height
-   errors against the current target's pose, ``bmi.env.reference_bodies``), divergence;
+   ``min_base_height``, tilt above ``max_tilt``), tracking (gravity-z, body-height and,
+   where enabled, heading errors against the current target's pose,
+   ``bmi.env.reference_bodies``), divergence;
    time-outs at ``episode_length_s`` (``time_limit``; see ``spread_time_outs``), reported
    as ``extras["time_outs"]``, so PPO bootstraps them;
 7. finished episodes: the learning they feed (``_finish_episodes``: the height
@@ -63,6 +65,7 @@ from bmi.errors import BmiError
 from bmi.latent.buffer import LatentBuffer
 from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.motion import layout
+from bmi.motion.rotations import heading
 from bmi.motion.state import robot_state
 from bmi.robot.constants import BASE_BODY
 from bmi.robot.kinematics import (
@@ -248,7 +251,9 @@ class TrackingEnv(VecEnv):
         reward = self._rewards(StepData(self.state, self.target, self.action,
                                         self.last_action, self.joint_vel, last_joint_vel,
                                         self.torque, self.body_heights,
-                                        self.reference_bodies.heights, self.dt), diverged)
+                                        self.reference_bodies.heights, self.heading,
+                                        self.reference_bodies.heading.float(), self.dt),
+                               diverged)
         # 6. terminations
         fell, self.tracking_failed = self._terminations()
         terminated = fell | diverged
@@ -366,15 +371,17 @@ class TrackingEnv(VecEnv):
                                              dim=1).float())
         contacts = sensors[:, [self._touch[k].start for k in ("base", "left_foot",
                                                                "right_foot")]] > 0
+        yaw = torch.nan_to_num(heading(qpos[:, 3:7]).float())
         if env_ids is None:
             self.state, self.joint_vel, self._torque_buf = state, joint_vel, torque
-            self.body_heights, self.contacts = heights, contacts
+            self.body_heights, self.contacts, self.heading = heights, contacts, yaw
         else:
             self.state[env_ids] = state
             self.joint_vel[env_ids] = joint_vel
             self._torque_buf[env_ids] = torque
             self.body_heights[env_ids] = heights
             self.contacts[env_ids] = contacts
+            self.heading[env_ids] = yaw
 
     @property
     def base_height(self) -> torch.Tensor:
@@ -406,7 +413,8 @@ class TrackingEnv(VecEnv):
         term = self.cfg.termination
         d = terminations.TerminationData(
             self.contacts[:, 0], self.state[:, layout.GRAVITY], self.target[:, layout.GRAVITY],
-            self.body_heights, self.reference_bodies.heights)
+            self.body_heights, self.reference_bodies.heights, self.heading,
+            self.reference_bodies.heading.float())
         fell = (terminations.base_too_low(d, term.min_base_height)
                 | terminations.tilted(d, term.max_tilt))
         if term.base_contact:
@@ -416,6 +424,8 @@ class TrackingEnv(VecEnv):
             tracking = (terminations.gravity_z_error(d, term.tracking.gravity_z_error)
                         | terminations.body_height_error(
                             d, self.curriculum.compared(self.device)))
+            if term.tracking.heading_error > 0:
+                tracking |= terminations.heading_error(d, term.tracking.heading_error)
         return fell, tracking
 
     def _push(self) -> None:

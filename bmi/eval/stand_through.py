@@ -19,6 +19,15 @@ reference's body heights are rebuilt step by step as the environment rebuilds th
   still (no velocity), its lowest foot on the floor (the reference's own contact rule,
   ``bmi.env.reference_bodies``, with no vertical velocity: it never takes off); its
   action puts the PD targets at those joints.
+- the **grounded follower** is what a policy that follows a jump without leaving the
+  floor does: the follower's state, joints, velocities and tilt, with its lowest foot
+  always on the floor (the reference's contact rule with no flight);
+- the **no-spin follower** is what a policy that follows a spin without turning does:
+  the follower's state with its heading held (the vertical part of its angular velocity
+  taken out, its heading 0), its bodies at the reference's heights.
+
+Every robot's heading is the reference's (follower, grounded follower) or held at its
+start (the others), as the environment's heading terms see it.
 
 Neither knows its torques (a kinematic robot has none); both get 0, which leaves out a
 penalty of weight -1e-5 per N^2 m^2, about -0.005 per second for a robot holding its own
@@ -52,10 +61,11 @@ from bmi.latent.checkpoint import LatentCheckpoint
 from bmi.latent.model import LatentParams
 from bmi.latent.sequence import decode_sequences
 from bmi.motion import layout
+from bmi.motion.rotations import quat_from_gravity, quat_rotate, quat_rotate_inverse
 from bmi.robot.kinematics import TRACKED_BODIES, default_joint_pos, pose_heights
 
-ROBOTS = ("follow", "stand", "legs_down")
-CAUSES = ("gravity_z", "base_height", "feet_height", "hands_height", "fall")
+ROBOTS = ("follow", "stand", "legs_down", "grounded", "no_spin")
+CAUSES = ("gravity_z", "base_height", "feet_height", "hands_height", "heading", "fall")
 """Termination causes, in the order they are reported."""
 RESET_CLEARANCE = 0.002
 """m between the reference's lowest foot corner and the floor at its start (the env's)."""
@@ -68,24 +78,53 @@ class RobotSteps(NamedTuple):
     action: torch.Tensor  # (E, T, 18)
     joint_vel: torch.Tensor  # (E, T, 18)
     body_heights: torch.Tensor  # (E, T, 5) m
+    heading: torch.Tensor  # (E, T) rad
+
+
+class ReferenceTrack(NamedTuple):
+    """The reference's rebuilt pose at every step. Shapes ``(E, T, ...)``."""
+
+    heights: torch.Tensor  # (E, T, 5) body heights, m
+    base: torch.Tensor  # (E, T) base height, m
+    heading: torch.Tensor  # (E, T) rad
 
 
 def reference_heights(model: mujoco.MjModel, targets: torch.Tensor, dt: float
-                      ) -> tuple[torch.Tensor, torch.Tensor]:
-    """The reference's body heights ``(E, T, 5)`` and base heights ``(E, T)`` (m) at each
-    step of ``targets (E, T, 27)``, rebuilt as the environment does (restart on the
-    floor at step 0, then one ``advance`` per step)."""
+                      ) -> ReferenceTrack:
+    """The reference's body heights, base heights and heading at each step of ``targets
+    (E, T, 27)``, rebuilt as the environment does (restart on the floor at step 0, then
+    one ``advance`` per step)."""
     e, t, _ = targets.shape
     bodies = ReferenceBodies(model, e, dt, RESET_CLEARANCE)
     heights = torch.empty(e, t, len(TRACKED_BODIES))
     base = torch.empty(e, t)
+    heading = torch.empty(e, t)
     bodies.restart(torch.arange(e), targets[:, 0])
     for k in range(t):
         if k:
             bodies.advance(targets[:, k])
         heights[:, k] = bodies.heights
         base[:, k] = bodies.base_height.float()
-    return heights, base
+        heading[:, k] = bodies.heading.float()
+    return ReferenceTrack(heights, base, heading)
+
+
+def grounded_heights(model: mujoco.MjModel, targets: torch.Tensor) -> torch.Tensor:
+    """Body heights ``(E, T, 5)`` (m) of ``targets (E, T, 27)``' poses with the lowest
+    foot corner ``RESET_CLEARANCE`` above the floor at every step: never in flight."""
+    e, t, _ = targets.shape
+    bodies = ReferenceBodies(model, e * t, 1.0, RESET_CLEARANCE)
+    floor, heights, _ = bodies.pose(targets.reshape(e * t, -1))
+    return (heights + (floor + RESET_CLEARANCE)[:, None]).float().view(e, t, -1)
+
+
+def without_vertical(gravity: torch.Tensor, vector: torch.Tensor) -> torch.Tensor:
+    """A base-frame ``vector (n, 3)`` with its world-vertical part taken out, for a base
+    tilted as ``gravity (n, 3)`` says."""
+    quat = quat_from_gravity(gravity.double())
+    world = quat_rotate(quat, vector.double())
+    world[:, 2] = 0.0
+    return quat_rotate_inverse(quat, world).to(vector.dtype)
 
 
 def joint_velocity(q: torch.Tensor, dt: float) -> torch.Tensor:
@@ -97,14 +136,36 @@ def joint_velocity(q: torch.Tensor, dt: float) -> torch.Tensor:
     return joint_vel
 
 
-def follower(targets: torch.Tensor, heights: torch.Tensor, dt: float, action_scale: float,
+def follower(targets: torch.Tensor, track: ReferenceTrack, dt: float, action_scale: float,
              reference_offset: bool) -> RobotSteps:
-    """The robot that is its reference: ``targets (E, T, 27)``, ``heights (E, T, 5)``."""
+    """The robot that is its reference: ``targets (E, T, 27)`` at the reference's pose."""
     q = targets[..., layout.JOINT_POS]
     joint_vel = joint_velocity(q, dt)
     default = torch.from_numpy(default_joint_pos()).float()
     action = torch.zeros_like(q) if reference_offset else (q - default) / action_scale
-    return RobotSteps(targets.float(), action, joint_vel, heights)
+    return RobotSteps(targets.float(), action, joint_vel, track.heights, track.heading)
+
+
+def grounded(model: mujoco.MjModel, targets: torch.Tensor, track: ReferenceTrack, dt: float,
+             action_scale: float, reference_offset: bool) -> RobotSteps:
+    """The follower of ``targets (E, T, 27)`` whose lowest foot never leaves the floor:
+    the reference's joints, velocities, tilt and heading, its bodies where that pose
+    stands on the floor (``grounded_heights``)."""
+    robot = follower(targets, track, dt, action_scale, reference_offset)
+    return robot._replace(body_heights=grounded_heights(model, targets))
+
+
+def no_spin(targets: torch.Tensor, track: ReferenceTrack, dt: float, action_scale: float,
+            reference_offset: bool) -> RobotSteps:
+    """The follower of ``targets (E, T, 27)`` with its heading held: no angular velocity
+    about the vertical, heading 0, bodies at the reference's heights."""
+    state = targets.float().clone()
+    e, t, _ = state.shape
+    w = state[..., layout.ANG_VEL].reshape(e * t, 3)
+    g = state[..., layout.GRAVITY].reshape(e * t, 3)
+    state[..., layout.ANG_VEL] = without_vertical(g, w).view(e, t, 3)
+    robot = follower(state, track, dt, action_scale, reference_offset)
+    return robot._replace(heading=torch.zeros(e, t))
 
 
 def stander(model: mujoco.MjModel, base_heights: torch.Tensor) -> RobotSteps:
@@ -120,7 +181,8 @@ def stander(model: mujoco.MjModel, base_heights: torch.Tensor) -> RobotSteps:
     state[..., layout.JOINT_POS] = default.float()
     zeros = torch.zeros(e, t, len(default))
     return RobotSteps(state, zeros, zeros.clone(),
-                      (bodies.float()[None] + base_heights[..., None]).expand(e, t, -1))
+                      (bodies.float()[None] + base_heights[..., None]).expand(e, t, -1),
+                      torch.zeros(e, t))
 
 
 def legs_down(model: mujoco.MjModel, targets: torch.Tensor, dt: float, action_scale: float,
@@ -133,16 +195,16 @@ def legs_down(model: mujoco.MjModel, targets: torch.Tensor, dt: float, action_sc
     default = torch.from_numpy(default_joint_pos()).float()
     legs = [layout.JOINT_POS.start + i for i in layout.LEG_INDEX]
     state[..., legs] = default[list(layout.LEG_INDEX)]
-    heights, _ = reference_heights(model, state, dt)
+    track = reference_heights(model, state, dt)
     q = state[..., layout.JOINT_POS]
     joint_vel = joint_velocity(q, dt)
     action = (q - targets[..., layout.JOINT_POS].float()) / action_scale if reference_offset \
         else (q - default) / action_scale
-    return RobotSteps(state, action, joint_vel, heights)
+    return RobotSteps(state, action, joint_vel, track.heights, track.heading)
 
 
 def step_rewards(terms: list[RewardTerm], robot: RobotSteps, targets: torch.Tensor,
-                 target_heights: torch.Tensor, dt: float) -> torch.Tensor:
+                 track: ReferenceTrack, dt: float) -> torch.Tensor:
     """Every term's weight x kernel at every step, ``(E, T, K)`` (not yet times ``dt``)."""
     e, t, _ = targets.shape
 
@@ -157,12 +219,12 @@ def step_rewards(terms: list[RewardTerm], robot: RobotSteps, targets: torch.Tens
                     flat(robot.joint_vel), flat(previous(robot.joint_vel,
                                                          robot.joint_vel[:, 0])),
                     torch.zeros(e * t, robot.action.shape[-1]), flat(robot.body_heights),
-                    flat(target_heights), dt)
+                    flat(track.heights), flat(robot.heading), flat(track.heading), dt)
     values = [torch.nan_to_num(term(data), nan=0.0, posinf=0.0, neginf=0.0) for term in terms]
     return torch.stack(values, dim=-1).view(e, t, len(terms))
 
 
-def causes(robot: RobotSteps, targets: torch.Tensor, target_heights: torch.Tensor,
+def causes(robot: RobotSteps, targets: torch.Tensor, track: ReferenceTrack,
            cfg: EnvConfig, thresholds: BodyHeightConfig) -> dict[str, torch.Tensor]:
     """Per cause of ``CAUSES``, ``(E, T)`` bool: whether it fires at each step (the
     environment's termination terms; the tracking ones only where enabled)."""
@@ -170,18 +232,21 @@ def causes(robot: RobotSteps, targets: torch.Tensor, target_heights: torch.Tenso
     d = terminations.TerminationData(
         torch.zeros(e * t, dtype=torch.bool), robot.state[..., layout.GRAVITY].reshape(e * t, 3),
         targets[..., layout.GRAVITY].reshape(e * t, 3).float(),
-        robot.body_heights.reshape(e * t, -1), target_heights.reshape(e * t, -1))
+        robot.body_heights.reshape(e * t, -1), track.heights.reshape(e * t, -1),
+        robot.heading.reshape(e * t), track.heading.reshape(e * t))
     term = cfg.termination
     out = {"fall": (terminations.base_too_low(d, term.min_base_height)
                     | terminations.tilted(d, term.max_tilt)).view(e, t)}
     tracking = term.tracking.enabled
+    never = torch.zeros(e, t, dtype=torch.bool)
     out["gravity_z"] = (terminations.gravity_z_error(d, term.tracking.gravity_z_error).view(e, t)
-                        if tracking else torch.zeros(e, t, dtype=torch.bool))
+                        if tracking else never)
+    out["heading"] = (terminations.heading_error(d, term.tracking.heading_error).view(e, t)
+                      if tracking and term.tracking.heading_error > 0 else never)
     limit = terminations.body_thresholds(thresholds)
     for name, cols in terminations.BODY_COLUMNS.items():
-        sub = terminations.TerminationData(d.base_contact, d.gravity, d.target_gravity,
-                                           d.body_heights[:, list(cols)],
-                                           d.target_body_heights[:, list(cols)])
+        sub = d._replace(body_heights=d.body_heights[:, list(cols)],
+                         target_body_heights=d.target_body_heights[:, list(cols)])
         fired = terminations.body_height_error(sub, limit[list(cols)])
         out[f"{name}_height"] = (fired.view(e, t) if tracking
                                  else torch.zeros(e, t, dtype=torch.bool))
@@ -230,38 +295,57 @@ def share(stand: Mapping[str, Any], follow: Mapping[str, Any]) -> dict[str, floa
             "max": max(valid) if valid else None}
 
 
+def kinematic_robot(name: str, model: mujoco.MjModel, targets: torch.Tensor,
+                    track: ReferenceTrack, dt: float, action_scale: float,
+                    reference_offset: bool) -> RobotSteps:
+    """The kinematic robot ``name`` of ``ROBOTS`` on ``targets (E, T, 27)``."""
+    if name == "follow":
+        return follower(targets, track, dt, action_scale, reference_offset)
+    if name == "stand":
+        return stander(model, track.base)
+    if name == "legs_down":
+        return legs_down(model, targets, dt, action_scale, reference_offset)
+    if name == "grounded":
+        return grounded(model, targets, track, dt, action_scale, reference_offset)
+    return no_spin(targets, track, dt, action_scale, reference_offset)
+
+
 def stand_through(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: LatentBuffer,
                   cfg: EnvConfig, thresholds: Mapping[str, BodyHeightConfig],
                   episodes_per_motion: int, steps: int, dt: float,
-                  motions: list[str] | None = None) -> dict[str, Any]:
-    """Per motion of the buffer (or ``motions``): each robot's per-step term means and,
-    per named threshold set, its ``episode_figures``; and, per robot other than the
-    follower and per threshold set, its return as a share of the follower's (``share``:
-    what it collects before it is ended, over what the follower collects in its
-    episode; the per-episode returns behind it are not kept)."""
+                  motions: list[str] | None = None,
+                  robots: tuple[str, ...] = ROBOTS[1:]) -> dict[str, Any]:
+    """Per motion of the buffer (or ``motions``): the follower's and each of ``robots``'
+    per-step term means and, per named threshold set, its ``episode_figures``; and, per
+    robot other than the follower and per threshold set, its return as a share of the
+    follower's (``share``: what it collects before it is ended, over what the follower
+    collects in its episode; the per-episode returns behind it are not kept)."""
     if not thresholds:
         raise BmiError("stand_through needs at least one set of height thresholds")
+    unknown = [r for r in robots if r not in ROBOTS[1:]]
+    if unknown:
+        raise BmiError(f"no kinematic robot {', '.join(unknown)} (known: "
+                       f"{', '.join(ROBOTS[1:])})")
     terms = build_terms(cfg.rewards)
     names = motions or list(buffer.motion_names)
     unknown = [m for m in names if m not in buffer.motion_names]
     if unknown:
         raise BmiError(f"the latent buffer holds no motion {', '.join(unknown)} (it has "
                        f"{', '.join(buffer.motion_names)})")
+    offset = cfg.action_offset == "reference"
     out: dict[str, Any] = {}
     for motion in names:
         rows = torch.tensor(pick_rows(buffer, motion, episodes_per_motion))
         start = LatentParams(*(p[rows] for p in buffer.params))
         with torch.no_grad():
             targets = decode_sequences(checkpoint, start, steps, dt).float().cpu()
-        heights, base = reference_heights(model, targets, dt)
-        robots = {"follow": follower(targets, heights, dt, cfg.action_scale,
-                                     cfg.action_offset == "reference"),
-                  "stand": stander(model, base),
-                  "legs_down": legs_down(model, targets, dt, cfg.action_scale,
-                                         cfg.action_offset == "reference")}
+        track = reference_heights(model, targets, dt)
+        kinematic = {name: kinematic_robot(name, model, targets, track, dt, cfg.action_scale,
+                                           offset)
+                     for name in ROBOTS if name == "follow" or name in robots}
         entry: dict[str, Any] = {"episodes": len(rows), "steps": steps, "robots": {}}
-        for name, robot in robots.items():
-            rewards = step_rewards(terms, robot, targets, heights, dt)
+        for name, robot in kinematic.items():
+            rewards = step_rewards(terms, robot, targets, track, dt)
             per_step = rewards.sum(-1)
             if cfg.only_positive_rewards:
                 per_step = per_step.clamp_min(0.0)
@@ -270,12 +354,12 @@ def stand_through(model: mujoco.MjModel, checkpoint: LatentCheckpoint, buffer: L
                           for k, term in enumerate(terms)},
                 "total": float(per_step.mean()),
                 "thresholds": {label: episode_figures(
-                    rewards, causes(robot, targets, heights, cfg, limit), dt,
+                    rewards, causes(robot, targets, track, cfg, limit), dt,
                     cfg.only_positive_rewards) for label, limit in thresholds.items()}}
         follow = entry["robots"]["follow"]["thresholds"]
         entry["share"] = {robot: {label: share(entry["robots"][robot]["thresholds"][label],
                                                follow[label]) for label in thresholds}
-                          for robot in ROBOTS[1:]}
+                          for robot in kinematic if robot != "follow"}
         for robot in entry["robots"].values():  # summarised by the shares: not kept
             for figures in robot["thresholds"].values():
                 del figures["return_per_episode"]

@@ -10,9 +10,10 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+import torch
 from rsl_rl.env import VecEnv
 
-from bmi.config import PretrainConfig
+from bmi.config import PolicyConfig, PretrainConfig
 from bmi.rl.distributed import Distributed
 from bmi.rl.monitored_ppo import MonitoredPPO
 
@@ -26,7 +27,8 @@ def train_config(cfg: PretrainConfig) -> dict[str, Any]:
         "actor": {"class_name": "MLPModel", "hidden_dims": list(pol.actor_hidden_dims),
                   "activation": pol.activation, "obs_normalization": pol.obs_normalization,
                   "distribution_cfg": {"class_name": "GaussianDistribution",
-                                       "init_std": pol.init_noise_std}},
+                                       "init_std": pol.init_noise_std,
+                                       "learn_std": pol.noise == "learned"}},
         "critic": {"class_name": "MLPModel", "hidden_dims": list(pol.critic_hidden_dims),
                    "activation": pol.activation, "obs_normalization": pol.obs_normalization},
         "algorithm": {"class_name": MonitoredPPO, "learning_rate": ppo.learning_rate,
@@ -57,3 +59,13 @@ def make_ppo(env: VecEnv, cfg: PretrainConfig, device: str,
     if ddp is not None and ddp.enabled:
         alg.broadcast_parameters()
     return alg
+
+
+def set_noise_std(alg: MonitoredPPO, cfg: PolicyConfig, iteration: int) -> None:
+    """Before ``iteration``: the actor's action std as ``cfg.noise`` schedules it (nothing
+    where PPO learns it; ``fixed`` and ``linear`` keep it out of the optimiser's reach,
+    rsl-rl's ``learn_std=False``)."""
+    std = cfg.noise_std(iteration)
+    if std is not None:
+        with torch.no_grad():
+            alg.actor.distribution.std_param.fill_(std)

@@ -38,7 +38,7 @@ from bmi.rl.bilevel import BmiRun, reset_learning_rate
 from bmi.rl.distributed import init_distributed, process_env_config, relaunch
 from bmi.rl.episodes import EpisodeTracker
 from bmi.rl.monitored_ppo import MonitoredPPO
-from bmi.rl.ppo import make_ppo
+from bmi.rl.ppo import make_ppo, set_noise_std
 from bmi.rl.ppo_iteration import ppo_iteration
 from bmi.rl.summary import summarize
 from bmi.stage import Progress
@@ -134,6 +134,7 @@ class Runner:
             for step, row in enumerate(self.history):
                 writer.log(step, row)
             for it in range(self.resumed_from, cfg.iterations):
+                set_noise_std(self.alg, cfg.policy, it)
                 obs, metrics = ppo_iteration(self.env, self.alg, obs, cfg.num_steps_per_env,
                                              tracker, it)
                 self.history.append(metrics)

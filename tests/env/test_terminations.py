@@ -23,7 +23,8 @@ def _data(**overrides: torch.Tensor) -> terminations.TerminationData:
     g = torch.tensor([[0.0, 0.0, -1.0]] * 2)
     fields = {"base_contact": torch.tensor([False, False]), "gravity": g,
               "target_gravity": g.clone(), "body_heights": heights,
-              "target_body_heights": heights.clone()} | overrides
+              "target_body_heights": heights.clone(), "heading": torch.zeros(2),
+              "target_heading": torch.zeros(2)} | overrides
     return terminations.TerminationData(**fields)
 
 
@@ -64,7 +65,7 @@ def _tracking(curriculum: bool = True, base: float = 0.25, feet: float = 0.25,
               hands: float = 0.25, start: float = 0.5, enabled: bool = True
               ) -> TrackingTerminationConfig:
     return TrackingTerminationConfig(
-        enabled, 0.8, BodyHeightConfig(base, feet, hands),
+        enabled, 0.8, 0.0, BodyHeightConfig(base, feet, hands),
         HeightCurriculumConfig(curriculum, start, 0.3, 0.8, 0.5))
 
 
@@ -110,7 +111,8 @@ def test_per_body_thresholds_end_only_the_body_past_its_own() -> None:
     d = terminations.TerminationData(
         torch.zeros(2, dtype=torch.bool), torch.zeros(2, 3), torch.zeros(2, 3),
         torch.tensor([[0.7, 0.0, 0.0, 1.0, 1.0], [0.7, 0.0, 0.0, 1.0, 1.0]]),
-        torch.tensor([[0.7, 0.3, 0.0, 1.0, 1.0], [0.7, 0.0, 0.0, 1.3, 1.0]]))
+        torch.tensor([[0.7, 0.3, 0.0, 1.0, 1.0], [0.7, 0.0, 0.0, 1.3, 1.0]]),
+        torch.zeros(2), torch.zeros(2))
     limits = terminations.body_thresholds(BodyHeightConfig(0.25, 0.25, 0.4))
     # robot 0's foot is 0.3 m off (feet 0.25: ended); robot 1's hand 0.3 m (hands 0.4: not)
     assert terminations.body_height_error(d, limits).tolist() == [True, False]
@@ -222,3 +224,32 @@ def test_each_ended_episode_is_counted_under_one_cause() -> None:
     time_outs = torch.tensor([False, False, False, True, False, False])
     assert terminations.termination_counts(fell, terminated, time_outs, diverged) == {
         "diverged": 2, "fall": 1, "tracking": 1, "time_out": 1}
+
+
+def test_the_heading_termination_fires_past_its_threshold_across_the_wrap() -> None:
+    d = _data(heading=torch.tensor([3.0, 0.2]), target_heading=torch.tensor([-3.0, -0.4]))
+    # robot 0 is 0.28 rad from its reference across +-pi; robot 1 is 0.6 rad off
+    assert terminations.heading_error(d, 0.5).tolist() == [False, True]
+    assert terminations.heading_error(d, 0.25).tolist() == [True, True]
+
+
+def test_the_reference_heading_turns_with_its_angular_velocity_from_the_robots_start() -> None:
+    from bmi.env.reference_bodies import ReferenceBodies
+    from bmi.robot.kinematics import load_model
+
+    bodies = ReferenceBodies(load_model(), 2, 0.02, 0.002)
+    target = torch.zeros(2, 27)
+    target[:, 6:9] = torch.tensor([0.0, 0.0, -1.0])  # upright: base z is the vertical
+    target[0, 3:6] = torch.tensor([0.0, 0.0, 10.0])  # spinning at 10 rad/s about it
+    target[1, 3:6] = torch.tensor([2.0, 0.0, 0.0])  # rolling: no heading change
+    bodies.restart(torch.arange(2), target)
+    assert bodies.heading.tolist() == [0.0, 0.0]
+    for _ in range(10):
+        bodies.advance(target)
+    # 10 steps of 0.2 rad = 2 rad; then 6 more pass pi and wrap to 3.2 - 2 pi
+    assert bodies.heading.tolist() == pytest.approx([2.0, 0.0], abs=1e-9)
+    for _ in range(6):
+        bodies.advance(target)
+    assert bodies.heading[0].item() == pytest.approx(3.2 - 2 * math.pi, abs=1e-9)
+    bodies.restart(torch.tensor([0]), target[:1])
+    assert bodies.heading[0].item() == 0.0

@@ -45,6 +45,7 @@ def _step(**kw: torch.Tensor) -> rewards.StepData:
     base |= {k: torch.zeros(2, 18) for k in ("action", "last_action", "joint_vel",
                                             "last_joint_vel", "torque")}
     base |= {k: torch.zeros(2, 5) for k in ("body_heights", "target_body_heights")}
+    base |= {k: torch.zeros(2) for k in ("heading", "target_heading")}
     base |= kw
     return rewards.StepData(**base, dt=0.02)
 
@@ -164,8 +165,12 @@ def test_tracking_terms_read_their_own_slice_of_both_sides() -> None:
     heights = torch.rand(2, 5, generator=g)
     height_delta = torch.tensor([[0.1, 0.2, 0.0, 0.3, 0.0]]).repeat(2, 1)
     height_delta[1] *= 2.0
+    heading = torch.tensor([3.0, -0.5])
+    heading_delta = torch.tensor([0.4, 0.8])  # robot 0 wraps: 3.0 + 0.4 is -2.88 rad
     d = _step(state=state, target=state + delta, body_heights=heights,
-              target_body_heights=heights + height_delta)
+              target_body_heights=heights + height_delta, heading=heading,
+              target_heading=torch.remainder(heading + heading_delta + math.pi, 2 * math.pi)
+              - math.pi)
 
     def joints(prefix: str, group: tuple[str, ...]) -> float:
         return sum(joint_delta[n] ** 2 for n in group if n.startswith(prefix))
@@ -178,7 +183,10 @@ def test_tracking_terms_read_their_own_slice_of_both_sides() -> None:
                 "track_joint_pos_arm_l": joints("left_", ARM_JOINTS),
                 "track_joint_pos_arm_r": joints("right_", ARM_JOINTS),
                 "track_body_height": (0.01 + 0.04 + 0.09) / 5,
-                "track_foot_height": 0.04 / 2}
+                "track_foot_height": 0.04 / 2,
+                "track_lin_vel_xy": 0.05, "track_lin_vel_z": 0.09,
+                "track_ang_vel_xy": 1.0, "track_ang_vel_z": 0.0,
+                "track_base_height": 0.01, "track_heading": 0.16}
     assert set(expected) == set(rewards.TRACKING_ERRORS)
     for name, err in expected.items():
         got = rewards.TRACKING_ERRORS[name](d)

@@ -3,6 +3,7 @@ and ``tools/stand_through.py`` end to end on the tiny latent model."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -18,12 +19,16 @@ from bmi.errors import BmiError
 from bmi.eval.stand_through import (
     CAUSES,
     RESET_CLEARANCE,
+    ReferenceTrack,
     RobotSteps,
     causes,
     episode_figures,
     first_step,
     follower,
+    grounded,
     legs_down,
+    no_spin,
+    reference_heights,
     share,
     stand_through,
     stander,
@@ -86,12 +91,14 @@ def test_the_follower_earns_every_tracking_weight_and_the_stander_is_the_default
     targets[0, :, layout.LIN_VEL] = torch.tensor([1.0, 0.0, 0.0])  # walking forward at 1 m/s
     heights = torch.rand(1, 5, 5)
     base = torch.full((1, 5), 0.7)
+    track = ReferenceTrack(heights, base, torch.linspace(0.0, 1.0, 5)[None])
     cfg = env_config()
     terms = build_terms(cfg.rewards)
-    follow = follower(targets, heights, DT, cfg.action_scale, reference_offset=False)
+    follow = follower(targets, track, DT, cfg.action_scale, reference_offset=False)
     assert torch.equal(follow.state, targets) and torch.equal(follow.body_heights, heights)
+    assert torch.equal(follow.heading, track.heading)
     assert follow.action.abs().max() == 0  # default pose: PD target = default, action 0
-    r = step_rewards(terms, follow, targets, heights, DT)
+    r = step_rewards(terms, follow, targets, track, DT)
     names = [t.name for t in terms]
     for k, term in enumerate(terms):
         if term.tracking:
@@ -102,7 +109,7 @@ def test_the_follower_earns_every_tracking_weight_and_the_stander_is_the_default
     qpos[0, 3], qpos[0, 7:] = 1.0, torch.from_numpy(default_joint_pos())
     expected = pose_heights(model, qpos)[1][0].float() + 0.7
     assert stand.body_heights[0, 3] == pytest.approx(expected, abs=1e-6)
-    r = step_rewards(terms, stand, targets, heights, DT)
+    r = step_rewards(terms, stand, targets, track, DT)
     lin = names.index("track_lin_vel")
     tol = cfg.rewards["track_lin_vel"].params["tolerance"]
     # standing still against 1 m/s: exp(-1 / tolerance) times the weight
@@ -133,6 +140,53 @@ def test_the_legs_down_robot_keeps_its_legs_and_base_still_and_follows_the_rest(
     assert robot.body_heights[:, 1:, 0] == pytest.approx(torch.full((2, 3), floor), abs=1e-6)
 
 
+def test_the_grounded_follower_keeps_its_feet_down_where_the_reference_flies() -> None:
+    model = load_model()
+    targets = _upright(1, 12)
+    targets[0, :3, layout.LIN_VEL] = torch.tensor([0.3, 0.0, 1.5])  # take-off at 1.5 m/s
+    track = reference_heights(model, targets, DT)
+    # the reference flies: 1.5 m/s less g dt each step, ballistic until it lands
+    assert track.base[0, 1] - track.base[0, 0] == pytest.approx((1.5 - 9.81 * DT) * DT,
+                                                                  abs=1e-6)
+    assert track.base[0, 1:6].min() > track.base[0, 0]
+    robot = grounded(model, targets, track, DT, 0.5, reference_offset=False)
+    assert torch.equal(robot.state, targets.float()) and torch.equal(robot.heading,
+                                                                      track.heading)
+    # its base stays where the pose stands on the floor, 2 mm above it, at every step
+    assert robot.body_heights[0, :, 0] == pytest.approx(
+        torch.full((12,), float(track.base[0, 0])), abs=1e-6)
+    cfg = env_config()
+    rewards = step_rewards(build_terms({"track_base_height": cfg.rewards["track_gravity"].
+                                        __class__(1.0, {"tolerance": 0.01})}), robot,
+                           targets, track, DT)
+    lift = track.base[0] - robot.body_heights[0, :, 0]
+    assert rewards[0, :, 0] == pytest.approx(torch.exp(-lift.square() / 0.01), abs=1e-6)
+
+
+def test_the_no_spin_follower_holds_its_heading_and_is_ended_past_the_threshold() -> None:
+    model = load_model()
+    targets = _upright(1, 30)
+    targets[0, :, layout.ANG_VEL] = torch.tensor([0.5, 0.0, 2.0])  # yaw at 2 rad/s
+    track = reference_heights(model, targets, DT)
+    # (the roll rate tilts the step's rotation axis: a heading step a millionth off 0.04)
+    assert track.heading[0] == pytest.approx(0.04 * torch.arange(30.0), abs=1e-4)
+    robot = no_spin(targets, track, DT, 0.5, reference_offset=False)
+    assert robot.heading.abs().max() == 0
+    # upright, the base z axis is the vertical: the yaw rate goes, the roll rate stays
+    assert robot.state[0, :, layout.ANG_VEL] == pytest.approx(
+        torch.tensor([0.5, 0.0, 0.0]).expand(30, 3), abs=1e-6)
+    assert torch.equal(robot.body_heights, track.heights)
+    cfg = env_config()
+    tracking = dataclasses.replace(cfg.termination.tracking, heading_error=0.5)
+    cfg = dataclasses.replace(cfg, termination=dataclasses.replace(cfg.termination,
+                                                                   tracking=tracking))
+    fired = causes(robot, targets, track, cfg, tracking.height_error)
+    # 0.04 rad a step: past 0.5 rad first at step 13 (0.52 rad); the follower never
+    assert first_step(fired["heading"]).tolist() == [13]
+    follow = follower(targets, track, DT, 0.5, reference_offset=False)
+    assert not causes(follow, targets, track, cfg, tracking.height_error)["heading"].any()
+
+
 def test_a_raised_foot_ends_the_stander_only_past_its_threshold() -> None:
     cfg = env_config()
     targets = _upright(1, 6)
@@ -140,9 +194,11 @@ def test_a_raised_foot_ends_the_stander_only_past_its_threshold() -> None:
     stand_heights[..., 0] = 0.7  # the base well above the fall height
     target_heights = stand_heights.clone()
     target_heights[0, 3:, 1] += 0.4  # the reference lifts its left foot 0.4 m at step 3
-    robot = RobotSteps(targets, torch.zeros(1, 6, 18), torch.zeros(1, 6, 18), stand_heights)
-    loose = causes(robot, targets, target_heights, cfg, BodyHeightConfig(0.5, 0.5, 0.5))
-    tight = causes(robot, targets, target_heights, cfg, BodyHeightConfig(0.5, 0.25, 0.5))
+    robot = RobotSteps(targets, torch.zeros(1, 6, 18), torch.zeros(1, 6, 18), stand_heights,
+                       torch.zeros(1, 6))
+    track = ReferenceTrack(target_heights, target_heights[..., 0], torch.zeros(1, 6))
+    loose = causes(robot, targets, track, cfg, BodyHeightConfig(0.5, 0.5, 0.5))
+    tight = causes(robot, targets, track, cfg, BodyHeightConfig(0.5, 0.25, 0.5))
     assert not any(v.any() for v in loose.values())
     assert first_step(tight["feet_height"]).tolist() == [3]
     assert not tight["base_height"].any() and not tight["hands_height"].any()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import runpy
@@ -229,3 +230,36 @@ def test_run_settings_and_timings_leave_the_outputs_byte_identical(
     # the resumable checkpoint keeps the timings (a resumed summary covers every iteration)
     kept = ckpt_io.load_policy(tmp_path / "a/ckpt/iter_3.pt")
     assert all("env_steps_per_s" in row for row in kept["history"])
+
+
+def test_the_noise_schedules_by_hand() -> None:
+    policy = profile("smoke")["pretrain"]["policy"]
+    cfg = from_dict(PretrainConfig, profile("smoke")["pretrain"] | {"policy": policy | {
+        "noise": "linear", "init_noise_std": 1.0, "final_noise_std": 0.2,
+        "noise_iterations": 4}}, "pretrain").policy
+    assert [cfg.noise_std(i) for i in (0, 1, 2, 4, 9)] == pytest.approx([1.0, 0.8, 0.6, 0.2,
+                                                                         0.2])
+    fixed = dataclasses.replace(cfg, noise="fixed")
+    assert fixed.noise_std(0) == fixed.noise_std(100) == 1.0
+    assert dataclasses.replace(cfg, noise="learned").noise_std(3) is None
+    with pytest.raises(BmiError, match="pretrain.policy.noise"):
+        from_dict(PretrainConfig, profile("smoke")["pretrain"] | {"policy": policy | {
+            "noise": "cosine"}}, "pretrain")
+    with pytest.raises(BmiError, match="pretrain.policy.final_noise_std"):
+        from_dict(PretrainConfig, profile("smoke")["pretrain"] | {"policy": policy | {
+            "final_noise_std": 0.0}}, "pretrain")
+
+
+@pytest.mark.parametrize("noise", ["linear", "fixed", "learned"])
+def test_a_scheduled_std_is_the_schedules_at_every_iteration_and_ppo_leaves_it(
+        inputs: dict[str, Path], tmp_path: Path, noise: str) -> None:
+    policy = profile("smoke")["pretrain"]["policy"] | {
+        "noise": noise, "init_noise_std": 0.8, "final_noise_std": 0.3, "noise_iterations": 2}
+    main(_args(inputs, tmp_path, _params(tmp_path, iterations=4, policy=policy)))
+    history = ckpt_io.load_policy(tmp_path / "out/policy.pt")["history"]
+    stds = [row["action_std"] for row in history]  # after each iteration's update
+    if noise == "learned":  # PPO moves it from 0.8
+        assert all(s != pytest.approx(0.8, abs=1e-7) for s in stds)
+    else:
+        expected = [0.8, 0.55, 0.3, 0.3] if noise == "linear" else [0.8] * 4
+        assert stds == pytest.approx(expected, abs=1e-6)
