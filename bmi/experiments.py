@@ -4,7 +4,9 @@ of their results read back from ``dvc exp show --json``.
 A sweep file (YAML) names the stage (or stages) to reproduce, overrides shared by every
 arm, the seed key, and the arms, each a list of overrides in ``dvc exp run -S`` syntax
 (``key=value``; ``+key=value`` adds a key that params.yaml lacks); ``columns`` (optional,
-default ``pretrain``) names the table's columns, one of ``COLUMN_SETS``::
+default ``pretrain``) names the table's columns, one of ``COLUMN_SETS``; ``groups``
+(optional) holds named override lists that arms splice in as YAML aliases
+(``arms: {jump_flight: [*jump_alone, *flight]}``)::
 
     target: evaluate@scae                # or a list: [evaluate@bmi, evaluate@control]
     seed_key: pretrain.seed
@@ -59,9 +61,10 @@ def load_sweep(path: Path) -> Sweep:
     except (OSError, yaml.YAMLError) as exc:
         raise BmiError(f"{path}: cannot read the sweep file ({exc})") from None
     if not isinstance(data, dict) or not ({"target", "seed_key", "set", "arms"} <= set(data)
-                                          <= {"target", "seed_key", "set", "arms", "columns"}):
+                                          <= {"target", "seed_key", "set", "arms", "columns",
+                                              "groups"}):
         raise BmiError(f"{path}: a sweep file holds target, seed_key, set and arms (and "
-                       "optionally columns), nothing else")
+                       "optionally columns and groups), nothing else")
     columns = str(data.get("columns", "pretrain"))
     if columns not in COLUMN_SETS:
         raise BmiError(f"{path}: columns {columns!r} is none of {', '.join(COLUMN_SETS)}")
@@ -72,6 +75,7 @@ def load_sweep(path: Path) -> Sweep:
     arms = data["arms"]
     if not isinstance(arms, dict) or not arms:
         raise BmiError(f"{path}: 'arms' must map arm names to lists of overrides")
+    arms = {name: _flatten(overrides) for name, overrides in arms.items()}
     for name, overrides in arms.items():
         if not re.fullmatch(r"[A-Za-z0-9_.]+", str(name)):
             raise BmiError(f"{path}: arm name {name!r} may hold letters, digits, '_' and "
@@ -82,6 +86,17 @@ def load_sweep(path: Path) -> Sweep:
                            "overrides")
     return Sweep(targets, str(data["seed_key"]), tuple(data["set"] or ()),
                  {str(k): tuple(v) for k, v in arms.items()}, columns)
+
+
+def _flatten(overrides: Any) -> Any:
+    """An arm's overrides with its groups (lists in the list: YAML aliases of ``groups``
+    entries) spliced in; anything but a list is returned as it is, to be refused."""
+    if not isinstance(overrides, list):
+        return overrides
+    out: list[Any] = []
+    for item in overrides:
+        out.extend(item if isinstance(item, list) else [item])
+    return out
 
 
 def _override_key(override: str) -> str:
@@ -313,8 +328,37 @@ ABLATION: dict[str, tuple[str, str, str]] = {
 """The policy ablation's columns: what one short pretraining makes of the kick and the
 jump, of every motion's survival, and its last iteration's reward and episode length."""
 
+_FLIGHT_ONLY: dict[str, tuple[str, str, str]] = {
+    "action std, median": (PRETRAIN, "action_std_median", "2"),
+    "spin kick % (episode)": (EVALUATE, "motions.spinkick.kick_time_episode_pct", "2"),
+    "decoded spin kick %": (EVALUATE, "decoded.spinkick.kick_time_pct", "1"),
+    "spin kick survival": (EVALUATE, "motions.spinkick.survival_rate", "2")}
+FLIGHT: dict[str, tuple[str, str, str]] = {
+    name: (COLUMNS | _FLIGHT_ONLY)[name] for name in (
+        "episode length, it 100", "episode length, it 700", "KL per update, median",
+        "action std, median", "action std, last", "kick % (episode)", "decoded kick %",
+        "kick survival", "jump % (episode)", "decoded jump %", "jump survival",
+        "spin kick % (episode)", "decoded spin kick %", "spin kick survival",
+        "survival, 13 motions")}
+"""The flight and turning screen's columns: how fast the episodes lengthen, PPO's KL and
+the action std (medians over the run), then the kick, the jump and the spin kick over
+whole episodes beside their decoded references', each with its survival, and the 13
+motions' survival."""
+
+LATENT_METRICS = "artifacts/train_latent/scae/metrics.json"
+LATENT: dict[str, tuple[str, str, str]] = {
+    "decoded jump time / dataset's": (LATENT_METRICS, "decoded_jump_time_ratio", "2"),
+    "decoded kick time / dataset's": (LATENT_METRICS, "decoded_kick_time_ratio", "2"),
+    "decoded kick height / dataset's": (LATENT_METRICS, "decoded_kick_height_ratio", "2"),
+    "motion error": (LATENT_METRICS, "motion_error", "3"),
+    "latent error": (LATENT_METRICS, "latent_error", "3")}
+"""The latent schedule's columns: what SCAE's decoded references keep of the dataset's
+jump and kick (whole 20 s references, replayed kinematically) and its errors (its
+training time is in the stage's log, not in its outputs, which stay byte for byte)."""
+
 COLUMN_SETS: dict[str, dict[str, tuple[str, str, str]]] = {
-    "pretrain": COLUMNS, "finetune": _finetune_columns(), "ablation": ABLATION}
+    "pretrain": COLUMNS, "finetune": _finetune_columns(), "ablation": ABLATION,
+    "flight": FLIGHT, "latent": LATENT}
 """A sweep's ``columns`` -> its table's columns."""
 
 

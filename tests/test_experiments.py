@@ -115,7 +115,9 @@ def test_the_ablation_columns_read_the_kicks_foot_and_the_pretrainings_last_iter
 @pytest.mark.parametrize(("data", "message"), [
     ({"target": "x", "arms": {}}, "holds target, seed_key, set and arms"),
     (SWEEP | {"metrics": "x"}, "holds target, seed_key, set and arms"),
-    (SWEEP | {"columns": "bmi"}, "columns 'bmi' is none of pretrain, finetune, ablation"),
+    (SWEEP | {"columns": "bmi"}, "columns 'bmi' is none of pretrain, finetune, ablation, "
+                                 "flight, latent"),
+    (SWEEP | {"arms": {"a": [["x=1"], "no-equals"]}}, "arm 'a' must be a list of key=value"),
     (SWEEP | {"target": []}, "'target' must be a stage or a list of stages"),
     (SWEEP | {"arms": {"a b": []}}, "arm name 'a b'"),
     (SWEEP | {"arms": {"a": ["no-equals"]}}, "arm 'a' must be a list of key=value"),
@@ -123,6 +125,31 @@ def test_the_ablation_columns_read_the_kicks_foot_and_the_pretrainings_last_iter
 def test_malformed_sweep_files_are_one_error(tmp_path: Path, data: object, message: str) -> None:
     with pytest.raises(BmiError, match=message):
         load_sweep(_write(tmp_path, data))
+
+
+def test_groups_splice_into_the_arms_that_alias_them(tmp_path: Path) -> None:
+    (tmp_path / "s.yaml").write_text(
+        "target: evaluate@scae\nseed_key: pretrain.seed\nset: []\n"
+        "groups:\n  alone: &alone [a.x=0, a.y=0]\n  more: &more [b=1]\n"
+        "arms:\n  plain: [*alone]\n  both: [*alone, c=2, *more]\n")
+    sweep = load_sweep(tmp_path / "s.yaml")
+    assert sweep.arms == {"plain": ("a.x=0", "a.y=0"), "both": ("a.x=0", "a.y=0", "c=2", "b=1")}
+
+
+def test_the_flight_columns_read_the_spin_kick_and_the_std_median() -> None:
+    assert load_sweep(ROOT / "sweeps/flight.yaml").columns == "flight"
+    columns = COLUMN_SETS["flight"]
+    show = [{"rev": "abc", "experiments": [{"revs": [{"name": "spinkick_turn-s1", "rev": "r",
+                                                      "data": {"metrics": {
+        "artifacts/evaluate/scae/metrics.json": {"data": {
+            "motions": {"spinkick": {"kick_time_episode_pct": 12.5, "survival_rate": 0.75}},
+            "decoded": {"spinkick": {"kick_time_pct": 40.6}}}},
+        "artifacts/pretrain/scae/summary.json": {"data": {
+            "action_std_median": 0.61, "kl_update_median": 0.021}}}}}]}]}]
+    row = collect(show, columns)["spinkick_turn"][1]
+    assert row["spin kick % (episode)"] == 12.5 and row["decoded spin kick %"] == 40.6
+    assert row["spin kick survival"] == 0.75 and row["action std, median"] == 0.61
+    assert row["jump % (episode)"] is None
 
 
 def test_an_arm_may_remove_a_key(tmp_path: Path) -> None:

@@ -28,6 +28,8 @@ st = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(st)
 
 SMOKE_RUNS = {
+    "tools/reference_flight.py":
+        "tests/eval/test_reference_flight.py::test_the_tool_writes_json_and_a_block_that_checks",
     "benchmarks/env.py": "tests/test_scripts_smoke.py::test_env_benchmark",
     "benchmarks/gpu.py": "tests/test_scripts_smoke.py::test_gpu_check_script",  # runs it twice
     "benchmarks/gpu_check.sh": "tests/test_scripts_smoke.py::test_gpu_check_script",

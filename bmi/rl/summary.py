@@ -64,6 +64,7 @@ def summarize(history: list[dict[str, float]], variant: str, resumed_from: int,
             str(m): mean("mean_episode_length", history[max(0, m - MILESTONE_WINDOW):m])
             for m in MILESTONES if m <= len(history)},
         "action_std_last": history[-1]["action_std"],
+        "action_std_median": median("action_std"),
     }
 
 

@@ -1,0 +1,70 @@
+# Skills that leave the ground and turn (docs/results.md, "Flight and turning"): one SCAE
+# pretraining of 700 PPO iterations (4.3M environment steps) per arm and seed, from the
+# DAG's SCAE model and buffer, then its evaluation, on the jump alone (jump_*), the spin
+# kick alone (spinkick_*), the kick alone (kick_*: it must keep what it learned) and the
+# 13 motions (all13_*); "alone" sets every other motion's draw weight to 0. Against
+# params.yaml (the cpu default), each arm adds what its name says:
+#   base     nothing: params.yaml on that motion set
+#   flight   the base height against the reference's (in contact or in ballistic flight),
+#            tolerance 0.01 m^2 (ProtoMotions' exp(-100 dh^2)), weight 1; the base's
+#            height threshold 0.1 m (the grounded follower is ended on every jump episode)
+#   turn     the angular velocity split: roll/pitch rate (tolerance 5, weight 0.5) and yaw
+#            rate (BeyondMimic's width 3.14 rad/s: tolerance 9.86, weight 0.5); the
+#            heading against the reference's, tolerance 0.16 rad^2 (BeyondMimic's 0.4
+#            rad), weight 1; a heading error above 1 rad ends the episode
+#   explore  the action std falls linearly from 1.0 to 0.3 over the 700 iterations
+#            instead of being learned (it rose to 1.4 in every earlier run)
+#   python tools/experiments.py queue sweeps/flight.yaml --seeds 0,1 --arms jump_base,...
+#   dvc queue start -j 1              # one experiment at a time (2 cores)
+#   python tools/experiments.py table sweeps/flight.yaml
+target: evaluate@scae
+seed_key: pretrain.seed
+columns: flight
+set: []
+groups:
+  jump_alone: &jump_alone
+    [++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+     ++env.sampling.motion_weights.step_fast=0, ++env.sampling.motion_weights.spinkick=0,
+     ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+     ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+     ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.kick=0,
+     ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
+  spinkick_alone: &spinkick_alone
+    [++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+     ++env.sampling.motion_weights.step_fast=0, ++env.sampling.motion_weights.jump=0,
+     ++env.sampling.motion_weights.back=0, ++env.sampling.motion_weights.side_left=0,
+     ++env.sampling.motion_weights.jog_slow=0, ++env.sampling.motion_weights.side_right=0,
+     ++env.sampling.motion_weights.crossover=0, ++env.sampling.motion_weights.kick=0,
+     ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
+  kick_alone: &kick_alone
+    [++env.sampling.motion_weights.run=0, ++env.sampling.motion_weights.jog=0,
+     ++env.sampling.motion_weights.step_fast=0, ++env.sampling.motion_weights.jump=0,
+     ++env.sampling.motion_weights.spinkick=0, ++env.sampling.motion_weights.back=0,
+     ++env.sampling.motion_weights.side_left=0, ++env.sampling.motion_weights.jog_slow=0,
+     ++env.sampling.motion_weights.side_right=0, ++env.sampling.motion_weights.crossover=0,
+     ++env.sampling.motion_weights.stride=0, ++env.sampling.motion_weights.step=0]
+  flight: &flight
+    ["+env.rewards.track_base_height={weight: 1.0, params: {tolerance: 0.01}}",
+     env.termination.tracking.height_error.base=0.1]
+  turn: &turn
+    [~env.rewards.track_ang_vel,
+     "+env.rewards.track_ang_vel_xy={weight: 0.5, params: {tolerance: 5.0}}",
+     "+env.rewards.track_ang_vel_z={weight: 0.5, params: {tolerance: 9.86}}",
+     "+env.rewards.track_heading={weight: 1.0, params: {tolerance: 0.16}}",
+     env.termination.tracking.heading_error=1.0]
+  explore: &explore
+    [pretrain.policy.noise=linear, pretrain.policy.final_noise_std=0.3,
+     pretrain.policy.noise_iterations=700]
+arms:
+  jump_base: [*jump_alone]
+  jump_flight: [*jump_alone, *flight]
+  jump_explore: [*jump_alone, *explore]
+  jump_flight_explore: [*jump_alone, *flight, *explore]
+  spinkick_base: [*spinkick_alone]
+  spinkick_turn: [*spinkick_alone, *turn]
+  spinkick_explore: [*spinkick_alone, *explore]
+  spinkick_turn_explore: [*spinkick_alone, *turn, *explore]
+  kick_base: [*kick_alone]
+  kick_flight_turn_explore: [*kick_alone, *flight, *turn, *explore]
+  all13_base: []
+  all13_flight_turn_explore: [*flight, *turn, *explore]
