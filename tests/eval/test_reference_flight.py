@@ -85,3 +85,10 @@ def test_the_tool_writes_json_and_a_block_that_checks(tmp_path: Path) -> None:
                           "--buffer", str(files["buffer"]), "--motions", "flip", "--out",
                           str(tmp_path / "o2")], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 1 and "no motion flip" in bad.stderr
+
+
+def test_the_committed_block_renders_its_data() -> None:
+    run = subprocess.run([sys.executable, str(ROOT / "tools/reference_flight.py"), "--check",
+                          "--readme", str(ROOT / "docs/flight.md")], capture_output=True,
+                         text=True)
+    assert run.returncode == 0, run.stderr

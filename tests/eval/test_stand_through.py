@@ -256,8 +256,33 @@ def test_the_tool_writes_json_and_a_block_that_checks(tmp_path: Path) -> None:
     assert not (tmp_path / "bad").exists()
 
 
-def test_the_committed_block_renders_its_data() -> None:
+@pytest.mark.parametrize(("doc", "block"), [("results.md", "stand-through"),
+                                            ("flight.md", "flight stand-through")])
+def test_the_committed_block_renders_its_data(doc: str, block: str) -> None:
     run = subprocess.run([sys.executable, str(ROOT / "tools/stand_through.py"), "--check",
-                          "--readme", str(ROOT / "docs/results.md")], capture_output=True,
-                         text=True)
+                          "--block", block, "--readme", str(ROOT / "docs" / doc)],
+                         capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
+
+
+def test_reward_sets_and_robots_by_name_in_the_tool(tmp_path: Path) -> None:
+    files = write_latent_files(tmp_path)
+    params = tmp_path / "params.yaml"
+    params.write_text(profile_text("smoke"))
+    tool = [sys.executable, str(ROOT / "tools/stand_through.py"), "--model",
+            str(files["model"]), "--buffer", str(files["buffer"]), "--episodes", "2",
+            "--episode-length-s", "0.2", "--out", str(tmp_path / "out")]
+    run = subprocess.run([*tool, "--robots", "grounded,no_spin", "--motions", "run",
+                          "--reward-set", f"a={params}", "--reward-set", f"b={params}"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    data = json.loads((tmp_path / "out/stand_through.json").read_text())
+    assert list(data["sets"]) == ["a", "b"]
+    assert set(data["sets"]["a"]["motions"]["run"]["share"]) == {"grounded", "no_spin"}
+    assert "### Reward set: a" in run.stdout and "grounded follower: ended" in run.stdout
+    for bad, message in ((["--robots", "flyer"], "--robots 'flyer': expected"),
+                         (["--reward-set", "nolabel"], "expected LABEL=PARAMS"),
+                         (["--reward-set", f"a={params}", "--reward-set", f"a={params}"],
+                          "the label 'a' is given twice")):
+        proc = subprocess.run([*tool, *bad], capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 1 and message in proc.stderr, proc.stderr
