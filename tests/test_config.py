@@ -75,6 +75,26 @@ def test_unknown_and_missing_sections(smoke_params: dict) -> None:
         validate_params(smoke_params, "p")
 
 
+@pytest.mark.parametrize(("path", "value", "message"), [
+    (("env", "termination", "tracking", "heading_error"), 4.0,
+     r"'env.termination.tracking.heading_error' must be in \[0, 3.14159\], got 4.0"),
+    (("pretrain", "policy", "noise_iterations"), 0,
+     r"'pretrain.policy.noise_iterations' must be >= 1, got 0"),
+    (("pretrain", "policy", "final_noise_std"), -0.1,
+     r"'pretrain.policy.final_noise_std' must be > 0, got -0.1"),
+    (("pretrain", "policy", "noise"), "cosine",
+     r"'pretrain.policy.noise' must be one of \['learned', 'fixed', 'linear'\]")])
+def test_a_flight_or_schedule_param_out_of_range_is_one_line(
+        smoke_params: dict, path: tuple[str, ...], value: object, message: str) -> None:
+    node = smoke_params
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    with pytest.raises(BmiError, match=message) as err:
+        validate_params(smoke_params, "params.yaml")
+    assert len(str(err.value).splitlines()) == 1
+
+
 def test_a_joint_range_naming_no_joint_is_one_line(smoke_params: dict) -> None:
     smoke_params["retarget"]["ik"]["joint_ranges"] = {"hip_yaww": [-1.0, 1.0]}
     with pytest.raises(BmiError) as err:
