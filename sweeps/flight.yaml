@@ -14,6 +14,11 @@
 #            rad), weight 1; a heading error above 1 rad ends the episode
 #   explore  the action std falls linearly from 1.0 to 0.3 over the 700 iterations
 #            instead of being learned (it rose to 1.4 in every earlier run)
+#   residual PD targets around the decoded reference's joints (env.action_offset), not
+#            around the default pose: at zero action the legs follow the take-off
+#   scale1   action scale 1.0, not 0.5: a jump needs PD targets 2-4 rad past the joints
+#            (Kp 30: the knee's 144 N m is 4.8 rad of error), 4-8 standard deviations of
+#            the initial noise at 0.5 (BeyondMimic's 0.25 x effort / Kp is 1.2 at the knee)
 #   python tools/experiments.py queue sweeps/flight.yaml --seeds 0,1 --arms jump_base,...
 #   dvc queue start -j 1              # one experiment at a time (2 cores)
 #   python tools/experiments.py table sweeps/flight.yaml
@@ -55,11 +60,15 @@ groups:
   explore: &explore
     [pretrain.policy.noise=linear, pretrain.policy.final_noise_std=0.3,
      pretrain.policy.noise_iterations=700]
+  residual: &residual [env.action_offset=reference]
+  scale1: &scale1 [env.action_scale=1.0]
 arms:
   jump_base: [*jump_alone]
   jump_flight: [*jump_alone, *flight]
   jump_explore: [*jump_alone, *explore]
   jump_flight_explore: [*jump_alone, *flight, *explore]
+  jump_flight_residual: [*jump_alone, *flight, *residual]
+  jump_flight_scale1: [*jump_alone, *flight, *scale1]
   spinkick_base: [*spinkick_alone]
   spinkick_turn: [*spinkick_alone, *turn]
   spinkick_explore: [*spinkick_alone, *explore]
