@@ -136,11 +136,11 @@ def test_the_committed_docs_pass_and_a_hand_edit_fails(tmp_path: Path) -> None:
     edited = tmp_path / "docs/results.md"
     edited.parent.mkdir()
     text = (ROOT / "docs/results.md").read_text()
-    assert text.count("SCAE 0.45, its control 0.54") == 1
-    edited.write_text(text.replace("SCAE 0.45, its control 0.54", "SCAE 0.48, its control 0.54"))
+    assert text.count("SCAE 0.54, its control 0.55") == 1
+    edited.write_text(text.replace("SCAE 0.54, its control 0.55", "SCAE 0.57, its control 0.55"))
     proc = subprocess.run([*run, str(edited), "--root", str(ROOT)], capture_output=True,
                           text=True, env=env)
     assert proc.returncode == 1
-    line = text[:text.index("SCAE 0.45, its control")].count("\n") + 1
-    assert proc.stdout == (f"{edited}:{line}: figure 0.48 is in none of results#Unseen motions "
+    line = text[:text.index("SCAE 0.54, its control")].count("\n") + 1
+    assert proc.stdout == (f"{edited}:{line}: figure 0.57 is in none of results#Unseen motions "
                            "| mean survival by policy\n")

@@ -446,7 +446,8 @@ def test_a_sweep_whose_arm_gives_invalid_params_names_the_arm(tmp_path: Path) ->
 
 
 DECODER = ["--only", "decoded", "--only", "training", "--only", "loss"]
-COMMITTED_BLOCKS = [  # sweep, block of docs/results.md, its data in docs/data, options
+COMMITTED_BLOCKS = [  # sweep, block, its data in docs/data (docs/<page>-<block>.json: the
+    # block is in docs/<page>.md), options
     ("terminations", "terminations", "results-terminations.json", []),
     ("finetune_alone", "finetune alone: kick_official", "results-finetune-kick-official.json",
      ["--table1", "kick_official"]),
@@ -480,10 +481,11 @@ COMMITTED_BLOCKS = [  # sweep, block of docs/results.md, its data in docs/data, 
 @pytest.mark.parametrize(("sweep", "block", "data", "options"), COMMITTED_BLOCKS)
 def test_the_committed_sweep_block_renders_its_data(sweep: str, block: str, data: str,
                                                     options: list[str]) -> None:
+    doc = "results.md" if data.startswith("results-") else f"{data.split('-')[0]}.md"
     proc = subprocess.run([sys.executable, str(ROOT / "tools/experiments.py"), "table",
                            str(ROOT / f"sweeps/{sweep}.yaml"), "--results",
                            str(ROOT / "docs/data" / data), "--markdown",
-                           str(ROOT / "docs/results.md"), "--block", block, "--check",
+                           str(ROOT / "docs" / doc), "--block", block, "--check",
                            *options],
                           capture_output=True, text=True,
                           env={**os.environ, "PYTHONPATH": str(ROOT)})
