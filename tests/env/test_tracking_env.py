@@ -464,3 +464,28 @@ def test_a_latent_model_on_another_device_is_refused(ckpt: LatentCheckpoint,
     elsewhere = copy.deepcopy(ckpt).to("meta")
     with pytest.raises(BmiError, match="the latent model is on meta, the environment on cpu"):
         TrackingEnv(_quiet(num_envs=2), elsewhere, buffer, seed=0)
+
+
+def test_the_heading_terms_see_the_robots_yaw_and_the_references_turn(
+        ckpt: LatentCheckpoint, buffer: LatentBuffer) -> None:
+    from bmi.motion.rotations import heading, wrap_angle
+
+    rewards = dict(env_params()["rewards"]) | {
+        "track_heading": {"weight": 1.0, "params": {"tolerance": 0.16}}}
+    cfg = _no_tracking(dataclasses.replace(
+        from_dict(EnvConfig, env_params(rewards=rewards, num_envs=3), "env"),
+        domain_rand=_quiet().domain_rand))
+    env = TrackingEnv(cfg, ckpt, buffer, seed=5)
+    # a restart starts the robot at the zero-yaw orientation of its target's tilt, and
+    # its reference's heading at 0 too
+    assert env.heading.abs().max() < 1e-6 and env.reference_bodies.heading.abs().max() == 0
+    column = [t.name for t in env.terms].index("track_heading")
+    for _ in range(5):
+        env.step(torch.zeros(3, 18))
+        yaw = heading(env.sim.qpos[:, 3:7].to(env.device)).float()
+        torch.testing.assert_close(env.heading, torch.nan_to_num(yaw))
+        error = wrap_angle(env.heading - env.reference_bodies.heading.float())
+        torch.testing.assert_close(env.last_terms[:, column],
+                                   torch.exp(-error.square() / 0.16) * env.dt)
+    assert env.reference_bodies.heading.abs().min() > 0  # the references turn
+    env.close()
