@@ -16,6 +16,12 @@
 #            instead of being learned (it rose to 1.4 in every earlier run)
 #   residual PD targets around the decoded reference's joints (env.action_offset), not
 #            around the default pose: at zero action the legs follow the take-off
+#   vz       the base linear velocity split: horizontal (tolerance 5, weight 1) and
+#            vertical (tolerance 0.5, weight 1): standing through a 2 m/s take-off keeps
+#            exp(-4 / 0.5) of the vertical term, where the paper's tolerance 5 kept 0.45
+#   feet     the feet's heights against the reference's (tolerance 0.01 m^2, weight 1)
+#            and their threshold 0.1 m: the robot's base can follow a jump's height by
+#            straightening its legs, its feet only by leaving the floor
 #   scale1   action scale 1.0, not 0.5: a jump needs PD targets 2-4 rad past the joints
 #            (Kp 30: the knee's 144 N m is 4.8 rad of error), 4-8 standard deviations of
 #            the initial noise at 0.5 (BeyondMimic's 0.25 x effort / Kp is 1.2 at the knee)
@@ -60,6 +66,13 @@ groups:
   explore: &explore
     [pretrain.policy.noise=linear, pretrain.policy.final_noise_std=0.3,
      pretrain.policy.noise_iterations=700]
+  vz: &vz
+    [~env.rewards.track_lin_vel,
+     "+env.rewards.track_lin_vel_xy={weight: 1.0, params: {tolerance: 5.0}}",
+     "+env.rewards.track_lin_vel_z={weight: 1.0, params: {tolerance: 0.5}}"]
+  feet: &feet
+    ["+env.rewards.track_foot_height={weight: 1.0, params: {tolerance: 0.01}}",
+     env.termination.tracking.height_error.feet=0.1]
   residual: &residual [env.action_offset=reference]
   scale1: &scale1 [env.action_scale=1.0]
 arms:
@@ -69,6 +82,9 @@ arms:
   jump_flight_explore: [*jump_alone, *flight, *explore]
   jump_flight_residual: [*jump_alone, *flight, *residual]
   jump_flight_scale1: [*jump_alone, *flight, *scale1]
+  jump_flight_vz: [*jump_alone, *flight, *vz]
+  jump_flight_feet: [*jump_alone, *flight, *feet]
+  jump_flight_vz_feet: [*jump_alone, *flight, *vz, *feet]
   spinkick_base: [*spinkick_alone]
   spinkick_turn: [*spinkick_alone, *turn]
   spinkick_explore: [*spinkick_alone, *explore]
