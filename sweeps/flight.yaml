@@ -85,6 +85,8 @@ arms:
   jump_flight_vz: [*jump_alone, *flight, *vz]
   jump_flight_feet: [*jump_alone, *flight, *feet]
   jump_flight_vz_feet: [*jump_alone, *flight, *vz, *feet]
+  jump_flight_residual_explore: [*jump_alone, *flight, *residual, *explore]
+  jump_flight_scale1_explore: [*jump_alone, *flight, *scale1, *explore]
   spinkick_base: [*spinkick_alone]
   spinkick_turn: [*spinkick_alone, *turn]
   spinkick_explore: [*spinkick_alone, *explore]
